@@ -1,0 +1,18 @@
+// box: validation of the edges; the hot members are inline in box.hpp.
+#include "formats/box.hpp"
+
+#include <stdexcept>
+#include <string>
+
+namespace jamlines {
+
+Box::Box(const Vec3& edges) : edges_(edges) {
+  for (std::size_t a = 0; a < 3; ++a) {
+    if (!std::isfinite(edges[a]) || edges[a] <= 0.0)
+      throw std::invalid_argument("box edge " + std::to_string(a) + " must be finite and > 0, got " +
+                                  std::to_string(edges[a]));
+    inv_[a] = 1.0 / edges[a];
+  }
+}
+
+}  // namespace jamlines

@@ -1,0 +1,10 @@
+# jamlines::producer: the DEM simulator (kernels in the library, CLI in main.cpp).
+file(GLOB JAMLINES_PRODUCER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(FILTER JAMLINES_PRODUCER_SOURCES EXCLUDE REGEX ".*/main\\.cpp$")
+add_library(jamlines_producer STATIC ${JAMLINES_PRODUCER_SOURCES})
+add_library(jamlines::producer ALIAS jamlines_producer)
+target_link_libraries(jamlines_producer PUBLIC jamlines::formats OpenMP::OpenMP_CXX PRIVATE jamlines_warnings)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+  add_executable(jamlines-produce main.cpp)
+  target_link_libraries(jamlines-produce PRIVATE jamlines::producer CLI11::CLI11 jamlines_warnings)
+endif()

@@ -1,0 +1,21 @@
+# One GoogleTest executable per tests/<area>/test_*.cpp, linked to that area's library,
+# registered with gtest_discover_tests. Tests find sample files through JAMLINES_DATA_DIR
+# and the built executables through JAMLINES_BIN_DIR.
+function(jamlines_area_tests area lib)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/test_*.cpp)
+  foreach(src IN LISTS srcs)
+    get_filename_component(name ${src} NAME_WE)
+    set(target ${area}_${name})
+    add_executable(${target} ${src})
+    target_link_libraries(${target} PRIVATE ${lib} GTest::gtest GTest::gtest_main jamlines_warnings)
+    target_compile_definitions(${target} PRIVATE
+      JAMLINES_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+      JAMLINES_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
+      JAMLINES_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${area})
+  endforeach()
+endfunction()
+
+jamlines_area_tests(formats jamlines::formats)
+jamlines_area_tests(producer jamlines::producer)
+jamlines_area_tests(analysis jamlines::analysis)

@@ -18,6 +18,9 @@ struct ReadOptions {
   std::map<int, Species> type_species;
   /// LAMMPS: atom type -> radius, used when the dump has no radius/diameter column.
   std::map<int, double> type_radius;
+  /// Time step (dimensionless, units of t_u) for dumps that store the step but no time
+  /// (LAMMPS without ITEM: TIME): time = step * dt. 0 = unknown (time 0, with a warning).
+  double dt = 0.0;
 };
 
 /// A sequence of frames of one run. Frames are read on demand (read_frame) so that long

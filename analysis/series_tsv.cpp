@@ -1,0 +1,201 @@
+// series_tsv: column documentation, writer and reader of series.tsv.
+#include "analysis/series_tsv.hpp"
+
+#include <charconv>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <unordered_set>
+
+#include "formats/error.hpp"
+#include "formats/snapshot.hpp"
+
+namespace jamlines::analysis {
+
+const std::vector<SeriesColumn>& series_columns(bool damping) {
+  static const std::vector<SeriesColumn> base = {
+      {"frame", "frame index in the input file (0-based)", "-"},
+      {"step", "simulation step of the frame", "-"},
+      {"time", "simulation time of the frame", "file's time unit (t_u for jamlines files)"},
+      {"phase", "protocol phase (initial, compression, relaxation, loading, unloading, unknown)", "-"},
+      {"phi", "volume fraction, all particles", "dimensionless"},
+      {"phi_tilde", "volume fraction of non-rattlers (k-core members)", "dimensionless"},
+      {"phi_tilde_L", "volume fraction of large non-rattlers", "dimensionless"},
+      {"phi_tilde_S", "volume fraction of small non-rattlers", "dimensionless"},
+      {"N_L", "number of large particles", "-"},
+      {"N_S", "number of small particles", "-"},
+      {"Ntilde_L", "number of large non-rattlers", "-"},
+      {"Ntilde_S", "number of small non-rattlers", "-"},
+      {"n_L", "fraction of large particles that are non-rattlers, Ntilde_L/N_L", "dimensionless"},
+      {"n_S", "fraction of small particles that are non-rattlers, Ntilde_S/N_S", "dimensionless"},
+      {"c_L", "fraction of large particles with at least one contact", "dimensionless"},
+      {"c_S", "fraction of small particles with at least one contact", "dimensionless"},
+      {"Z", "mean contact number of all particles, 2 C / N", "dimensionless"},
+      {"Z_tilde", "mean contact number of non-rattlers, contacts within the k-core", "dimensionless"},
+      {"Z_tilde_LL", "LL contacts per large non-rattler, eq. (4)", "dimensionless"},
+      {"Z_tilde_LS", "LS contacts per large non-rattler, eq. (5)", "dimensionless"},
+      {"Z_tilde_SS", "SS contacts per small non-rattler, eq. (6)", "dimensionless"},
+      {"Z_tilde_SL", "SL contacts per small non-rattler, eq. (7)", "dimensionless"},
+      {"contacts_LL", "number of LL contacts (all particles)", "-"},
+      {"contacts_LS", "number of LS contacts (all particles; each mixed contact once)", "-"},
+      {"contacts_SS", "number of SS contacts (all particles)", "-"},
+      {"alpha_LL", "mean overlap of LL contacts", "units of 2 r_L"},
+      {"alpha_LS", "mean overlap of LS contacts", "units of 2 r_L"},
+      {"alpha_SS", "mean overlap of SS contacts", "units of 2 r_L"},
+      {"alpha_max_LL", "largest overlap of LL contacts", "units of 2 r_L"},
+      {"alpha_max_LS", "largest overlap of LS contacts", "units of 2 r_L"},
+      {"alpha_max_SS", "largest overlap of SS contacts", "units of 2 r_L"},
+      {"P", "pressure tr(sigma)/3, sigma = (1/V) sum_c f l, eq. (B1)", "kappa_n / (2 r_L)"},
+      {"P_LL", "pressure of LL contacts, eq. (B4)", "kappa_n / (2 r_L)"},
+      {"P_LS", "pressure of LS contacts, each mixed contact once (P_LS = P_SL), eq. (B6)", "kappa_n / (2 r_L)"},
+      {"P_SS", "pressure of SS contacts, eq. (B5)", "kappa_n / (2 r_L)"},
+      {"P_L", "large-species pressure P_LL + P_LS/2", "kappa_n / (2 r_L)"},
+      {"P_S", "small-species pressure P_SS + P_LS/2", "kappa_n / (2 r_L)"},
+      {"E_kin", "kinetic energy (file observable, else sum m v^2/2 with density 1)", "kappa_n (2 r_L)^2"},
+      {"E_pot", "elastic energy sum_c kappa_n alpha^2 / 2", "kappa_n (2 r_L)^2"},
+  };
+  static const std::vector<SeriesColumn> with_damping = [] {
+    auto c = base;
+    c.push_back({"P_damp", "dashpot part of the pressure, f = gamma_n d(alpha)/dt (not in P)", "kappa_n / (2 r_L)"});
+    return c;
+  }();
+  return damping ? with_damping : base;
+}
+
+// ---------------------------------------------------------------- table access
+
+bool SeriesTable::has(const std::string& name) const {
+  for (const auto& c : columns)
+    if (c == name) return true;
+  return false;
+}
+
+std::size_t SeriesTable::index(const std::string& name) const {
+  for (std::size_t c = 0; c < columns.size(); ++c)
+    if (columns[c] == name) return c;
+  throw std::out_of_range((path.empty() ? std::string("series table") : path) + ": no column '" + name + "'");
+}
+
+double SeriesTable::at(std::size_t row, const std::string& name) const {
+  const std::size_t c = index(name);
+  if (row >= rows.size())
+    throw std::out_of_range((path.empty() ? std::string("series table") : path) + ": row " + std::to_string(row) +
+                            " out of range (" + std::to_string(rows.size()) + " rows)");
+  return rows[row][c];
+}
+
+std::optional<double> SeriesTable::value(std::size_t row, const std::string& name) const {
+  const double v = at(row, name);
+  if (std::isnan(v)) return std::nullopt;
+  return v;
+}
+
+std::vector<double> SeriesTable::column(const std::string& name) const {
+  const std::size_t c = index(name);
+  std::vector<double> out;
+  out.reserve(rows.size());
+  for (const auto& r : rows) out.push_back(r[c]);
+  return out;
+}
+
+void SeriesTable::require(const std::vector<std::string>& names) const {
+  std::string missing;
+  for (const auto& n : names)
+    if (!has(n)) missing += (missing.empty() ? "" : ", ") + n;
+  if (!missing.empty()) throw FormatError(path, "missing column(s): " + missing);
+}
+
+// ---------------------------------------------------------------- reader
+
+namespace {
+
+std::vector<std::string_view> split_tabs(std::string_view line) {
+  std::vector<std::string_view> out;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t tab = line.find('\t', start);
+    if (tab == std::string_view::npos) {
+      out.push_back(line.substr(start));
+      return out;
+    }
+    out.push_back(line.substr(start, tab - start));
+    start = tab + 1;
+  }
+}
+
+bool is_blank(std::string_view s) { return s.find_first_not_of(" \t\r") == std::string_view::npos; }
+
+std::string_view trim(std::string_view s) {
+  const std::size_t a = s.find_first_not_of(" \r");
+  if (a == std::string_view::npos) return {};
+  const std::size_t b = s.find_last_not_of(" \r");
+  return s.substr(a, b - a + 1);
+}
+
+}  // namespace
+
+SeriesTable read_series_tsv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw FormatError(path, "cannot open file for reading");
+  SeriesTable t;
+  t.path = path;
+  std::string line;
+  std::int64_t lineno = 0;
+  bool have_header = false;
+  std::size_t phase_col = static_cast<std::size_t>(-1);
+  while (std::getline(in, line)) {
+    ++lineno;
+    std::string_view v(line);
+    if (!v.empty() && v.back() == '\r') v.remove_suffix(1);
+    if (!v.empty() && v.front() == '#') {
+      t.comments.emplace_back(v.substr(1));
+      continue;
+    }
+    if (is_blank(v)) continue;
+    const auto fields = split_tabs(v);
+    if (!have_header) {
+      std::unordered_set<std::string> seen;
+      for (const auto f : fields) {
+        const std::string name(trim(f));
+        if (name.empty()) throw FormatError(path, "empty column name in the header", std::nullopt, lineno);
+        if (!seen.insert(name).second)
+          throw FormatError(path, "duplicate column '" + name + "' in the header", std::nullopt, lineno);
+        t.columns.push_back(name);
+      }
+      for (std::size_t c = 0; c < t.columns.size(); ++c)
+        if (t.columns[c] == "phase") phase_col = c;
+      have_header = true;
+      continue;
+    }
+    if (fields.size() != t.columns.size())
+      throw FormatError(path,
+                        "expected " + std::to_string(t.columns.size()) + " tab-separated fields, found " +
+                            std::to_string(fields.size()),
+                        std::nullopt, lineno);
+    std::vector<double> row(fields.size(), std::numeric_limits<double>::quiet_NaN());
+    std::string phase_name;
+    for (std::size_t c = 0; c < fields.size(); ++c) {
+      const std::string_view f = trim(fields[c]);
+      if (c == phase_col) {
+        phase_name = std::string(f);
+        const auto p = phase_from_string(phase_name);
+        row[c] = p ? static_cast<double>(static_cast<std::int32_t>(*p)) : -1.0;
+        continue;
+      }
+      if (f == "NA") continue;
+      double x = 0.0;
+      const auto res = std::from_chars(f.data(), f.data() + f.size(), x);
+      if (res.ec != std::errc() || res.ptr != f.data() + f.size() || !std::isfinite(x))
+        throw FormatError(path, "column '" + t.columns[c] + "': '" + std::string(f) + "' is neither a number nor NA",
+                          std::nullopt, lineno);
+      row[c] = x;
+    }
+    t.rows.push_back(std::move(row));
+    t.phase.push_back(std::move(phase_name));
+  }
+  if (in.bad()) throw FormatError(path, "read error", std::nullopt, lineno);
+  if (!have_header) throw FormatError(path, "no header row (file is empty or holds only comments)");
+  return t;
+}
+
+}  // namespace jamlines::analysis

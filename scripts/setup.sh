@@ -10,7 +10,7 @@ PACKAGES=(
   libhdf5-dev hdf5-tools libeigen3-dev libgsl-dev libboost-graph-dev libfmt-dev
   libgtest-dev libcli11-dev libomp-dev
   python3-numpy python3-scipy python3-h5py python3-matplotlib
-  lammps
+  lammps time
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -7,6 +7,14 @@
 #include <stdexcept>
 #include <unordered_set>
 
+#include <fmt/core.h>
+#include <fmt/format.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+
+#include "analysis/series.hpp"
 #include "formats/error.hpp"
 #include "formats/snapshot.hpp"
 
@@ -103,6 +111,100 @@ void SeriesTable::require(const std::vector<std::string>& names) const {
   for (const auto& n : names)
     if (!has(n)) missing += (missing.empty() ? "" : ", ") + n;
   if (!missing.empty()) throw FormatError(path, "missing column(s): " + missing);
+}
+
+// ---------------------------------------------------------------- writer
+
+namespace {
+
+void put(std::string& line, const std::optional<double>& v) {
+  line += '\t';
+  if (v)
+    fmt::format_to(std::back_inserter(line), "{:.17g}", *v);
+  else
+    line += "NA";
+}
+void put(std::string& line, double v) { put(line, std::optional<double>(v)); }
+void put(std::string& line, std::size_t v) { fmt::format_to(std::back_inserter(line), "\t{}", v); }
+
+}  // namespace
+
+void write_series_header(std::ostream& out, bool damping, const std::vector<std::string>& extra_comments) {
+  out << "# jamlines series " << JAMLINES_VERSION << ": one row per frame; columns (name: meaning [unit]):\n";
+  for (const auto& c : series_columns(damping)) out << "#   " << c.name << ": " << c.meaning << " [" << c.unit << "]\n";
+  out << "# Tilde quantities use non-rattlers only: the k-core of the contact graph (particles with fewer\n"
+         "#   than k contacts removed recursively). NA marks a value that does not exist (a species\n"
+         "#   absent, an average over no particles or contacts).\n"
+         "# Pressures: sigma_ab = (1/V) sum over contacts of f_a l_b, l = x_i - x_j (minimum image),\n"
+         "#   f = kappa_n alpha n_ij (elastic, static); P = tr(sigma)/3 = P_LL + P_LS + P_SS with every\n"
+         "#   mixed contact counted once. Species pressures P_L = P_LL + P_LS/2, P_S = P_SS + P_LS/2,\n"
+         "#   so that P_L + P_S = P (Appendix B writes P_L = P_LL + P_LS, counting mixed contacts twice).\n"
+         "# Lengths in units of 2 r_L (the large diameter); phi, n, c, Z are dimensionless.\n";
+  for (const auto& e : extra_comments) out << "# " << e << "\n";
+  bool first = true;
+  for (const auto& c : series_columns(damping)) {
+    out << (first ? "" : "\t") << c.name;
+    first = false;
+  }
+  out << "\n";
+}
+
+void write_series_row(std::ostream& out, const SnapshotRow& row, bool damping) {
+  const SnapshotQuantities& q = row.q;
+  std::string line = fmt::format("{}\t{}\t{:.17g}\t{}", row.frame, row.step, row.time, to_string(row.phase));
+  put(line, q.phi);
+  put(line, q.phi_tilde);
+  put(line, q.phi_tilde_L);
+  put(line, q.phi_tilde_S);
+  put(line, q.n_large);
+  put(line, q.n_small);
+  put(line, q.ntilde_large);
+  put(line, q.ntilde_small);
+  put(line, q.n_L);
+  put(line, q.n_S);
+  put(line, q.c_L);
+  put(line, q.c_S);
+  put(line, q.Z);
+  put(line, q.Z_tilde);
+  put(line, q.Z_tilde_LL);
+  put(line, q.Z_tilde_LS);
+  put(line, q.Z_tilde_SS);
+  put(line, q.Z_tilde_SL);
+  for (std::size_t t = 0; t < 3; ++t) put(line, q.contacts[t]);
+  for (std::size_t t = 0; t < 3; ++t) put(line, q.alpha_mean[t]);
+  for (std::size_t t = 0; t < 3; ++t) put(line, q.alpha_max[t]);
+  put(line, q.P);
+  for (std::size_t t = 0; t < 3; ++t) put(line, q.pressure_by_type[t]);
+  put(line, q.P_L);
+  put(line, q.P_S);
+  put(line, q.E_kin);
+  put(line, q.E_pot);
+  if (damping) put(line, q.P_damp);
+  line += '\n';
+  out << line;
+}
+
+void write_series_tsv(const std::string& path, const std::vector<SnapshotRow>& rows, bool damping,
+                      const std::vector<std::string>& extra_comments) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw FormatError(path, "cannot open '" + tmp + "' for writing");
+    write_series_header(out, damping, extra_comments);
+    for (const auto& r : rows) write_series_row(out, r, damping);
+    out.flush();
+    if (!out) {
+      out.close();
+      std::remove(tmp.c_str());
+      throw FormatError(path, "write failed (disk full?)");
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    throw FormatError(path, "cannot rename the temporary file into place: " + ec.message());
+  }
 }
 
 // ---------------------------------------------------------------- reader

@@ -1,0 +1,307 @@
+// contact_network: size-aware cell lists and the contact search of one snapshot.
+#include "analysis/contact_network.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace jamlines::analysis {
+
+CoincidentParticlesError::CoincidentParticlesError(std::size_t i, std::size_t j)
+    : std::invalid_argument("particles " + std::to_string(i) + " and " + std::to_string(j) +
+                            " are at identical positions (distance 0): contact normal undefined"),
+      i_(i),
+      j_(j) {}
+
+namespace {
+
+/// Minimum image of one component of x_i - x_j for wrapped positions: |d| < L there, so one
+/// correction suffices (and it agrees with Box::minimum_image, which rounds half to even).
+inline double min_image(double d, double L, double half) {
+  if (d > half) return d - L;
+  if (d < -half) return d + L;
+  return d;
+}
+
+/// The cells along one axis of a grid that a search of reach `reach` around coordinate x
+/// must visit, each once, with the distance from x to the nearest point of the cell (0 when
+/// the reach covers the whole axis: then images are resolved by min_image()).
+struct AxisCells {
+  int count = 0;
+  std::vector<int> cell;
+  std::vector<double> gap;
+};
+
+inline void axis_cells(double x, double reach, double c, int n, AxisCells& out) {
+  const int lo = static_cast<int>(std::floor((x - reach) / c));
+  const int hi = static_cast<int>(std::floor((x + reach) / c));
+  out.count = 0;
+  const int span = std::min(hi - lo + 1, n);
+  if (out.cell.size() < static_cast<std::size_t>(span)) {
+    out.cell.resize(static_cast<std::size_t>(span));
+    out.gap.resize(static_cast<std::size_t>(span));
+  }
+  if (hi - lo + 1 >= n) {
+    for (int k = 0; k < n; ++k) {
+      out.cell[static_cast<std::size_t>(out.count)] = k;
+      out.gap[static_cast<std::size_t>(out.count++)] = 0.0;
+    }
+    return;
+  }
+  for (int k = lo; k <= hi; ++k) {
+    const double a = k * c, b = (k + 1) * c;
+    const double g = x < a ? a - x : (x > b ? x - b : 0.0);
+    const int w = ((k % n) + n) % n;
+    out.cell[static_cast<std::size_t>(out.count)] = w;
+    out.gap[static_cast<std::size_t>(out.count++)] = g;
+  }
+}
+
+}  // namespace
+
+const std::vector<Contact>& ContactNetwork::contacts() const {
+  if (!computed_) throw std::logic_error("ContactNetwork::contacts() read before compute()");
+  return contacts_;
+}
+const std::vector<std::uint32_t>& ContactNetwork::degree() const {
+  if (!computed_) throw std::logic_error("ContactNetwork::degree() read before compute()");
+  return degree_;
+}
+const std::array<std::size_t, 3>& ContactNetwork::count_by_type() const {
+  if (!computed_) throw std::logic_error("ContactNetwork::count_by_type() read before compute()");
+  return by_type_;
+}
+
+void ContactNetwork::build_grid(Grid& g, const Box& box, std::span<const double> radius,
+                                const std::vector<std::uint32_t>& ids) {
+  g.r_max = 0.0;
+  for (const auto id : ids) g.r_max = std::max(g.r_max, radius[id]);
+  // Cells at least one diameter of the group's largest particle wide, so that like pairs
+  // are within the 27 neighbouring cells; no more cells than a few per particle.
+  const double want = std::max(2.0 * g.r_max, 1e-300);
+  std::array<double, 3> na{};
+  double total = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    na[static_cast<std::size_t>(a)] = std::max(1.0, std::floor(box.edge(a) / want));
+    total *= na[static_cast<std::size_t>(a)];
+  }
+  const double limit = std::max(64.0, 2.0 * static_cast<double>(ids.size()));
+  if (total > limit) {
+    const double s = std::cbrt(total / limit);
+    for (auto& v : na) v = std::max(1.0, std::floor(v / s));
+  }
+  for (int a = 0; a < 3; ++a) {
+    g.n[static_cast<std::size_t>(a)] = static_cast<int>(na[static_cast<std::size_t>(a)]);
+    g.cell[static_cast<std::size_t>(a)] = box.edge(a) / na[static_cast<std::size_t>(a)];
+  }
+  const std::size_t cells = g.cells();
+  g.start.assign(cells + 1, 0);
+  cell_of_.resize(ids.size());
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    const Vec3& x = wrapped_[ids[k]];
+    std::size_t c = 0;
+    for (int a = 0; a < 3; ++a) {
+      const auto ua = static_cast<std::size_t>(a);
+      int ia = static_cast<int>(x[ua] / g.cell[ua]);
+      ia = std::clamp(ia, 0, g.n[ua] - 1);
+      c = c * static_cast<std::size_t>(g.n[ua]) + static_cast<std::size_t>(ia);
+    }
+    cell_of_[k] = static_cast<std::uint32_t>(c);
+    ++g.start[c + 1];
+  }
+  for (std::size_t c = 0; c < cells; ++c) g.start[c + 1] += g.start[c];
+  g.member.resize(ids.size());
+  g.pos.resize(ids.size());
+  g.rad.resize(ids.size());
+  // Counting sort by cell; ids are ascending, so members stay ascending within a cell.
+  std::vector<std::uint32_t> fill(g.start.begin(), g.start.end() - 1);
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    const std::uint32_t slot = fill[cell_of_[k]]++;
+    g.member[slot] = ids[k];
+    g.pos[slot] = wrapped_[ids[k]];
+    g.rad[slot] = radius[ids[k]];
+  }
+}
+
+void ContactNetwork::add(std::uint32_t a, std::uint32_t b, double ra, double rb, const Vec3& d, double d2,
+                         std::span<const Species> species) {
+  if (d2 == 0.0) throw CoincidentParticlesError(std::min(a, b), std::max(a, b));
+  const double dist = std::sqrt(d2);
+  Contact c;
+  // Orient so that i < j and n_ij = (x_i - x_j) / |x_i - x_j| points from j to i.
+  const double s = a < b ? 1.0 / dist : -1.0 / dist;
+  c.i = std::min(a, b);
+  c.j = std::max(a, b);
+  c.type = pair_type(species[a], species[b]);
+  c.overlap = ra + rb - dist;
+  c.distance = dist;
+  c.normal = {d[0] * s, d[1] * s, d[2] * s};
+  found_.push_back(c);
+}
+
+void ContactNetwork::like_pairs(const Grid& g, const Box& box, std::span<const Species> species) {
+  const Vec3 L = box.edges();
+  const Vec3 half{0.5 * L[0], 0.5 * L[1], 0.5 * L[2]};
+  const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
+  // Distinct neighbouring cell coordinates along one axis (fewer than 3 when n < 3).
+  auto neighbours = [](int c, int n, std::array<int, 3>& out) {
+    int m = 0;
+    for (int o = -1; o <= 1; ++o) {
+      const int w = ((c + o) % n + n) % n;
+      bool dup = false;
+      for (int t = 0; t < m; ++t) dup = dup || out[static_cast<std::size_t>(t)] == w;
+      if (!dup) out[static_cast<std::size_t>(m++)] = w;
+    }
+    return m;
+  };
+  std::array<int, 3> bx{}, by{}, bz{};
+  for (int cx = 0; cx < nx; ++cx) {
+    const int mx = neighbours(cx, nx, bx);
+    for (int cy = 0; cy < ny; ++cy) {
+      const int my = neighbours(cy, ny, by);
+      for (int cz = 0; cz < nz; ++cz) {
+        const int mz = neighbours(cz, nz, bz);
+        const std::size_t c = (static_cast<std::size_t>(cx) * ny + cy) * nz + cz;
+        const std::uint32_t a0 = g.start[c], a1 = g.start[c + 1];
+        if (a0 == a1) continue;
+        for (int ox = 0; ox < mx; ++ox)
+          for (int oy = 0; oy < my; ++oy)
+            for (int oz = 0; oz < mz; ++oz) {
+              const std::size_t nc =
+                  (static_cast<std::size_t>(bx[static_cast<std::size_t>(ox)]) * ny + by[static_cast<std::size_t>(oy)]) *
+                      nz +
+                  bz[static_cast<std::size_t>(oz)];
+              const std::uint32_t b0 = g.start[nc], b1 = g.start[nc + 1];
+              for (std::uint32_t p = a0; p < a1; ++p) {
+                const std::uint32_t ip = g.member[p];
+                const Vec3& xi = g.pos[p];
+                const double ri = g.rad[p];
+                for (std::uint32_t q = b0; q < b1; ++q) {
+                  if (g.member[q] <= ip) continue;  // each pair once, from its lower index
+                  const Vec3 d{min_image(xi[0] - g.pos[q][0], L[0], half[0]),
+                               min_image(xi[1] - g.pos[q][1], L[1], half[1]),
+                               min_image(xi[2] - g.pos[q][2], L[2], half[2])};
+                  const double d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                  const double rr = ri + g.rad[q];
+                  if (d2 < rr * rr) add(ip, g.member[q], ri, g.rad[q], d, d2, species);
+                }
+              }
+            }
+      }
+    }
+  }
+}
+
+void ContactNetwork::mixed_pairs(const Grid& from, const Grid& to, const Box& box, std::span<const Species> species) {
+  const Vec3 L = box.edges();
+  const Vec3 half{0.5 * L[0], 0.5 * L[1], 0.5 * L[2]};
+  AxisCells ax, ay, az;
+  for (std::size_t p = 0; p < from.member.size(); ++p) {
+    const Vec3& xi = from.pos[p];
+    const double ri = from.rad[p];
+    const double reach = ri + to.r_max;
+    const double reach2 = reach * reach;
+    axis_cells(xi[0], reach, to.cell[0], to.n[0], ax);
+    axis_cells(xi[1], reach, to.cell[1], to.n[1], ay);
+    axis_cells(xi[2], reach, to.cell[2], to.n[2], az);
+    for (int kx = 0; kx < ax.count; ++kx) {
+      const double gx = ax.gap[static_cast<std::size_t>(kx)] * ax.gap[static_cast<std::size_t>(kx)];
+      for (int ky = 0; ky < ay.count; ++ky) {
+        const double gxy = gx + ay.gap[static_cast<std::size_t>(ky)] * ay.gap[static_cast<std::size_t>(ky)];
+        if (gxy >= reach2) continue;
+        for (int kz = 0; kz < az.count; ++kz) {
+          // Skip cells entirely outside the sphere of reach (most of the cube at small delta).
+          if (gxy + az.gap[static_cast<std::size_t>(kz)] * az.gap[static_cast<std::size_t>(kz)] >= reach2) continue;
+          const std::size_t c = (static_cast<std::size_t>(ax.cell[static_cast<std::size_t>(kx)]) * to.n[1] +
+                                 ay.cell[static_cast<std::size_t>(ky)]) *
+                                    to.n[2] +
+                                az.cell[static_cast<std::size_t>(kz)];
+          for (std::uint32_t q = to.start[c]; q < to.start[c + 1]; ++q) {
+            const Vec3 d{min_image(xi[0] - to.pos[q][0], L[0], half[0]),
+                         min_image(xi[1] - to.pos[q][1], L[1], half[1]),
+                         min_image(xi[2] - to.pos[q][2], L[2], half[2])};
+            const double d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            const double rr = ri + to.rad[q];
+            if (d2 < rr * rr) add(from.member[p], to.member[q], ri, to.rad[q], d, d2, species);
+          }
+        }
+      }
+    }
+  }
+}
+
+void ContactNetwork::sort_contacts(std::size_t n) {
+  // Counting sort by i, then insertion sort by j within each (short) run: the order is
+  // (i, j) whatever the cell layout, so results do not depend on where the cells fall.
+  offset_.assign(n + 1, 0);
+  for (const auto& c : found_) ++offset_[c.i + 1];
+  for (std::size_t k = 0; k < n; ++k) offset_[k + 1] += offset_[k];
+  contacts_.resize(found_.size());
+  degree_.assign(n, 0);
+  {
+    std::vector<std::uint32_t>& fill = degree_;  // reuse as the fill cursor, reset below
+    for (const auto& c : found_) contacts_[offset_[c.i] + fill[c.i]++] = c;
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    auto* b = contacts_.data() + offset_[k];
+    auto* e = contacts_.data() + offset_[k + 1];
+    for (auto* p = b + 1; p < e; ++p)
+      for (auto* q = p; q > b && (q - 1)->j > q->j; --q) std::swap(*q, *(q - 1));
+  }
+  degree_.assign(n, 0);
+  by_type_ = {0, 0, 0};
+  for (const auto& c : contacts_) {
+    ++degree_[c.i];
+    ++degree_[c.j];
+    ++by_type_[static_cast<std::size_t>(c.type)];
+  }
+}
+
+void ContactNetwork::compute(const Box& box, std::span<const Vec3> position, std::span<const double> radius,
+                             std::span<const Species> species) {
+  computed_ = false;
+  const std::size_t n = position.size();
+  if (radius.size() != n || species.size() != n)
+    throw std::invalid_argument("contact search: " + std::to_string(n) + " positions but " +
+                                std::to_string(radius.size()) + " radii and " + std::to_string(species.size()) +
+                                " species");
+  if (!box.valid()) throw std::invalid_argument("contact search: the box is empty");
+  if (n > 0xffffffffu) throw std::invalid_argument("contact search: more than 2^32 particles");
+  double r_max = 0.0;
+  wrapped_.resize(n);
+  ids_[0].clear();
+  ids_[1].clear();
+  for (std::size_t k = 0; k < n; ++k) {
+    const Vec3& x = position[k];
+    if (!std::isfinite(x[0]) || !std::isfinite(x[1]) || !std::isfinite(x[2]))
+      throw std::invalid_argument("particle " + std::to_string(k) + " has a non-finite position");
+    if (!std::isfinite(radius[k]) || radius[k] <= 0.0)
+      throw std::invalid_argument("particle " + std::to_string(k) + " has radius " + std::to_string(radius[k]) +
+                                  " (must be finite and > 0)");
+    r_max = std::max(r_max, radius[k]);
+    wrapped_[k] = box.wrap(x);
+    ids_[species[k] == Species::Large ? 0 : 1].push_back(static_cast<std::uint32_t>(k));
+  }
+  for (int a = 0; a < 3; ++a)
+    if (4.0 * r_max > box.edge(a))
+      throw std::invalid_argument("box edge " + std::to_string(box.edge(a)) + " is shorter than 4 r_max = " +
+                                  std::to_string(4.0 * r_max) + ": the minimum image of a contact would be ambiguous");
+  found_.clear();
+  for (int s = 0; s < 2; ++s) {
+    if (ids_[static_cast<std::size_t>(s)].empty()) continue;
+    build_grid(grid_[static_cast<std::size_t>(s)], box, radius, ids_[static_cast<std::size_t>(s)]);
+    like_pairs(grid_[static_cast<std::size_t>(s)], box, species);
+  }
+  if (!ids_[0].empty() && !ids_[1].empty()) {
+    // Mixed pairs from the side of the larger particles: their reach spans few of their
+    // own cells, while a small particle would have to scan up to r_L around itself.
+    if (grid_[0].r_max >= grid_[1].r_max)
+      mixed_pairs(grid_[0], grid_[1], box, species);
+    else
+      mixed_pairs(grid_[1], grid_[0], box, species);
+  }
+  sort_contacts(n);
+  computed_ = true;
+}
+
+}  // namespace jamlines::analysis

@@ -1,0 +1,135 @@
+// series: frame ranges, the per-frame analyzer and the batched parallel loop over a run.
+#include "analysis/series.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <charconv>
+#include <exception>
+#include <stdexcept>
+
+#include "formats/error.hpp"
+
+namespace jamlines::analysis {
+
+namespace {
+std::optional<std::size_t> parse_index(const std::string& part, const std::string& text) {
+  if (part.empty()) return std::nullopt;
+  std::size_t v = 0;
+  const auto res = std::from_chars(part.data(), part.data() + part.size(), v);
+  if (res.ec != std::errc() || res.ptr != part.data() + part.size())
+    throw std::invalid_argument("frame range '" + text + "': '" + part + "' is not a non-negative integer");
+  return v;
+}
+}  // namespace
+
+FrameRange FrameRange::parse(const std::string& text) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t colon = text.find(':', start);
+    parts.push_back(text.substr(start, colon == std::string::npos ? std::string::npos : colon - start));
+    if (colon == std::string::npos) break;
+    start = colon + 1;
+  }
+  if (parts.size() > 3) throw std::invalid_argument("frame range '" + text + "': expected A:B[:S]");
+  FrameRange r;
+  if (parts.size() == 1) {
+    const auto k = parse_index(parts[0], text);
+    if (!k) throw std::invalid_argument("frame range is empty");
+    r.first = *k;
+    r.last = *k + 1;
+    return r;
+  }
+  r.first = parse_index(parts[0], text).value_or(0);
+  r.last = parse_index(parts[1], text);
+  if (parts.size() == 3) {
+    r.stride = parse_index(parts[2], text).value_or(1);
+    if (r.stride == 0) throw std::invalid_argument("frame range '" + text + "': stride must be >= 1");
+  }
+  if (r.last && *r.last < r.first)
+    throw std::invalid_argument("frame range '" + text + "': end is before start");
+  return r;
+}
+
+std::vector<std::size_t> FrameRange::indices(std::size_t count) const {
+  if (stride == 0) throw std::invalid_argument("frame range: stride must be >= 1");
+  if (first >= count && !(count == 0 && first == 0))
+    throw std::out_of_range("frame " + std::to_string(first) + " out of range: the file has " +
+                            std::to_string(count) + " frame(s)" +
+                            (count ? " (valid 0.." + std::to_string(count - 1) + ")" : std::string()));
+  const std::size_t end = std::min(last.value_or(count), count);
+  std::vector<std::size_t> out;
+  for (std::size_t k = first; k < end; k += stride) out.push_back(k);
+  return out;
+}
+
+SnapshotAnalyzer::SnapshotAnalyzer(RattlerOptions rattlers, PartialsOptions partials)
+    : rattlers_(rattlers), partials_(std::move(partials)) {}
+
+const SnapshotQuantities& SnapshotAnalyzer::analyze(const RunInfo& info, const Frame& frame) {
+  network_.compute(info, frame);
+  rattlers_.compute(network_);
+  partials_.compute(info, frame, network_, rattlers_);
+  return partials_.quantities();
+}
+
+std::vector<SnapshotRow> compute_series(TrajectoryReader& reader, const SeriesOptions& options) {
+  const RunInfo& info = reader.info();
+  options.rattlers.validate();
+  const PartialsOptions popts = with_run_parameters(options.partials, info);
+  std::vector<std::size_t> frames;
+  try {
+    frames = options.frames.indices(reader.frame_count());
+  } catch (const std::out_of_range& e) {
+    throw FormatError(info.path, e.what());
+  }
+  const int threads = options.threads > 0 ? options.threads : omp_get_max_threads();
+  const std::size_t batch = options.batch > 0 ? options.batch : 8 * static_cast<std::size_t>(threads);
+
+  std::vector<SnapshotRow> rows(frames.size());
+  std::vector<SnapshotAnalyzer> analyzers;
+  analyzers.reserve(static_cast<std::size_t>(threads));
+  for (int t = 0; t < threads; ++t) analyzers.emplace_back(options.rattlers, popts);
+  std::vector<Frame> buffer(std::min(batch, frames.size()));
+  std::vector<std::exception_ptr> errors(buffer.size());
+
+  for (std::size_t b0 = 0; b0 < frames.size(); b0 += batch) {
+    const std::size_t b1 = std::min(frames.size(), b0 + batch);
+    // The reader is not thread-safe: read the whole batch from this thread.
+    for (std::size_t k = b0; k < b1; ++k) buffer[k - b0] = reader.read_frame(frames[k]);
+    const auto m = static_cast<std::ptrdiff_t>(b1 - b0);
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
+    for (std::ptrdiff_t k = 0; k < m; ++k) {
+      const auto uk = static_cast<std::size_t>(k);
+      try {
+        SnapshotAnalyzer& an = analyzers[static_cast<std::size_t>(omp_get_thread_num())];
+        const Frame& f = buffer[uk];
+        SnapshotRow& row = rows[b0 + uk];
+        row.frame = frames[b0 + uk];
+        row.step = f.step;
+        row.time = f.time;
+        row.phase = f.phase;
+        row.q = an.analyze(info, f);
+        errors[uk] = nullptr;
+      } catch (...) {
+        errors[uk] = std::current_exception();
+      }
+    }
+    // Report the first failing frame, whatever thread met it first.
+    for (std::size_t k = 0; k < static_cast<std::size_t>(m); ++k) {
+      if (!errors[k]) continue;
+      try {
+        std::rethrow_exception(errors[k]);
+      } catch (const FormatError&) {
+        throw;
+      } catch (const std::exception& e) {
+        throw FormatError(info.path, e.what(), static_cast<std::int64_t>(frames[b0 + k]));
+      }
+    }
+    if (options.progress) options.progress(b1, frames.size());
+  }
+  return rows;
+}
+
+}  // namespace jamlines::analysis

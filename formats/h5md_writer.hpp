@@ -15,6 +15,11 @@ struct H5mdWriterOptions {
   int deflate_level = 4;           ///< 0 = no compression, 1..9 gzip level
   std::string author = "jamlines";
   bool write_velocities = true;
+  /// HDF5 single-writer/multiple-reader mode (file format of HDF5 1.10): its ordered
+  /// metadata writes are what make a file survive a SIGKILL of the writer, and readers
+  /// may follow a running writer. false writes the oldest format (readable by HDF5 1.8)
+  /// without that guarantee. See formats/SCHEMA.md, "Crash consistency".
+  bool swmr = true;
 };
 
 /// Creates the file, writes /h5md, /parameters and the time-independent particle data on

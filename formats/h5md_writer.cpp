@@ -1,0 +1,558 @@
+// h5md_writer: writes the H5MD 1.1 layout of formats/SCHEMA.md frame by frame, crash-consistently.
+//
+// Crash consistency (SCHEMA.md, "Crash consistency") rests on three choices:
+//  1. SWMR write mode (HDF5 >= 1.10 file format): the library orders its metadata writes
+//     so that the file on disk is consistent after every completed write call, which is
+//     what a reader sees after a SIGKILL of the writer at any moment.
+//  2. Every append() publishes the frame count last: first all per-frame values
+//     (positions, velocities, box, phase, observables, trace values) are written and
+//     flushed, then the step and time datasets are extended and flushed. A reader takes
+//     the number of frames as the shortest of position/value, step and time (and
+//     velocity, box), so a frame whose data did not all reach the file is never reported.
+//  3. Only the large per-frame datasets (one chunk per frame, written once) are
+//     compressed. The small 1-D series are stored uncompressed, so that appending to a
+//     partly filled chunk rewrites it in place with the same old bytes, instead of
+//     moving a compressed chunk and freeing file space that a later write could reuse
+//     while the on-disk index still points to it.
+#include "formats/h5md_writer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include "formats/error.hpp"
+#include "formats/h5md_reader.hpp"
+#include "formats/hdf5_handle.hpp"
+
+namespace jamlines {
+namespace {
+
+using hdf5::Dataset;
+using hdf5::Dataspace;
+using hdf5::File;
+using hdf5::Group;
+using hdf5::PropList;
+
+constexpr hsize_t kSeriesChunk = 1024;  ///< rows per chunk of per-frame 1-D series
+constexpr hsize_t kTraceChunk = 4096;   ///< rows per chunk of the fine time series
+constexpr hsize_t kBoxChunk = 64;       ///< frames per chunk of box/edges/value
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+const char* const kPosition = "/particles/all/position";
+
+/// One appendable dataset whose first dimension counts rows (frames or trace samples).
+struct Column {
+  Dataset ds;
+  hsize_t rows = 0;           ///< current extent of the first dimension
+  std::vector<hsize_t> tail;  ///< the other dimensions ([N][3], [3][3] or none)
+
+  hsize_t row_size() const {
+    hsize_t s = 1;
+    for (const hsize_t d : tail) s *= d;
+    return s;
+  }
+};
+
+/// Fails with the file name, the frame (when given) and HDF5's innermost message.
+[[noreturn]] void fail(const std::string& path, const std::string& what, std::optional<std::int64_t> frame = {}) {
+  const std::string h5 = hdf5::last_error();
+  throw FormatError(path, h5.empty() ? what : what + " (HDF5: " + h5 + ")", frame);
+}
+
+Group create_group(hid_t loc, const std::string& name, const std::string& path) {
+  Group g(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  if (!g) fail(path, "cannot create group " + name);
+  return g;
+}
+
+Group open_group(hid_t loc, const std::string& name, const std::string& path) {
+  Group g(H5Gopen2(loc, name.c_str(), H5P_DEFAULT));
+  if (!g) fail(path, "cannot open group " + name);
+  return g;
+}
+
+/// Creates an empty appendable dataset [0][tail...], chunked by `chunk_rows` rows,
+/// deflated when `deflate` > 0 (with the byte shuffle, which groups the exponent bytes of
+/// neighbouring doubles and roughly halves the compressed size), with `fill` for rows
+/// that were never written.
+Column create_column(hid_t loc, const std::string& name, hid_t file_type, std::vector<hsize_t> tail,
+                     hsize_t chunk_rows, int deflate, const std::string& path, const double* fill = nullptr) {
+  std::vector<hsize_t> dims{0}, maxdims{H5S_UNLIMITED}, chunk{chunk_rows};
+  for (const hsize_t d : tail) {
+    dims.push_back(d);
+    maxdims.push_back(d);
+    chunk.push_back(d);
+  }
+  const Dataspace space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxdims.data()));
+  const PropList dcpl(H5Pcreate(H5P_DATASET_CREATE));
+  if (!space || !dcpl || H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()) < 0)
+    fail(path, "cannot prepare dataset " + name);
+  if (deflate > 0 && (H5Pset_shuffle(dcpl.get()) < 0 || H5Pset_deflate(dcpl.get(), static_cast<unsigned>(deflate)) < 0))
+    fail(path, "cannot set compression of " + name);
+  if (fill != nullptr && H5Pset_fill_value(dcpl.get(), H5T_NATIVE_DOUBLE, fill) < 0)
+    fail(path, "cannot set fill value of " + name);
+  Column c;
+  c.ds = Dataset(H5Dcreate2(loc, name.c_str(), file_type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT));
+  if (!c.ds) fail(path, "cannot create dataset " + name);
+  c.tail = std::move(tail);
+  return c;
+}
+
+Column open_column(hid_t loc, const std::string& name, const std::string& path) {
+  Column c;
+  c.ds = Dataset(H5Dopen2(loc, name.c_str(), H5P_DEFAULT));
+  if (!c.ds) fail(path, "cannot open dataset " + name);
+  const auto dims = hdf5::dims_of(c.ds.get());
+  if (!dims || dims->empty()) fail(path, "dataset " + name + " is not appendable");
+  c.rows = (*dims)[0];
+  c.tail.assign(dims->begin() + 1, dims->end());
+  return c;
+}
+
+/// Writes `count` rows at row `at` (extending the dataset to at + count rows).
+void write_rows(Column& c, hsize_t at, hsize_t count, hid_t mem_type, const void* data, const std::string& path,
+                const std::string& what) {
+  if (count == 0) return;
+  std::vector<hsize_t> dims{at + count}, start{at}, extent{count};
+  for (const hsize_t d : c.tail) {
+    dims.push_back(d);
+    start.push_back(0);
+    extent.push_back(d);
+  }
+  if (H5Dset_extent(c.ds.get(), dims.data()) < 0) fail(path, "cannot extend " + what);
+  c.rows = at + count;
+  const Dataspace fspace(H5Dget_space(c.ds.get()));
+  const Dataspace mspace(H5Screate_simple(static_cast<int>(extent.size()), extent.data(), nullptr));
+  if (!fspace || !mspace ||
+      H5Sselect_hyperslab(fspace.get(), H5S_SELECT_SET, start.data(), nullptr, extent.data(), nullptr) < 0 ||
+      H5Dwrite(c.ds.get(), mem_type, mspace.get(), fspace.get(), H5P_DEFAULT, data) < 0)
+    fail(path, "cannot write " + what);
+}
+
+/// Shrinks (never grows) a column to `rows` rows.
+void truncate_rows(Column& c, hsize_t rows, const std::string& path, const std::string& what) {
+  if (c.rows <= rows) return;
+  std::vector<hsize_t> dims{rows};
+  dims.insert(dims.end(), c.tail.begin(), c.tail.end());
+  if (H5Dset_extent(c.ds.get(), dims.data()) < 0) fail(path, "cannot truncate " + what);
+  c.rows = rows;
+}
+
+/// Writes `values` at row `at` of a 1-D double column, first filling rows the column
+/// missed (an observable absent from earlier frames) with NaN, the "absent" marker.
+void write_scalars(Column& c, hsize_t at, const std::vector<double>& values, const std::string& path,
+                   const std::string& what) {
+  if (c.rows < at) {
+    const std::vector<double> gap(at - c.rows, kNaN);
+    write_rows(c, c.rows, gap.size(), H5T_NATIVE_DOUBLE, gap.data(), path, what);
+  }
+  write_rows(c, at, values.size(), H5T_NATIVE_DOUBLE, values.data(), path, what);
+}
+
+void hard_link(hid_t file, const std::string& target, hid_t loc, const std::string& name, const std::string& path) {
+  if (H5Lcreate_hard(file, target.c_str(), loc, name.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0)
+    fail(path, "cannot link " + name + " to " + target);
+}
+
+/// Names used as HDF5 link names must be plain (no '/', not "." or empty).
+bool plain_name(const std::string& s) { return !s.empty() && s != "." && s.find('/') == std::string::npos; }
+
+bool all_finite(const std::vector<Vec3>& v, std::size_t& bad) {
+  for (std::size_t i = 0; i < v.size(); ++i)
+    if (!std::isfinite(v[i][0]) || !std::isfinite(v[i][1]) || !std::isfinite(v[i][2])) {
+      bad = i;
+      return false;
+    }
+  return true;
+}
+
+/// Deflate level of an existing dataset (0 when it is not deflated).
+int deflate_level_of(hid_t ds) {
+  const PropList dcpl(H5Dget_create_plist(ds));
+  if (!dcpl) return 0;
+  unsigned flags = 0;
+  std::size_t nelmts = 1;
+  unsigned cd[1] = {0};
+  unsigned filter_config = 0;
+  if (H5Pget_filter_by_id2(dcpl.get(), H5Z_FILTER_DEFLATE, &flags, &nelmts, cd, 0, nullptr, &filter_config) < 0) {
+    hdf5::last_error();  // absent filter: not an error worth keeping
+    return 0;
+  }
+  return static_cast<int>(cd[0]);
+}
+
+}  // namespace
+
+struct H5mdWriter::Impl {
+  std::string path;
+  H5mdWriterOptions options;
+  std::size_t n = 0;
+  File file;
+  Column position, velocity, edges, phase, step, time;
+  Group observables;
+  std::map<std::string, Column> observable;  ///< /observables/<name>/value
+  Group trace;                               ///< /observables/trace, once a sample exists
+  std::map<std::string, Column> trace_value;
+  Column trace_step, trace_time;
+  std::string trace_axis;  ///< group holding the real trace step/time (others link to it)
+  struct Sample {
+    std::int64_t step;
+    double time;
+    std::map<std::string, double> values;
+  };
+  std::vector<Sample> pending;  ///< trace samples not yet in the file
+  hsize_t frames = 0;
+  hsize_t trace_rows = 0;
+  bool broken = false;  ///< an earlier write failed: the file state is unknown
+
+  void flush_file() {
+    if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0) fail(path, "cannot flush");
+  }
+
+  void create_observable(const std::string& name) {
+    Group g = create_group(observables.get(), name, path);
+    observable[name] = create_column(g.get(), "value", H5T_IEEE_F64LE, {}, kSeriesChunk, 0, path, &kNaN);
+    hard_link(file.get(), std::string(kPosition) + "/step", g.get(), "step", path);
+    hard_link(file.get(), std::string(kPosition) + "/time", g.get(), "time", path);
+  }
+
+  void create_trace_column(const std::string& name) {
+    if (!trace) trace = create_group(observables.get(), "trace", path);
+    Group g = create_group(trace.get(), name, path);
+    trace_value[name] = create_column(g.get(), "value", H5T_IEEE_F64LE, {}, kTraceChunk, 0, path, &kNaN);
+    if (trace_axis.empty()) {
+      // The first column owns the trace's step and time; the others hard-link them
+      // (H5MD 1.1 allows shared step/time), so that all columns share one time axis.
+      trace_step = create_column(g.get(), "step", H5T_STD_I64LE, {}, kTraceChunk, 0, path);
+      trace_time = create_column(g.get(), "time", H5T_IEEE_F64LE, {}, kTraceChunk, 0, path);
+      trace_axis = "/observables/trace/" + name;
+    } else {
+      hard_link(file.get(), trace_axis + "/step", g.get(), "step", path);
+      hard_link(file.get(), trace_axis + "/time", g.get(), "time", path);
+    }
+  }
+
+  /// Phase 1 for the trace: its values (columns absent from a sample get NaN).
+  void write_pending_trace_values() {
+    if (pending.empty()) return;
+    for (const auto& s : pending)
+      for (const auto& [name, v] : s.values)
+        if (!trace_value.count(name)) create_trace_column(name);
+    for (auto& [name, col] : trace_value) {
+      std::vector<double> v(pending.size(), kNaN);
+      for (std::size_t i = 0; i < pending.size(); ++i) {
+        const auto it = pending[i].values.find(name);
+        if (it != pending[i].values.end()) v[i] = it->second;
+      }
+      write_scalars(col, trace_rows, v, path, "trace " + name);
+    }
+  }
+
+  /// Phase 2 for the trace: its step and time, which publish the samples.
+  void publish_pending_trace() {
+    if (pending.empty()) return;
+    std::vector<std::int64_t> steps;
+    std::vector<double> times;
+    for (const auto& s : pending) {
+      steps.push_back(s.step);
+      times.push_back(s.time);
+    }
+    write_rows(trace_step, trace_rows, steps.size(), H5T_NATIVE_INT64, steps.data(), path, "trace step");
+    write_rows(trace_time, trace_rows, times.size(), H5T_NATIVE_DOUBLE, times.data(), path, "trace time");
+    trace_rows += pending.size();
+    pending.clear();
+  }
+
+  void check_usable() const {
+    if (broken) throw FormatError(path, "writer is unusable after an earlier write error");
+  }
+};
+
+H5mdWriter::H5mdWriter(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+H5mdWriter::H5mdWriter(const std::string& path, const RunInfo& info, const H5mdWriterOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  hdf5::silence_errors();
+  Impl& w = *impl_;
+  w.path = path;
+  w.options = options;
+  w.n = info.size();
+  if (w.n == 0) throw FormatError(path, "cannot write a run without particles");
+  if (info.species.size() != w.n)
+    throw FormatError(path, "species has " + std::to_string(info.species.size()) + " entries but radius has " +
+                                std::to_string(w.n));
+  for (std::size_t i = 0; i < w.n; ++i)
+    if (!std::isfinite(info.radius[i]) || info.radius[i] <= 0.0)
+      throw FormatError(path, "particle " + std::to_string(i) + ": radius must be finite and > 0");
+  if (options.deflate_level < 0 || options.deflate_level > 9)
+    throw FormatError(path, "deflate level must be in 0..9, got " + std::to_string(options.deflate_level));
+  for (const auto& [key, v] : info.parameters.all())
+    if (!plain_name(key) || key == "jamlines_schema_version")
+      throw FormatError(path, "parameter name '" + key + "' cannot be stored");
+
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw FormatError(path, "is a directory");
+  if (std::filesystem::exists(path, ec) && !options.overwrite)
+    throw FormatError(path, "file exists (pass overwrite to replace it)");
+
+  const PropList fapl(H5Pcreate(H5P_FILE_ACCESS));
+  if (options.swmr && H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST) < 0)
+    fail(path, "cannot select the HDF5 1.10 file format");
+  const unsigned flags = H5F_ACC_TRUNC | (options.swmr ? H5F_ACC_SWMR_WRITE : 0u);
+  w.file = File(H5Fcreate(path.c_str(), flags, H5P_DEFAULT, fapl.get()));
+  if (!w.file) fail(path, "cannot create file");
+  const hid_t f = w.file.get();
+
+  // /h5md: version, author, creator (H5MD 1.1, section "H5MD metadata").
+  {
+    Group h5md = create_group(f, "h5md", path);
+    Group author = create_group(h5md.get(), "author", path);
+    Group creator = create_group(h5md.get(), "creator", path);
+    if (!hdf5::write_attribute(h5md.get(), "version", std::vector<std::int32_t>{1, 1}) ||
+        !hdf5::write_attribute(author.get(), "name", options.author) ||
+        !hdf5::write_attribute(creator.get(), "name", std::string("jamlines")) ||
+        !hdf5::write_attribute(creator.get(), "version", std::string(JAMLINES_VERSION)))
+      fail(path, "cannot write /h5md attributes");
+  }
+
+  // /particles/all: time-independent species and radius, then the time-dependent elements.
+  Group particles = create_group(f, "particles", path);
+  Group all = create_group(particles.get(), "all", path);
+  {
+    const hsize_t n = w.n;
+    const Dataspace space(H5Screate_simple(1, &n, nullptr));
+    std::vector<std::int32_t> species(w.n);
+    for (std::size_t i = 0; i < w.n; ++i) species[i] = static_cast<std::int32_t>(info.species[i]);
+    const Dataset sp(H5Dcreate2(all.get(), "species", H5T_STD_I32LE, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    const Dataset rad(H5Dcreate2(all.get(), "radius", H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    if (!sp || !rad || H5Dwrite(sp.get(), H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, species.data()) < 0 ||
+        H5Dwrite(rad.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, info.radius.data()) < 0)
+      fail(path, "cannot write species and radius");
+  }
+  const hsize_t n = w.n;
+  {
+    Group pos = create_group(all.get(), "position", path);
+    w.step = create_column(pos.get(), "step", H5T_STD_I64LE, {}, kSeriesChunk, 0, path);
+    w.time = create_column(pos.get(), "time", H5T_IEEE_F64LE, {}, kSeriesChunk, 0, path);
+    w.position = create_column(pos.get(), "value", H5T_IEEE_F64LE, {n, 3}, 1, options.deflate_level, path);
+  }
+  if (options.write_velocities) {
+    Group vel = create_group(all.get(), "velocity", path);
+    w.velocity = create_column(vel.get(), "value", H5T_IEEE_F64LE, {n, 3}, 1, options.deflate_level, path);
+    hard_link(f, std::string(kPosition) + "/step", vel.get(), "step", path);
+    hard_link(f, std::string(kPosition) + "/time", vel.get(), "time", path);
+  }
+  {
+    Group box = create_group(all.get(), "box", path);
+    if (!hdf5::write_attribute(box.get(), "dimension", std::int32_t{3}) ||
+        !hdf5::write_fixed_strings(box.get(), "boundary", {"periodic", "periodic", "periodic"}))
+      fail(path, "cannot write box attributes");
+    Group edges = create_group(box.get(), "edges", path);
+    // [T][3][3]: the matrix form, the one MDAnalysis' H5MDReader takes the box from.
+    w.edges = create_column(edges.get(), "value", H5T_IEEE_F64LE, {3, 3}, kBoxChunk, 0, path);
+    hard_link(f, std::string(kPosition) + "/step", edges.get(), "step", path);
+    hard_link(f, std::string(kPosition) + "/time", edges.get(), "time", path);
+  }
+
+  // /observables: phase now, the named observables when a frame first carries them.
+  w.observables = create_group(f, "observables", path);
+  {
+    Group ph = create_group(w.observables.get(), "phase", path);
+    w.phase = create_column(ph.get(), "value", H5T_STD_I32LE, {}, kSeriesChunk, 0, path);
+    hard_link(f, std::string(kPosition) + "/step", ph.get(), "step", path);
+    hard_link(f, std::string(kPosition) + "/time", ph.get(), "time", path);
+  }
+
+  // /parameters: one attribute per run parameter, plus jamlines' schema version.
+  {
+    Group params = create_group(f, "parameters", path);
+    for (const auto& [key, v] : info.parameters.all()) {
+      const bool ok = std::visit([&](const auto& x) { return hdf5::write_attribute(params.get(), key, x); }, v);
+      if (!ok) fail(path, "cannot write parameter " + key);
+    }
+    if (!hdf5::write_attribute(params.get(), "jamlines_schema_version", std::int32_t{kH5mdSchemaVersion}))
+      fail(path, "cannot write the schema version");
+  }
+  w.flush_file();
+}
+
+H5mdWriter::~H5mdWriter() {
+  if (!impl_ || !impl_->file) return;
+  try {
+    if (!impl_->broken) flush();
+  } catch (...) {
+    // A destructor cannot report; the frames flushed before remain readable.
+  }
+}
+
+std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, std::size_t keep_frames) {
+  hdf5::silence_errors();
+  std::int64_t last_step = 0;
+  {
+    // The reader validates the file and knows which frames are complete (a killed writer
+    // may have left a partial one).
+    H5mdReader reader(path);
+    if (reader.schema_version() < 1 || reader.particle_group() != "all")
+      throw FormatError(path, "not a jamlines H5MD file: cannot append to it");
+    if (keep_frames > reader.frame_count())
+      throw FormatError(path, "cannot keep " + std::to_string(keep_frames) + " frames: the file has " +
+                                  std::to_string(reader.frame_count()) + " complete frames");
+    if (keep_frames > 0) last_step = reader.read_frame(keep_frames - 1).step;
+  }
+
+  auto impl = std::make_unique<Impl>();
+  Impl& w = *impl;
+  w.path = path;
+  // A killed writer leaves the superblock marked "open for writing"; clearing that mark
+  // is what h5clear -s does, through the same file-access property.
+  hbool_t clear = 1;
+  const PropList fapl(H5Pcreate(H5P_FILE_ACCESS));
+  if (!fapl || H5Pset(fapl.get(), "clear_status_flags", &clear) < 0) fail(path, "cannot prepare file access");
+  {
+    const PropList fapl_swmr(H5Pcopy(fapl.get()));
+    H5Pset_libver_bounds(fapl_swmr.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
+    w.file = File(H5Fopen(path.c_str(), H5F_ACC_RDWR | H5F_ACC_SWMR_WRITE, fapl_swmr.get()));
+  }
+  w.options.swmr = w.file.valid();
+  if (!w.file) {
+    hdf5::last_error();  // a file in the old format cannot be written in SWMR mode
+    w.file = File(H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.get()));
+  }
+  if (!w.file) fail(path, "cannot open for appending");
+  const hid_t f = w.file.get();
+
+  w.position = open_column(f, std::string(kPosition) + "/value", path);
+  w.step = open_column(f, std::string(kPosition) + "/step", path);
+  w.time = open_column(f, std::string(kPosition) + "/time", path);
+  w.edges = open_column(f, "/particles/all/box/edges/value", path);
+  w.phase = open_column(f, "/observables/phase/value", path);
+  w.n = static_cast<std::size_t>(w.position.tail.at(0));
+  w.options.deflate_level = deflate_level_of(w.position.ds.get());
+  w.options.write_velocities = hdf5::exists(f, "/particles/all/velocity/value");
+  if (w.options.write_velocities) w.velocity = open_column(f, "/particles/all/velocity/value", path);
+  w.observables = open_group(f, "/observables", path);
+
+  const hsize_t keep = keep_frames;
+  for (Column* c : {&w.position, &w.velocity, &w.edges, &w.phase, &w.step, &w.time})
+    if (c->ds) truncate_rows(*c, keep, path, "frames");
+  for (const auto& name : hdf5::child_names(w.observables.get())) {
+    if (name == "phase" || name == "trace") continue;
+    Column c = open_column(w.observables.get(), name + "/value", path);
+    truncate_rows(c, keep, path, "observable " + name);
+    w.observable[name] = std::move(c);
+  }
+
+  // The trace keeps the samples up to the last kept frame's step (none when no frame is kept).
+  if (hdf5::exists(f, "/observables/trace")) {
+    w.trace = open_group(f, "/observables/trace", path);
+    const auto names = hdf5::child_names(w.trace.get());
+    hsize_t rows = std::numeric_limits<hsize_t>::max();
+    for (const auto& name : names) {
+      Column c = open_column(w.trace.get(), name + "/value", path);
+      rows = std::min(rows, c.rows);
+      w.trace_value[name] = std::move(c);
+    }
+    if (!names.empty()) {
+      w.trace_axis = "/observables/trace/" + names.front();
+      w.trace_step = open_column(f, w.trace_axis + "/step", path);
+      w.trace_time = open_column(f, w.trace_axis + "/time", path);
+      rows = std::min({rows, w.trace_step.rows, w.trace_time.rows});
+      std::vector<std::int64_t> all_steps(w.trace_step.rows);
+      if (!all_steps.empty() &&
+          H5Dread(w.trace_step.ds.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, all_steps.data()) < 0)
+        fail(path, "cannot read trace step");
+      hsize_t cut = 0;
+      if (keep > 0)
+        while (cut < rows && all_steps[cut] <= last_step) ++cut;
+      for (auto& [name, c] : w.trace_value) truncate_rows(c, cut, path, "trace " + name);
+      truncate_rows(w.trace_step, cut, path, "trace step");
+      truncate_rows(w.trace_time, cut, path, "trace time");
+      w.trace_rows = cut;
+    }
+  }
+  w.frames = keep;
+  w.flush_file();
+  return std::unique_ptr<H5mdWriter>(new H5mdWriter(std::move(impl)));
+}
+
+void H5mdWriter::append(const Frame& frame) {
+  hdf5::silence_errors();
+  Impl& w = *impl_;
+  w.check_usable();
+  const auto k = static_cast<std::int64_t>(w.frames);
+  if (frame.position.size() != w.n)
+    throw FormatError(w.path, "has " + std::to_string(frame.position.size()) + " positions, expected " +
+                                  std::to_string(w.n), k);
+  std::size_t bad = 0;
+  if (!all_finite(frame.position, bad))
+    throw FormatError(w.path, "particle " + std::to_string(bad) + ": position is not finite", k);
+  if (w.options.write_velocities) {
+    if (frame.velocity.size() != w.n)
+      throw FormatError(w.path, "has " + std::to_string(frame.velocity.size()) + " velocities, expected " +
+                                    std::to_string(w.n), k);
+    if (!all_finite(frame.velocity, bad))
+      throw FormatError(w.path, "particle " + std::to_string(bad) + ": velocity is not finite", k);
+  }
+  if (!frame.box.valid()) throw FormatError(w.path, "box is empty", k);
+  for (const auto& [name, v] : frame.observables)
+    if (!plain_name(name) || name == "phase" || name == "trace")
+      throw FormatError(w.path, "observable name '" + name + "' cannot be stored", k);
+
+  w.broken = true;  // until both phases went through
+  const hsize_t at = w.frames;
+  // Phase 1: every value of the frame, flushed. A kill here leaves step/time one row
+  // shorter than the values: readers do not count the frame.
+  write_rows(w.position, at, 1, H5T_NATIVE_DOUBLE, frame.position.data(), w.path, "position");
+  if (w.options.write_velocities)
+    write_rows(w.velocity, at, 1, H5T_NATIVE_DOUBLE, frame.velocity.data(), w.path, "velocity");
+  const Vec3& e = frame.box.edges();
+  const double matrix[9] = {e[0], 0.0, 0.0, 0.0, e[1], 0.0, 0.0, 0.0, e[2]};
+  write_rows(w.edges, at, 1, H5T_NATIVE_DOUBLE, matrix, w.path, "box");
+  const auto phase = static_cast<std::int32_t>(frame.phase);
+  write_rows(w.phase, at, 1, H5T_NATIVE_INT32, &phase, w.path, "phase");
+  for (const auto& [name, v] : frame.observables) {
+    if (!w.observable.count(name)) w.create_observable(name);
+    write_scalars(w.observable[name], at, {v}, w.path, "observable " + name);
+  }
+  w.write_pending_trace_values();
+  w.flush_file();
+  // Phase 2: step and time publish the frame (and the pending trace samples).
+  write_rows(w.step, at, 1, H5T_NATIVE_INT64, &frame.step, w.path, "step");
+  write_rows(w.time, at, 1, H5T_NATIVE_DOUBLE, &frame.time, w.path, "time");
+  w.publish_pending_trace();
+  w.flush_file();
+  w.frames = at + 1;
+  w.broken = false;
+}
+
+void H5mdWriter::append_trace(std::int64_t step, double time, const std::map<std::string, double>& values) {
+  Impl& w = *impl_;
+  w.check_usable();
+  for (const auto& [name, v] : values)
+    if (!plain_name(name) || name == "step" || name == "time")
+      throw FormatError(w.path, "trace name '" + name + "' cannot be stored");
+  w.pending.push_back({step, time, values});
+}
+
+void H5mdWriter::flush() {
+  hdf5::silence_errors();
+  Impl& w = *impl_;
+  w.check_usable();
+  w.broken = true;
+  if (!w.pending.empty()) {
+    w.write_pending_trace_values();
+    w.flush_file();
+    w.publish_pending_trace();
+  }
+  w.flush_file();
+  w.broken = false;
+}
+
+std::size_t H5mdWriter::frames_written() const { return impl_->frames; }
+
+const std::string& H5mdWriter::path() const { return impl_->path; }
+
+}  // namespace jamlines

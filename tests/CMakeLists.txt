@@ -17,5 +17,11 @@ function(jamlines_area_tests area lib)
 endfunction()
 
 jamlines_area_tests(formats jamlines::formats)
+# The H5MD tests write foreign layouts with the HDF5 C API directly.
+file(GLOB h5md_test_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/formats/test_h5md*.cpp)
+foreach(src IN LISTS h5md_test_srcs)
+  get_filename_component(name ${src} NAME_WE)
+  target_link_libraries(formats_${name} PRIVATE jamlines_hdf5)
+endforeach()
 jamlines_area_tests(producer jamlines::producer)
 jamlines_area_tests(analysis jamlines::analysis)

@@ -233,7 +233,16 @@ void LammpsDumpReader::build_index() {
     const auto truncated = [&](const std::string& what) {
       warnings_.push_back(FormatError(path_, "truncated last frame ignored (" + what + ")", frame).what());
     };
-    if (!read_header(lr, *first, h, path_, frame)) {
+    bool complete = false;
+    try {
+      complete = read_header(lr, *first, h, path_, frame);
+    } catch (const FormatError&) {
+      // A header line cut while being written is a truncation, not a malformed file.
+      if (frame == 0 || lr.had_newline()) throw;
+      truncated(fmt::format("the file ends inside its header: line {} is cut", lr.line_number()));
+      break;
+    }
+    if (!complete) {
       truncated("the file ends inside its header");
       break;
     }

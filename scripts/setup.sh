@@ -9,7 +9,7 @@ PACKAGES=(
   build-essential cmake pkg-config
   libhdf5-dev hdf5-tools libeigen3-dev libgsl-dev libboost-graph-dev libfmt-dev
   libgtest-dev libcli11-dev libomp-dev
-  python3-numpy python3-scipy python3-h5py python3-matplotlib
+  python3-numpy python3-scipy python3-h5py python3-matplotlib python3-mdanalysis
   lammps time
 )
 missing=()

@@ -34,6 +34,19 @@ double large_diameter(std::span<const double> radius, std::span<const Species> s
   return 2.0 * (rl > 0.0 ? rl : rall);
 }
 
+namespace {
+/// s += w n n^T, computed once per pair (a <= b) so that the stress is exactly symmetric.
+inline void add_dyad(Mat3& s, double w, const Vec3& n) {
+  for (std::size_t a = 0; a < 3; ++a) {
+    const double wa = w * n[a];
+    for (std::size_t b = a; b < 3; ++b) {
+      s[a][b] += wa * n[b];
+      if (b != a) s[b][a] = s[a][b];
+    }
+  }
+}
+}  // namespace
+
 Partials::Partials(PartialsOptions options) : options_(std::move(options)) { options_.validate(); }
 
 const SnapshotQuantities& Partials::quantities() const {
@@ -130,9 +143,7 @@ void Partials::compute(const Box& box, std::span<const double> radius, std::span
     sum_alpha2 += c.overlap * c.overlap;
     const double fl = kappa * c.overlap * c.distance;
     sum_fl[t] += fl;
-    Mat3& s = q.stress_by_type[t];
-    for (std::size_t a = 0; a < 3; ++a)
-      for (std::size_t b = 0; b < 3; ++b) s[a][b] += fl * c.normal[a] * c.normal[b];
+    add_dyad(q.stress_by_type[t], fl, c.normal);
     if (options_.damping) {
       // d(alpha)/dt = -(v_i - v_j) . n_ij (SPEC.md 2); f = gamma_n d(alpha)/dt n_ij.
       const Vec3& vi = velocity[c.i];
@@ -141,9 +152,7 @@ void Partials::compute(const Box& box, std::span<const double> radius, std::span
                             (vi[2] - vj[2]) * c.normal[2]);
       const double dfl = gamma * rate * c.distance;
       sum_dfl[t] += dfl;
-      Mat3& ds = q.damping_stress_by_type[t];
-      for (std::size_t a = 0; a < 3; ++a)
-        for (std::size_t b = 0; b < 3; ++b) ds[a][b] += dfl * c.normal[a] * c.normal[b];
+      add_dyad(q.damping_stress_by_type[t], dfl, c.normal);
     }
   }
 

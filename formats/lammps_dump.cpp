@@ -453,7 +453,7 @@ Frame LammpsDumpReader::read_frame(std::size_t k) {
     seen[i] = 1;
     if (f.has_radius && f.radius[r] != info_.radius[i])
       throw FormatError(path_,
-                        fmt::format("the radius of atom id {} changes from {:.17g} (frame 0) to {:.17g}", f.id[r],
+                        fmt::format("the radius of atom id {} changes from {} (frame 0) to {}", f.id[r],
                                     info_.radius[i], f.radius[r]),
                         frame, line);
     if (f.has_type && !types_.empty() && f.type[r] != types_[i])

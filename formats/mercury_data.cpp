@@ -201,7 +201,7 @@ void MercuryDataReader::parse(std::size_t k, Parsed& out) {
     out.velocity[i] = {v[3], v[4], v[5]};
     out.radius[i] = v[6];
     if (!info_.radius.empty() && v[6] != info_.radius[i])
-      throw fail(ln, fmt::format("the radius of particle {} changes from {:.17g} (frame 0) to {:.17g} (the particles "
+      throw fail(ln, fmt::format("the radius of particle {} changes from {} (frame 0) to {} (the particles "
                                  "must keep their order)",
                                  i, info_.radius[i], v[6]));
   }

@@ -8,15 +8,12 @@
 #include <string>
 
 #include "formats/error.hpp"
+#include "formats/h5md_reader.hpp"
 #include "formats/lammps_dump.hpp"
 #include "formats/mercury_data.hpp"
 #include "formats/read_options.hpp"
 #include "formats/text_scan.hpp"
 #include "formats/trajectory_reader.hpp"
-#if __has_include("formats/h5md_reader.cpp")
-#include "formats/h5md_reader.hpp"
-#define JAMLINES_OPEN_ANY_H5MD 1
-#endif
 
 namespace jamlines {
 namespace {
@@ -56,13 +53,7 @@ std::unique_ptr<TrajectoryReader> open_any(const std::string& path, const ReadOp
   std::FILE* raw = std::fopen(path.c_str(), "rb");
   if (raw == nullptr) throw FormatError(path, std::string("cannot open: ") + std::strerror(errno));
   const File file{raw};
-  if (has_hdf5_signature(file.f, size)) {
-#ifdef JAMLINES_OPEN_ANY_H5MD
-    return std::make_unique<H5mdReader>(path);
-#else
-    throw FormatError(path, "an HDF5 file, but this build has no H5MD reader");
-#endif
-  }
+  if (has_hdf5_signature(file.f, size)) return std::make_unique<H5mdReader>(path);
   std::string head(static_cast<std::size_t>(std::min<std::uint64_t>(size, kHeadBytes)), '\0');
   if (fseeko(file.f, 0, SEEK_SET) != 0 || std::fread(head.data(), 1, head.size(), file.f) != head.size())
     throw FormatError(path, std::string("cannot read: ") + std::strerror(errno));

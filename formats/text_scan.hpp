@@ -76,7 +76,7 @@ class LineCursor {
   std::int64_t line_number_;
 };
 
-inline bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
+inline bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f'; }
 
 /// Line without leading and trailing white space.
 std::string_view trim(std::string_view s);

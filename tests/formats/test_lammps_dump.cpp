@@ -43,6 +43,7 @@ struct LayoutCase {
   std::vector<std::string> columns;
   bool velocities;
 };
+void PrintTo(const LayoutCase& c, std::ostream* os) { *os << c.name; }
 
 class LammpsLayout : public ::testing::TestWithParam<LayoutCase> {};
 
@@ -193,6 +194,7 @@ struct TruncCase {
   std::size_t bytes;  // then this many bytes more
   const char* what;
 };
+void PrintTo(const TruncCase& c, std::ostream* os) { *os << c.name; }
 
 std::string cut(std::string text, std::size_t lines, std::size_t bytes) {
   for (std::size_t i = 0; i < lines; ++i) text.resize(text.rfind('\n', text.size() - 2) + 1);
@@ -232,6 +234,7 @@ struct BadCase {
   std::string text;
   std::vector<std::string> parts;  // expected in the message (besides the path)
 };
+void PrintTo(const BadCase& c, std::ostream* os) { *os << c.name; }
 
 std::string header(std::int64_t step, int n, const std::string& bounds = "pp pp pp") {
   return fmt::format("ITEM: TIMESTEP\n{}\nITEM: NUMBER OF ATOMS\n{}\nITEM: BOX BOUNDS {}\n0 2\n0 2\n0 2\n", step, n, bounds);

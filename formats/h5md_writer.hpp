@@ -37,7 +37,7 @@ class H5mdWriter {
 
   /// Appends a snapshot (positions, velocities, box, phase, its observables) and flushes.
   void append(const Frame& frame);
-  /// Appends one sample of the fine time series /observables/trace/<name> (phi, E_kin,
+  /// Appends one sample of the fine time series /jamlines/trace/<name> (phi, E_kin,
   /// E_pot, P for the protocol figure), independent of the snapshot frames; flushed with
   /// the next append() or flush().
   void append_trace(std::int64_t step, double time, const std::map<std::string, double>& values);

@@ -23,6 +23,7 @@ using hdf5::File;
 using hdf5::Group;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+const char* const kTrace = "/jamlines/trace";  ///< the fine time series (SCHEMA.md)
 
 [[noreturn]] void fail(const std::string& path, const std::string& what, std::optional<std::int64_t> frame = {}) {
   const std::string h5 = hdf5::last_error();
@@ -464,14 +465,11 @@ void H5mdReader::Impl::read_particles() {
 void H5mdReader::Impl::read_observables() {
   phase.assign(frames, Phase::Unknown);
   const hid_t f = file.get();
+  trace = hdf5::object_type(f, kTrace) == H5O_TYPE_GROUP;
   if (hdf5::object_type(f, "/observables") != H5O_TYPE_GROUP) return;
   const Group g(H5Gopen2(f, "/observables", H5P_DEFAULT));
   if (!g) fail(path, "cannot open /observables");
   for (const auto& name : hdf5::child_names(g.get())) {
-    if (name == "trace") {
-      trace = hdf5::object_type(g.get(), name) == H5O_TYPE_GROUP;
-      continue;
-    }
     auto e = open_element(g.get(), name, path);
     if (!e) {
       warnings.push_back("/observables/" + name + " is not a time-dependent element: ignored");
@@ -586,15 +584,15 @@ std::map<std::string, std::vector<double>> H5mdReader::read_trace() {
   Impl& r = *impl_;
   std::map<std::string, std::vector<double>> out;
   if (!r.trace) return out;
-  const Group g(H5Gopen2(r.file.get(), "/observables/trace", H5P_DEFAULT));
-  if (!g) fail(r.path, "cannot open /observables/trace");
+  const Group g(H5Gopen2(r.file.get(), kTrace, H5P_DEFAULT));
+  if (!g) fail(r.path, std::string("cannot open ") + kTrace);
   std::optional<Element> axis;
   std::size_t length = std::numeric_limits<std::size_t>::max();
   std::map<std::string, Element> columns;
   for (const auto& name : hdf5::child_names(g.get())) {
     auto e = open_element(g.get(), name, r.path);
     if (!e || e->dims.size() != 1 || name == "step" || name == "time") {
-      r.warnings.push_back("/observables/trace/" + name + " is not a scalar time series: ignored");
+      r.warnings.push_back(std::string(kTrace) + "/" + name + " is not a scalar time series: ignored");
       continue;
     }
     length = std::min(length, e->length);
@@ -605,14 +603,14 @@ std::map<std::string, std::vector<double>> H5mdReader::read_trace() {
     } else if (!std::equal(axis->step.begin(),
                            axis->step.begin() + static_cast<std::ptrdiff_t>(std::min({axis->step.size(), e->step.size(), length})),
                            e->step.begin())) {
-      throw FormatError(r.path, "/observables/trace/" + name + " has other steps than the rest of the trace");
+      throw FormatError(r.path, std::string(kTrace) + "/" + name + " has other steps than the rest of the trace");
     }
     columns.emplace(name, std::move(*e));
   }
   if (!axis) return out;
   for (auto& [name, e] : columns) {
     auto v = read_all<double>(e.value.get(), H5T_NATIVE_DOUBLE, static_cast<std::size_t>(e.dims[0]), r.path,
-                              "/observables/trace/" + name);
+                              std::string(kTrace) + "/" + name);
     v.resize(length);
     out[name] = std::move(v);
   }

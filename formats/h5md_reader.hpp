@@ -34,7 +34,7 @@ class H5mdReader : public TrajectoryReader {
   std::size_t frame_count() const override;
   Frame read_frame(std::size_t k) override;
 
-  /// True when the file holds the fine time series /observables/trace/.
+  /// True when the file holds the fine time series /jamlines/trace/ (SCHEMA.md).
   bool has_trace() const;
   /// The fine time series: one vector per name, all of one length, plus the keys "step"
   /// and "time" (step as double). Empty map when has_trace() is false.

@@ -42,6 +42,7 @@ constexpr hsize_t kBoxChunk = 64;       ///< frames per chunk of box/edges/value
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 const char* const kPosition = "/particles/all/position";
+const char* const kTrace = "/jamlines/trace";
 
 /// One appendable dataset whose first dimension counts rows (frames or trace samples).
 struct Column {
@@ -194,7 +195,7 @@ struct H5mdWriter::Impl {
   Column position, velocity, edges, phase, step, time;
   Group observables;
   std::map<std::string, Column> observable;  ///< /observables/<name>/value
-  Group trace;                               ///< /observables/trace, once a sample exists
+  Group trace;                               ///< /jamlines/trace, once a sample exists
   std::map<std::string, Column> trace_value;
   Column trace_step, trace_time;
   std::string trace_axis;  ///< group holding the real trace step/time (others link to it)
@@ -220,7 +221,13 @@ struct H5mdWriter::Impl {
   }
 
   void create_trace_column(const std::string& name) {
-    if (!trace) trace = create_group(observables.get(), "trace", path);
+    if (!trace) {
+      // Outside /observables: MDAnalysis reads every child of /observables as a per-frame
+      // element, and a group of differently sampled series there stops it reading the file.
+      Group jamlines = hdf5::exists(file.get(), "/jamlines") ? open_group(file.get(), "/jamlines", path)
+                                                              : create_group(file.get(), "jamlines", path);
+      trace = create_group(jamlines.get(), "trace", path);
+    }
     Group g = create_group(trace.get(), name, path);
     trace_value[name] = create_column(g.get(), "value", H5T_IEEE_F64LE, {}, kTraceChunk, 0, path, &kNaN);
     if (trace_axis.empty()) {
@@ -228,7 +235,7 @@ struct H5mdWriter::Impl {
       // (H5MD 1.1 allows shared step/time), so that all columns share one time axis.
       trace_step = create_column(g.get(), "step", H5T_STD_I64LE, {}, kTraceChunk, 0, path);
       trace_time = create_column(g.get(), "time", H5T_IEEE_F64LE, {}, kTraceChunk, 0, path);
-      trace_axis = "/observables/trace/" + name;
+      trace_axis = std::string(kTrace) + "/" + name;
     } else {
       hard_link(file.get(), trace_axis + "/step", g.get(), "step", path);
       hard_link(file.get(), trace_axis + "/time", g.get(), "time", path);
@@ -439,15 +446,15 @@ std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, std::siz
   for (Column* c : {&w.position, &w.velocity, &w.edges, &w.phase, &w.step, &w.time})
     if (c->ds) truncate_rows(*c, keep, path, "frames");
   for (const auto& name : hdf5::child_names(w.observables.get())) {
-    if (name == "phase" || name == "trace") continue;
+    if (name == "phase") continue;
     Column c = open_column(w.observables.get(), name + "/value", path);
     truncate_rows(c, keep, path, "observable " + name);
     w.observable[name] = std::move(c);
   }
 
   // The trace keeps the samples up to the last kept frame's step (none when no frame is kept).
-  if (hdf5::exists(f, "/observables/trace")) {
-    w.trace = open_group(f, "/observables/trace", path);
+  if (hdf5::exists(f, kTrace)) {
+    w.trace = open_group(f, kTrace, path);
     const auto names = hdf5::child_names(w.trace.get());
     hsize_t rows = std::numeric_limits<hsize_t>::max();
     for (const auto& name : names) {
@@ -456,7 +463,7 @@ std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, std::siz
       w.trace_value[name] = std::move(c);
     }
     if (!names.empty()) {
-      w.trace_axis = "/observables/trace/" + names.front();
+      w.trace_axis = std::string(kTrace) + "/" + names.front();
       w.trace_step = open_column(f, w.trace_axis + "/step", path);
       w.trace_time = open_column(f, w.trace_axis + "/time", path);
       rows = std::min({rows, w.trace_step.rows, w.trace_time.rows});
@@ -498,7 +505,7 @@ void H5mdWriter::append(const Frame& frame) {
   }
   if (!frame.box.valid()) throw FormatError(w.path, "box is empty", k);
   for (const auto& [name, v] : frame.observables)
-    if (!plain_name(name) || name == "phase" || name == "trace")
+    if (!plain_name(name) || name == "phase")
       throw FormatError(w.path, "observable name '" + name + "' cannot be stored", k);
 
   w.broken = true;  // until both phases went through
@@ -513,9 +520,13 @@ void H5mdWriter::append(const Frame& frame) {
   write_rows(w.edges, at, 1, H5T_NATIVE_DOUBLE, matrix, w.path, "box");
   const auto phase = static_cast<std::int32_t>(frame.phase);
   write_rows(w.phase, at, 1, H5T_NATIVE_INT32, &phase, w.path, "phase");
-  for (const auto& [name, v] : frame.observables) {
+  // Every observable gets a row in every frame (NaN when the frame lacks it), so that all
+  // are as long as position, as readers that index them by frame (MDAnalysis) expect.
+  for (const auto& [name, v] : frame.observables)
     if (!w.observable.count(name)) w.create_observable(name);
-    write_scalars(w.observable[name], at, {v}, w.path, "observable " + name);
+  for (auto& [name, col] : w.observable) {
+    const auto it = frame.observables.find(name);
+    write_scalars(col, at, {it != frame.observables.end() ? it->second : kNaN}, w.path, "observable " + name);
   }
   w.write_pending_trace_values();
   w.flush_file();

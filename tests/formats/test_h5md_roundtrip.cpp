@@ -273,7 +273,7 @@ TEST(H5mdLayout, MatchesSchema) {
                         "/observables/pressure/step"})
     EXPECT_EQ(address(f, p), step) << p;
   EXPECT_EQ(address(f, "/particles/all/box/edges/time"), address(f, "/particles/all/position/time"));
-  EXPECT_EQ(address(f, "/observables/trace/E_kin/step"), address(f, "/observables/trace/phi/step"));
+  EXPECT_EQ(address(f, "/jamlines/trace/E_kin/step"), address(f, "/jamlines/trace/phi/step"));
 
   // position: float64, [T][N][3], one frame per chunk, unlimited frames, deflated.
   const hid_t pos = open_ds(f, "/particles/all/position/value");
@@ -425,10 +425,11 @@ TEST(H5mdInterop, MDAnalysisReadsPositionsAndBox) {
       "from MDAnalysis.coordinates.H5MD import H5MDReader\n"
       "r = H5MDReader('" + path + "', convert_units=False)\n"
       "ts = r[2]\n"
-      "print(r.n_frames, r.n_atoms, repr(float(ts.positions[5, 1])), *[repr(float(v)) for v in ts.dimensions])\n";
+      "print('RESULT', r.n_frames, r.n_atoms, repr(float(ts.positions[5, 1])), *[repr(float(v)) for v in ts.dimensions])\n";
   const auto [status, out] = run_python(tmp, script);
   ASSERT_EQ(status, 0) << out;
-  std::istringstream got(out);
+  // Parse after the marker: Debian's MDAnalysis prints deprecation warnings on import.
+  std::istringstream got(out.substr(std::min(out.size(), out.find("RESULT") + 6)));
   int frames = 0, atoms = 0;
   double x = 0;
   std::vector<double> dim(6);

@@ -1,0 +1,255 @@
+// transitions: derivative peaks on synthetic n(phi), the second-transition criterion on the
+// shapes of Fig. 4(a)-(d), and the jammed-side values (SPEC.md 5).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+#include "analysis/transitions.hpp"
+
+using namespace jamlines::analysis;
+
+namespace {
+
+double logistic(double phi, double phi0, double width) { return 1.0 / (1.0 + std::exp(-(phi - phi0) / width)); }
+
+// Unloading frames from phi_max down to phi_0, every ~dphi (SPEC.md 3), optionally jittered
+// so the grid is non-uniform, in time order (phi decreasing), as series.tsv holds them.
+std::vector<double> unloading_grid(double phi0, double phimax, double dphi, double jitter, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-jitter, jitter);
+  std::vector<double> phi;
+  for (double p = phimax; p >= phi0 - 1e-12; p -= dphi) phi.push_back(p + (phi.empty() ? 0.0 : u(rng) * dphi));
+  return phi;
+}
+
+// Shapes of Fig. 4 (n_L, n_S against phi).
+struct Shape {
+  const char* name;
+  double phi0, phimax;                  // protocol range (SPEC.md 1)
+  double jump_l, jump_s;                // where n_L and n_S jump
+  double height_s;                      // n_S jump height
+  double smooth_s;                      // smooth n_S rise between the two jumps (Fig. 4(a))
+  bool second;                          // a second transition expected
+};
+
+TransitionInput make_input(const Shape& s, double noise, unsigned seed) {
+  TransitionInput in;
+  in.phi = unloading_grid(s.phi0, s.phimax, 1e-3, 0.2, seed);
+  std::mt19937 rng(seed * 7919u + 1u);
+  std::normal_distribution<double> g(0.0, noise);
+  for (double p : in.phi) {
+    // n_L: jump to ~0.95 and a slow further rise (fewer rattlers under compression).
+    const double nl = 0.95 * logistic(p, s.jump_l, 0.0015) + 0.03 * std::max(0.0, p - s.jump_l) / 0.1;
+    // n_S: a few small ones join at the first jump; in Fig. 4(a) a smooth rise, then a jump.
+    double ns = 0.03 * logistic(p, s.jump_l, 0.0015);
+    if (s.smooth_s > 0)
+      ns += s.smooth_s * std::clamp((p - s.jump_l - 0.01) / (s.jump_s - s.jump_l - 0.02), 0.0, 1.0);
+    ns += s.height_s * logistic(p, s.jump_s, 0.002) + 0.02 * std::max(0.0, p - s.jump_s) / 0.1;
+    in.n_l.push_back(std::clamp(nl + g(rng), 0.0, 1.0));
+    in.n_s.push_back(std::clamp(ns + g(rng), 0.0, 1.0));
+  }
+  return in;
+}
+
+const Shape kFig4a{"a_delta015_xs01", 0.70, 0.95, 0.71, 0.87, 0.55, 0.25, true};
+const Shape kFig4b{"b_delta015_xs04", 0.70, 0.95, 0.77, 0.77, 0.85, 0.0, false};
+const Shape kFig4c{"c_delta041_xs01", 0.60, 0.82, 0.68, 0.68, 0.80, 0.0, false};
+const Shape kFig4d{"d_delta041_xs04", 0.60, 0.82, 0.70, 0.70, 0.90, 0.0, false};
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------
+struct Fig4Case {
+  Shape shape;
+  unsigned seed;
+};
+class Fig4 : public ::testing::TestWithParam<Fig4Case> {};
+
+TEST_P(Fig4, SecondTransitionCriterion) {
+  const auto& s = GetParam().shape;
+  const double noise = 0.005;
+  const auto in = make_input(s, noise, GetParam().seed);
+  const auto r = find_transitions(in);
+  // The first transition is the n_L jump, to the grid spacing.
+  EXPECT_EQ(r.first.species, "L");
+  EXPECT_NEAR(r.first.phi_j, s.jump_l, 1.5e-3) << r.second_verdict;
+  // The noise estimate is of the order of the noise put in (less where n is clamped at 0).
+  EXPECT_GT(r.noise_n_l, 0.4 * noise);
+  EXPECT_LT(r.noise_n_l, 1.3 * noise);
+  EXPECT_GT(r.noise_n_s, 0.4 * noise);
+  EXPECT_LT(r.noise_n_s, 1.3 * noise);
+  if (s.second) {
+    ASSERT_TRUE(r.second) << r.second_verdict;
+    EXPECT_EQ(r.second->species, "S");
+    EXPECT_NEAR(r.second->phi_j, s.jump_s, 2e-3) << r.second_verdict;
+    EXPECT_GE(r.second->peak.significance, 5.0);
+  } else {
+    EXPECT_FALSE(r.second) << r.second_verdict;
+    // Both species jam together: the n_S peak sits on the n_L peak.
+    ASSERT_TRUE(r.main_s);
+    EXPECT_NEAR(r.main_s->phi, r.first.phi_j, 2e-3);
+  }
+  EXPECT_FALSE(r.second_verdict.empty());
+}
+
+std::vector<Fig4Case> fig4_cases() {
+  std::vector<Fig4Case> v;
+  for (const auto& s : {kFig4a, kFig4b, kFig4c, kFig4d})
+    for (unsigned seed = 1; seed <= 5; ++seed) v.push_back({s, seed});
+  return v;
+}
+INSTANTIATE_TEST_SUITE_P(Shapes, Fig4, ::testing::ValuesIn(fig4_cases()), [](const auto& tp) {
+  return std::string(tp.param.shape.name) + "_seed" + std::to_string(tp.param.seed);
+});
+
+TEST(Transitions, WithoutNoiseFig4aHasASecondAndFig4bNot) {
+  auto ra = find_transitions(make_input(kFig4a, 0.0, 3));
+  ASSERT_TRUE(ra.second) << ra.second_verdict;
+  EXPECT_NEAR(ra.second->phi_j, 0.87, 1e-3);
+  auto rb = find_transitions(make_input(kFig4b, 0.0, 3));
+  EXPECT_FALSE(rb.second) << rb.second_verdict;
+}
+
+// ------------------------------------------------------------------------------------
+// Peak positions of logistic n(phi) to the grid spacing, on a non-uniform grid; the width
+// of the derivative peak (sech^2) is FWHM = 2 ln(3 + 2 sqrt 2) w = 3.5255 w.
+class LogisticPeak : public ::testing::TestWithParam<double> {};
+
+TEST_P(LogisticPeak, PositionToGridSpacingAndWidth) {
+  const double phi0 = GetParam(), w = 0.004, h = 1e-3;
+  TransitionInput in;
+  in.phi = unloading_grid(0.60, 0.90, h, 0.3, 17u);
+  for (double p : in.phi) in.n_l.push_back(0.9 * logistic(p, phi0, w));
+  const auto r = find_transitions(in);
+  ASSERT_TRUE(r.main_l);
+  EXPECT_LT(std::abs(r.main_l->phi - phi0), h);
+  EXPECT_LT(std::abs(r.main_l->phi_grid - phi0), 1.3 * h);  // the grid point itself: within one (jittered) spacing
+  EXPECT_NEAR(r.main_l->height, 0.9 / (4 * w), 0.02 * 0.9 / (4 * w));
+  ASSERT_TRUE(r.main_l->fwhm);
+  EXPECT_NEAR(*r.main_l->fwhm, 3.5255 * w, 0.05 * 3.5255 * w);
+  EXPECT_FALSE(r.main_s);
+  EXPECT_FALSE(r.second);
+}
+INSTANTIATE_TEST_SUITE_P(Positions, LogisticPeak, ::testing::Values(0.6412, 0.6455, 0.7013, 0.7777, 0.8699));
+
+TEST(Transitions, NoiseEstimateIgnoresJumps) {
+  // Two jumps of 0.5 and Gaussian noise of 0.004 on a jittered grid: the robust estimate
+  // sees the noise, not the jumps.
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    const auto x0 = unloading_grid(0.6, 0.9, 1e-3, 0.3, seed);
+    std::vector<double> x(x0.rbegin(), x0.rend()), y;
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> g(0.0, 0.004);
+    for (double p : x) y.push_back(0.5 * logistic(p, 0.65, 0.001) + 0.5 * logistic(p, 0.8, 0.002) + g(rng));
+    // MAD of ~300 correlated residuals scatters by ~10 %.
+    EXPECT_NEAR(estimate_noise(x, y, 0.0), 0.004, 0.25 * 0.004) << seed;
+  }
+  const std::vector<double> x{0, 1, 2, 3, 4}, flat(5, 0.3);
+  EXPECT_EQ(estimate_noise(x, flat, 1e-6), 1e-6);  // the floor
+}
+
+// A branch of pure noise (no transition at all besides the n_L jump) never yields a
+// second transition.
+TEST(Transitions, PureNoiseGivesNoSecondTransition) {
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    TransitionInput in;
+    in.phi = unloading_grid(0.70, 0.95, 1e-3, 0.2, seed);
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> g(0.0, 0.005);
+    for (double p : in.phi) {
+      in.n_l.push_back(0.9 * logistic(p, 0.72, 0.0015) + g(rng));
+      in.n_s.push_back(0.5 + 0.1 * (p - 0.7) + g(rng));
+    }
+    const auto r = find_transitions(in);
+    EXPECT_FALSE(r.second) << "seed " << seed << ": " << r.second_verdict;
+  }
+}
+
+// ------------------------------------------------------------------------------------
+TEST(JammedSide, LinearExtrapolationBackToPhiJ) {
+  // Frames 0.7010 .. 0.7050 lie in (phi_J, phi_J + 0.005]; y is linear: exact intercept.
+  std::vector<double> phi, y;
+  for (int k = -5; k <= 10; ++k) {
+    phi.push_back(0.700 + 1e-3 * k + 1e-9);
+    y.push_back(k < 0 ? 0.0 : 0.61 + 2.0 * (phi.back() - 0.700));
+  }
+  const auto v = jammed_side_value(phi, y, 0.700, 0.005);
+  ASSERT_TRUE(v);
+  EXPECT_EQ(v->frames, 5u);
+  EXPECT_TRUE(v->extrapolated);
+  EXPECT_NEAR(v->value, 0.61, 1e-12);
+  // NaN (NA) entries are skipped; a single frame is taken as it is; none gives nullopt.
+  y[7] = NAN;
+  EXPECT_EQ(jammed_side_value(phi, y, 0.700, 0.005)->frames, 4u);
+  const auto one = jammed_side_value(phi, y, 0.7095, 0.0012);
+  ASSERT_TRUE(one);
+  EXPECT_EQ(one->frames, 1u);
+  EXPECT_FALSE(one->extrapolated);
+  EXPECT_FALSE(jammed_side_value(phi, y, 0.80, 0.005));
+}
+
+TEST(Transitions, QuantitiesEnergiesAndTimeAtTheTransition) {
+  TransitionInput in;
+  in.phi = unloading_grid(0.60, 0.75, 1e-3, 0.0, 1u);
+  const double phij = 0.6503;
+  std::vector<double> zt, na;
+  for (std::size_t i = 0; i < in.phi.size(); ++i) {
+    const double p = in.phi[i];
+    in.n_l.push_back(0.97 * logistic(p, phij, 0.001));
+    in.time.push_back(1000.0 + 10.0 * static_cast<double>(i));  // decompression: time grows as phi falls
+    in.e_pot.push_back(p > phij ? 1e-3 * (p - phij) * (p - phij) : 0.0);
+    in.e_kin.push_back(1e-9);
+    zt.push_back(p > phij ? 6.0 + 30.0 * (p - phij) : 0.0);
+    na.push_back(NAN);
+  }
+  in.quantities = {{"Z_tilde", zt}, {"Z_tilde_SS", na}};
+  const auto r = find_transitions(in);
+  EXPECT_NEAR(r.first.phi_j, phij, 1e-3);
+  ASSERT_EQ(r.first.at.size(), 2u);
+  EXPECT_EQ(r.first.at[0].first, "Z_tilde");
+  ASSERT_TRUE(r.first.at[0].second);
+  // Extrapolated from the jammed side back to the detected phi_J, not the mid-jump frame.
+  EXPECT_NEAR(r.first.at[0].second->value, 6.0 + 30.0 * (r.first.phi_j - phij), 1e-9);
+  EXPECT_FALSE(r.first.at[1].second);  // all NA
+  ASSERT_TRUE(r.first.energy_ratio);
+  ASSERT_TRUE(r.first.energy_ratio_phi);
+  EXPECT_GT(*r.first.energy_ratio_phi, r.first.phi_j);
+  EXPECT_LT(*r.first.energy_ratio_phi, r.first.phi_j + 1.01e-3);
+  const double d = *r.first.energy_ratio_phi - phij;
+  EXPECT_NEAR(*r.first.energy_ratio, 1e-9 / (1e-3 * d * d), 1e-6 * *r.first.energy_ratio);
+  ASSERT_TRUE(r.first.time);
+  // phi = 0.75 - 1e-3 i at time 1000 + 10 i.
+  EXPECT_NEAR(*r.first.time, 1000.0 + 10.0 * (0.75 - r.first.phi_j) / 1e-3, 1e-6);
+  EXPECT_EQ(r.second_verdict, "no second transition: one species only");
+}
+
+TEST(Transitions, BadInput) {
+  TransitionInput in;
+  in.phi = {0.70, 0.69, 0.68, 0.67};
+  in.n_l = {0.9, 0.9, 0.1, 0.0};
+  EXPECT_THROW(find_transitions(in), std::invalid_argument);  // 4 frames
+  in.phi.push_back(0.66);
+  in.n_l.push_back(0.0);
+  EXPECT_NO_THROW(find_transitions(in));
+  in.n_l[2] = NAN;
+  EXPECT_THROW(find_transitions(in), std::invalid_argument);
+  in.n_l = {NAN, NAN, NAN, NAN, NAN};
+  EXPECT_THROW(find_transitions(in), std::invalid_argument);  // no species
+  in.n_s = {0.9, 0.9, 0.1, 0.0, 0.0};
+  const auto r = find_transitions(in);  // small particles only (X_S = 1)
+  EXPECT_EQ(r.first.species, "S");
+  in.n_s.pop_back();
+  EXPECT_THROW(find_transitions(in), std::invalid_argument);  // length mismatch
+  // Repeated frames (the same phi written twice) are merged, not a division by zero.
+  TransitionInput dup;
+  dup.phi = {0.70, 0.70, 0.69, 0.68, 0.67, 0.66, 0.66};
+  dup.n_l = {0.9, 0.9, 0.9, 0.5, 0.1, 0.0, 0.0};
+  const auto rd = find_transitions(dup);
+  EXPECT_EQ(rd.duplicates_dropped, 2u);
+  TransitionOptions bad;
+  bad.significance = 0;
+  EXPECT_THROW(find_transitions(dup, bad), std::invalid_argument);
+}

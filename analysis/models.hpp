@@ -2,7 +2,9 @@
 // restitution per pair type (Appendix A, eqs. A1-A5).
 #pragma once
 
+#include <cstddef>
 #include <optional>
+#include <vector>
 
 namespace jamlines::analysis {
 
@@ -32,5 +34,29 @@ double reduced_mass(PairType t, double delta);
 std::optional<double> contact_duration(PairType t, double delta, const ContactMaterial& m = {});
 /// Restitution e = exp(-gamma t_c / (2 m_ij)) (eq. A1); nullopt when overdamped.
 std::optional<double> restitution(PairType t, double delta, const ContactMaterial& m = {});
+/// The size ratio below which pair type t is overdamped (t_c imaginary, eq. A5): where
+/// m_ij = gamma_n^2 / (4 kappa_n). nullopt for LL (independent of delta) and when no delta in
+/// (0, 1] is overdamped. About 0.056 for SS at gamma_n = 0.0136 (Appendix A, Fig. 13).
+std::optional<double> overdamped_below(PairType t, const ContactMaterial& m = {});
+
+/// One row of the Furnas table (Sec. III): both limits and the line (their minimum).
+struct FurnasRow {
+  double x_s = 0.0, large_skeleton = 0.0, small_matrix = 0.0, phi = 0.0;
+};
+/// Rows at `points` values of X_S evenly spaced in [0, 1] (points >= 2); the large-skeleton
+/// limit diverges at X_S = 1 and is reported as +inf there. Throws std::invalid_argument
+/// for phi_rcp outside (0, 1) or points < 2.
+std::vector<FurnasRow> furnas_table(double phi_rcp, std::size_t points);
+
+/// One row of Fig. 13: contact duration (units of t_u) and restitution per pair type.
+struct RestitutionRow {
+  double delta = 0.0;
+  std::optional<double> t_c[3], e[3];  ///< indexed by PairType (LL, LS, SS); nullopt if overdamped
+};
+/// Rows at `points` values of delta evenly spaced in [delta_min, delta_max] (0 < min <= max
+/// <= 1). Throws std::invalid_argument for a bad range, points < 1, or a material with
+/// kappa_n <= 0 or gamma_n < 0.
+std::vector<RestitutionRow> restitution_table(double delta_min, double delta_max, std::size_t points,
+                                              const ContactMaterial& m = {});
 
 }  // namespace jamlines::analysis

@@ -76,7 +76,8 @@ class LineCursor {
   std::int64_t line_number_;
 };
 
-inline bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f'; }
+/// ' ', '\t', '\n', '\v', '\f', '\r' (the last five are the codes 9..13).
+inline bool is_space(char c) { return c == ' ' || (c >= '\t' && c <= '\r'); }
 
 /// Line without leading and trailing white space.
 std::string_view trim(std::string_view s);

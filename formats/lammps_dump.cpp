@@ -229,6 +229,14 @@ void LammpsDumpReader::build_index() {
     FrameIndex fi;
     fi.offset = lr.line_offset();
     fi.first_line = lr.line_number();
+    if (!first->starts_with("ITEM:")) {
+      throw FormatError(path_,
+                        frame == 0 ? "not a LAMMPS dump: expected 'ITEM: TIMESTEP', got " + quoted(*first)
+                                   : fmt::format("expected the 'ITEM:' lines of a frame after the {} atom lines of frame "
+                                                 "{}, got {} (more atom lines than NUMBER OF ATOMS?)",
+                                                 *n0, frame - 1, quoted(*first)),
+                        frame, lr.line_number());
+    }
     Header h;
     const auto truncated = [&](const std::string& what) {
       warnings_.push_back(FormatError(path_, "truncated last frame ignored (" + what + ")", frame).what());

@@ -135,6 +135,21 @@ TEST(LammpsDump, NoTimeNoDtWarnsAndGivesZero) {
   EXPECT_EQ(r.read_frame(1).step, 1000);
 }
 
+TEST(LammpsDump, CrlfLineEndingsAndBoundsWithoutFlags) {
+  const Scene s = make_scene(6, 2);
+  DumpStyle style;
+  style.bounds = "";  // very old LAMMPS: "ITEM: BOX BOUNDS" alone
+  std::string text = lammps_dump(s, style), crlf;
+  for (const char c : text) crlf += c == '\n' ? std::string("\r\n") : std::string(1, c);
+  TempDir dir;
+  const std::string path = dir.write("crlf", crlf);
+  LammpsDumpReader r(path);
+  bool warned = false;
+  for (const auto& w : r.warnings()) warned = warned || contains_all(w, {path, "no boundary flags", "periodic"});
+  EXPECT_TRUE(warned) << ::testing::PrintToString(r.warnings());
+  expect_scene(s, r);
+}
+
 TEST(LammpsDump, OneRadiusIsAllLarge) {
   TempDir dir;
   const std::string text =
@@ -306,7 +321,11 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"atom_lines_missing_mid_file", header(0, 2) + kCols + "1 1 0.5 0.5 0.5 0.5\n" + kGood,
                 {"frame 0", "line 11", "only 1 atom lines", "says 2"}},
         BadCase{"unknown_item", kGood + "ITEM: FOO\n1\n", {"frame 1", "line 12", "unknown item"}},
-        BadCase{"garbage_between_frames", kGood + "hello\n", {"frame 1", "line 12", "expected an 'ITEM:' line"}},
+        BadCase{"garbage_between_frames", kGood + "hello\n", {"frame 1", "line 12", "more atom lines than NUMBER OF ATOMS"}},
+        BadCase{"extra_atom_line", kGood + "3 1 0.5 1 1 1\n" + header(10, 2) + kCols + kAtoms,
+                {"frame 1", "line 12", "after the 2 atom lines of frame 0", "'3 1 0.5 1 1 1'"}},
+        BadCase{"not_a_dump", "hello\n", {"frame 0", "line 1", "not a LAMMPS dump"}},
+        BadCase{"garbage_inside_header", "ITEM: TIMESTEP\n0\nhello\n", {"frame 0", "line 3", "expected an 'ITEM:' line"}},
         BadCase{"bad_timestep", "ITEM: TIMESTEP\nx1\n", {"frame 0", "line 2", "timestep must be an integer"}},
         BadCase{"zero_atoms", "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n0\n", {"frame 0", "line 4", "> 0"}},
         BadCase{"box_not_numbers", "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp pp\n0 2\n0 b\n0 2\n" +

@@ -123,7 +123,7 @@ void Partials::compute(const Box& box, std::span<const double> radius, std::span
   if (count[0]) q.phi_tilde_L = vol * r3_core[0];
   if (count[1]) q.phi_tilde_S = vol * r3_core[1];
   // Mass (4/3) pi r^3 (density 1) and velocity in units of 2 r_L: energy / D^5.
-  if (kinetic_energy)
+  if (kinetic_energy && std::isfinite(*kinetic_energy))
     q.E_kin = *kinetic_energy;
   else if (!velocity.empty())
     q.E_kin = ekin / (D * D * D * D * D);

@@ -64,6 +64,29 @@ std::vector<std::size_t> FrameRange::indices(std::size_t count) const {
   return out;
 }
 
+void check_frame_index(const TrajectoryReader& reader, std::size_t frame) {
+  const std::size_t n = reader.frame_count();
+  if (frame < n) return;
+  throw FormatError(reader.info().path, "frame " + std::to_string(frame) + " out of range: the file has " +
+                                            std::to_string(n) + " frame(s)" +
+                                            (n ? " (valid 0.." + std::to_string(n - 1) + ")" : std::string()));
+}
+
+std::size_t find_frame_by_step(TrajectoryReader& reader, std::int64_t step) {
+  const std::size_t n = reader.frame_count();
+  std::int64_t lo = 0, hi = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::int64_t s = reader.read_frame(k).step;
+    if (s == step) return k;
+    lo = k ? std::min(lo, s) : s;
+    hi = k ? std::max(hi, s) : s;
+  }
+  throw FormatError(reader.info().path, "no frame with step " + std::to_string(step) +
+                                            (n ? " (steps run from " + std::to_string(lo) + " to " +
+                                                     std::to_string(hi) + " over " + std::to_string(n) + " frames)"
+                                               : std::string(" (the file has no frames)")));
+}
+
 SnapshotAnalyzer::SnapshotAnalyzer(RattlerOptions rattlers, PartialsOptions partials)
     : rattlers_(rattlers), partials_(std::move(partials)) {}
 
@@ -78,6 +101,8 @@ std::vector<SnapshotRow> compute_series(TrajectoryReader& reader, const SeriesOp
   const RunInfo& info = reader.info();
   options.rattlers.validate();
   const PartialsOptions popts = with_run_parameters(options.partials, info);
+  if (popts.damping && !popts.gamma_n)
+    throw FormatError(info.path, "the damping pressure needs gamma_n, which the file does not store: give it (--gamma-n)");
   std::vector<std::size_t> frames;
   try {
     frames = options.frames.indices(reader.frame_count());

@@ -30,6 +30,13 @@ struct FrameRange {
   std::vector<std::size_t> indices(std::size_t count) const;
 };
 
+/// Index of the frame whose step is `step`. Throws FormatError naming the file and the range
+/// of steps it holds when no frame has that step.
+std::size_t find_frame_by_step(TrajectoryReader& reader, std::int64_t step);
+
+/// Checks a frame index against the file: FormatError naming the file and the valid range.
+void check_frame_index(const TrajectoryReader& reader, std::size_t frame);
+
 /// One snapshot's analysis: contacts -> rattlers (k-core) -> partials, with buffers reused
 /// from frame to frame. Not thread-safe: one object per thread.
 class SnapshotAnalyzer {

@@ -115,19 +115,24 @@ void SeriesTable::require(const std::vector<std::string>& names) const {
 
 // ---------------------------------------------------------------- writer
 
-namespace {
-
-void put(std::string& line, const std::optional<double>& v) {
-  line += '\t';
-  if (v)
-    fmt::format_to(std::back_inserter(line), "{:.17g}", *v);
-  else
-    line += "NA";
+std::vector<std::optional<double>> series_values(const SnapshotRow& row, bool damping) {
+  const SnapshotQuantities& q = row.q;
+  auto n = [](std::size_t v) { return std::optional<double>(static_cast<double>(v)); };
+  std::vector<std::optional<double>> v = {
+      n(row.frame), static_cast<double>(row.step), row.time,
+      static_cast<double>(static_cast<std::int32_t>(row.phase)),
+      q.phi, q.phi_tilde, q.phi_tilde_L, q.phi_tilde_S,
+      n(q.n_large), n(q.n_small), n(q.ntilde_large), n(q.ntilde_small),
+      q.n_L, q.n_S, q.c_L, q.c_S,
+      q.Z, q.Z_tilde, q.Z_tilde_LL, q.Z_tilde_LS, q.Z_tilde_SS, q.Z_tilde_SL,
+      n(q.contacts[0]), n(q.contacts[1]), n(q.contacts[2]),
+      q.alpha_mean[0], q.alpha_mean[1], q.alpha_mean[2],
+      q.alpha_max[0], q.alpha_max[1], q.alpha_max[2],
+      q.P, q.pressure_by_type[0], q.pressure_by_type[1], q.pressure_by_type[2], q.P_L, q.P_S,
+      q.E_kin, q.E_pot};
+  if (damping) v.push_back(q.P_damp);
+  return v;
 }
-void put(std::string& line, double v) { put(line, std::optional<double>(v)); }
-void put(std::string& line, std::size_t v) { fmt::format_to(std::back_inserter(line), "\t{}", v); }
-
-}  // namespace
 
 void write_series_header(std::ostream& out, bool damping, const std::vector<std::string>& extra_comments) {
   out << "# jamlines series " << JAMLINES_VERSION << ": one row per frame; columns (name: meaning [unit]):\n";
@@ -150,36 +155,24 @@ void write_series_header(std::ostream& out, bool damping, const std::vector<std:
 }
 
 void write_series_row(std::ostream& out, const SnapshotRow& row, bool damping) {
-  const SnapshotQuantities& q = row.q;
-  std::string line = fmt::format("{}\t{}\t{:.17g}\t{}", row.frame, row.step, row.time, to_string(row.phase));
-  put(line, q.phi);
-  put(line, q.phi_tilde);
-  put(line, q.phi_tilde_L);
-  put(line, q.phi_tilde_S);
-  put(line, q.n_large);
-  put(line, q.n_small);
-  put(line, q.ntilde_large);
-  put(line, q.ntilde_small);
-  put(line, q.n_L);
-  put(line, q.n_S);
-  put(line, q.c_L);
-  put(line, q.c_S);
-  put(line, q.Z);
-  put(line, q.Z_tilde);
-  put(line, q.Z_tilde_LL);
-  put(line, q.Z_tilde_LS);
-  put(line, q.Z_tilde_SS);
-  put(line, q.Z_tilde_SL);
-  for (std::size_t t = 0; t < 3; ++t) put(line, q.contacts[t]);
-  for (std::size_t t = 0; t < 3; ++t) put(line, q.alpha_mean[t]);
-  for (std::size_t t = 0; t < 3; ++t) put(line, q.alpha_max[t]);
-  put(line, q.P);
-  for (std::size_t t = 0; t < 3; ++t) put(line, q.pressure_by_type[t]);
-  put(line, q.P_L);
-  put(line, q.P_S);
-  put(line, q.E_kin);
-  put(line, q.E_pot);
-  if (damping) put(line, q.P_damp);
+  static const std::size_t phase_col = [] {
+    const auto& cols = series_columns(false);
+    for (std::size_t c = 0; c < cols.size(); ++c)
+      if (cols[c].name == "phase") return c;
+    return cols.size();
+  }();
+  const auto values = series_values(row, damping);
+  std::string line;
+  line.reserve(640);
+  for (std::size_t c = 0; c < values.size(); ++c) {
+    if (c) line += '\t';
+    if (c == phase_col)
+      line += to_string(row.phase);
+    else if (!values[c] || !std::isfinite(*values[c]))
+      line += "NA";  // never NaN in the file: a value that does not exist is NA
+    else
+      fmt::format_to(std::back_inserter(line), "{:.17g}", *values[c]);
+  }
   line += '\n';
   out << line;
 }

@@ -26,6 +26,11 @@ struct SeriesColumn {
 /// alpha_max_LS alpha_max_SS P P_LL P_LS P_SS P_L P_S E_kin E_pot [P_damp].
 const std::vector<SeriesColumn>& series_columns(bool damping);
 
+/// The values of one row, one per entry of series_columns(damping) and in that order
+/// (nullopt = NA). "phase" holds the integer code of jamlines::Phase; the writer prints its
+/// name. Shared by the TSV writer and `jamlines contacts --json`.
+std::vector<std::optional<double>> series_values(const SnapshotRow& row, bool damping);
+
 /// A series.tsv read back. Values that do not exist (written `NA`) are quiet NaN in
 /// `rows`; use value() or is_na() to tell them apart from numbers. The "phase" column is
 /// text: its name is kept in `phase[row]`, and `rows[row][index("phase")]` holds the

@@ -1,6 +1,8 @@
 // text_scan: line reading, tokenizing and number parsing shared by the text-dump readers.
 #include "formats/text_scan.hpp"
 
+#include <fmt/core.h>
+
 #include <cerrno>
 #include <charconv>
 #include <cstring>
@@ -11,7 +13,8 @@
 
 namespace jamlines::text {
 namespace {
-constexpr std::size_t kChunk = std::size_t{1} << 20;  // 1 MiB reads: few syscalls, small memory
+constexpr std::size_t kChunk = std::size_t{1} << 20;    // 1 MiB reads: few syscalls, small memory
+constexpr std::size_t kMaxLine = std::size_t{64} << 20;  // longest line accepted
 
 std::unique_ptr<std::FILE, int (*)(std::FILE*)> open_file(const std::string& path) {
   std::FILE* f = std::fopen(path.c_str(), "rb");
@@ -46,7 +49,13 @@ bool LineReader::refill() {
     end_ -= begin_;
     begin_ = 0;
   }
-  if (end_ == buf_.size()) buf_.resize(buf_.size() * 2);  // a line longer than the buffer
+  if (end_ == buf_.size()) {  // a line longer than the buffer
+    // Text dumps have short lines: a huge one means binary or broken content, and
+    // growing without bound would hold the whole file in memory.
+    if (buf_.size() >= kMaxLine)
+      throw FormatError(path_, fmt::format("line {} is longer than {} MiB: not a text dump", line_number_ + 1, kMaxLine >> 20));
+    buf_.resize(buf_.size() * 2);
+  }
   const std::size_t got = std::fread(buf_.data() + end_, 1, buf_.size() - end_, file_.get());
   if (got == 0) {
     if (std::ferror(file_.get())) throw FormatError(path_, std::string("read error: ") + std::strerror(errno));

@@ -1,0 +1,12 @@
+# Benchmarks (not tests): each prints speeds and ratios measured in one run.
+# Blocks are guarded with if(EXISTS ...) so that a benchmark whose source or whose
+# library is not there yet never breaks the configure step.
+
+# Producer: the floor of a step (fixed contact list + integration), see
+# bench/README_bench_producer.md; driven by bench/producer/run_bench.sh.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/producer_floor.cpp AND TARGET jamlines::producer
+   AND EXISTS ${PROJECT_SOURCE_DIR}/producer/integrator.hpp AND EXISTS ${PROJECT_SOURCE_DIR}/producer/protocol.hpp
+   AND EXISTS ${PROJECT_SOURCE_DIR}/producer/placement.hpp)
+  add_executable(producer_floor producer_floor.cpp)
+  target_link_libraries(producer_floor PRIVATE jamlines::producer CLI11::CLI11 fmt::fmt jamlines_warnings)
+endif()

@@ -1,0 +1,190 @@
+#!/usr/bin/python3
+"""bench_util: arithmetic and log parsing for bench/producer/run_bench.sh.
+
+Subcommands (each prints one line of tab-separated key=value pairs, or a table):
+  scene N DELTA XS [DT_FACTOR GAMMA_N]   counts, dt and the paper's (phi0, phimax), SPEC.md 1-2
+  lammps LOGFILE                          timing of the LAST run in a LAMMPS log
+  rss TIMEFILE                            peak resident memory from /usr/bin/time -v
+  table RESULTS.tsv                       the benchmark table (Markdown) from collected rows
+Standard library only, so it runs under any python3.
+"""
+import math
+import re
+import sys
+
+
+def scene(n, delta, xs, dt_factor=50.0, gamma_n=0.0136):
+    """Counts as producer/scene.cpp rounds them, and dt = t_c / dt_factor (SPEC.md 2)."""
+    d3 = delta ** 3
+    f_large = (1.0 - xs) * d3 / ((1.0 - xs) * d3 + xs)
+    n_large = int(math.floor(f_large * n + 0.5))  # llround for positive values
+    n_small = n - n_large
+    m_large = math.pi / 6.0
+    m_small = m_large * d3
+
+    def t_c(mi, mj):
+        m = mi * mj / (mi + mj)
+        return math.pi / math.sqrt(1.0 / m - (gamma_n / (2.0 * m)) ** 2)
+
+    if n_small >= 2:
+        tc = t_c(m_small, m_small)
+    elif n_small >= 1 and n_large >= 1:
+        tc = t_c(m_large, m_small)
+    else:
+        tc = t_c(m_large, m_large)
+    x_real = n_small * d3 / (n_large + n_small * d3)
+    phi0, phimax = (0.60, 0.82) if delta >= 0.41 else (0.70, 0.95)
+    return dict(n_large=n_large, n_small=n_small, x_s=x_real, dt=tc / dt_factor, t_c=tc,
+                phi0=phi0, phimax=phimax)
+
+
+def parse_lammps(path):
+    """Loop time, steps, atoms, procs, neighbour builds and the section breakdown of the
+    last run in a LAMMPS log (the timed stage of in.scene)."""
+    with open(path, encoding="utf-8", errors="replace") as f:
+        text = f.read()
+    loops = list(re.finditer(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms",
+                             text))
+    if not loops:
+        raise SystemExit(f"{path}: no 'Loop time' line (LAMMPS failed? see the log)")
+    last = loops[-1]
+    seconds, procs, steps, atoms = float(last.group(1)), int(last.group(2)), int(last.group(3)), int(last.group(4))
+    tail = text[last.end():]
+    out = dict(seconds=seconds, procs=procs, steps=steps, atoms=atoms,
+               psps=atoms * steps / seconds if seconds > 0 else float("nan"))
+    for sec in ("Pair", "Neigh", "Comm", "Modify", "Other"):
+        m = re.search(rf"^{sec}\s*\|.*?\|\s*([0-9.]+)\s*$", tail, re.M)
+        if m:
+            out[f"pct_{sec.lower()}"] = float(m.group(1))
+    m = re.search(r"Neighbor list builds = (\d+)", tail)
+    if m:
+        out["builds"] = int(m.group(1))
+    m = re.search(r"Dangerous builds = (\d+)", tail)
+    if m:
+        out["dangerous"] = int(m.group(1))
+    m = re.search(r"Ave neighs/atom = ([0-9.]+)", tail)
+    if m:
+        out["neighs_per_atom"] = float(m.group(1))
+    m = re.search(r"BENCH phi_end ([0-9.eE+-]+)", tail)
+    if m:
+        out["phi_end"] = float(m.group(1))
+    return out
+
+
+def parse_rss(path):
+    with open(path, encoding="utf-8", errors="replace") as f:
+        m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", f.read())
+    if not m:
+        raise SystemExit(f"{path}: no 'Maximum resident set size' (is /usr/bin/time GNU time?)")
+    return dict(rss_mb=int(m.group(1)) / 1024.0)
+
+
+def fmt_kv(d):
+    return "\t".join(f"{k}={v!r}" if isinstance(v, float) else f"{k}={v}" for k, v in d.items())
+
+
+def read_rows(path):
+    """RESULTS.tsv: one row per measurement: point code threads psps rss_mb [note]."""
+    rows = []
+    with open(path, encoding="utf-8") as f:
+        for line in f:
+            if not line.strip() or line.startswith("#"):
+                continue
+            parts = line.rstrip("\n").split("\t")
+            rows.append(dict(point=parts[0], code=parts[1], threads=int(parts[2]),
+                             psps=float(parts[3]), rss_mb=float(parts[4]) if parts[4] != "NA" else float("nan"),
+                             note=parts[5] if len(parts) > 5 else ""))
+    return rows
+
+
+def table(path):
+    rows = read_rows(path)
+    points = []
+    for r in rows:
+        if r["point"] not in points:
+            points.append(r["point"])
+
+    def get(point, code, threads):
+        """The fastest row of (point, code, threads): LAMMPS has one row per skin."""
+        cands = [r for r in rows if r["point"] == point and r["code"] == code and r["threads"] == threads]
+        return max(cands, key=lambda r: r["psps"]) if cands else None
+
+    def m(x):  # million particle-steps per second
+        return "NA" if x is None or not math.isfinite(x) else f"{x / 1e6:.2f}"
+
+    def ratio(a, b, digits=2):
+        if a is None or b is None or not (math.isfinite(a) and math.isfinite(b)) or b == 0:
+            return "NA"
+        return f"{a / b:.{digits}f}"
+
+    def ps(r):
+        return None if r is None else r["psps"]
+
+    def mb(x):
+        return "NA" if not math.isfinite(x) else f"{x:.0f}"
+
+    # Cost per particle-step relative to the delta = 0.73 point (1 thread).
+    ref = None
+    for p in points:
+        if p.startswith("0.73:"):
+            ref = ps(get(p, "jamlines", 1))
+            break
+
+    head = ["delta", "X_S", "jamlines 1T", "jamlines 2T", "2T speed-up", "LAMMPS 1p (best)", "ratio 1T",
+            "LAMMPS 2 ranks", "ratio 2T", "floor 1T", "Dynamics::step 1T", "full/floor 1T", "cost vs 0.73",
+            "RSS jamlines MB", "RSS LAMMPS MB"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    notes = []
+    for p in points:
+        delta, xs = p.split(":")
+        j1, j2 = get(p, "jamlines", 1), get(p, "jamlines", 2)
+        lb, lm = get(p, "lammps-bin", 1), get(p, "lammps-multi", 1)
+        cands = [r for r in (lb, lm) if r is not None]
+        lbest = max(cands, key=lambda r: r["psps"]) if cands else None
+        l2 = get(p, "lammps-mpi", 2)
+        f1, d1 = get(p, "floor", 1), get(p, "dynamics", 1)
+        cost = ratio(ref, ps(j1)) if ref is not None else "NA"
+        rss_j = max([r["rss_mb"] for r in (j1, j2) if r is not None], default=float("nan"))
+        rss_l = max([r["rss_mb"] for r in (lb, lm) if r is not None], default=float("nan"))
+        best = "NA" if lbest is None else f"{m(ps(lbest))} ({lbest['code'].split('-')[1]})"
+        cells = [delta, xs, m(ps(j1)), m(ps(j2)), ratio(ps(j2), ps(j1)), best, ratio(ps(j1), ps(lbest)), m(ps(l2)),
+                 ratio(ps(j2), ps(l2)), m(ps(f1)), m(ps(d1)), ratio(ps(f1), ps(j1)), cost, mb(rss_j), mb(rss_l)]
+        lines.append("| " + " | ".join(cells) + " |")
+        for r in rows:
+            if r["point"] == p and r["note"] and r["code"] != "dynamics":
+                notes.append(f"{delta}/{xs} {r['code']} {r['threads']}T {m(r['psps'])}: {r['note']}")
+    print("\n".join(lines))
+    print()
+    print("Million particle-steps per second over the timed loading branch. ratio = jamlines / LAMMPS "
+          "(best neighbour style and skin on 1 process; 2 MPI ranks with that setting). floor = the "
+          "producer's force loop over a fixed list of touching pairs plus integration; Dynamics::step = "
+          "the library step (neighbour list, rebuild test) without protocol or output; full/floor = floor "
+          "speed / jamlines-produce speed. cost vs 0.73 = time per particle-step relative to delta = 0.73, "
+          "1 thread. RSS = peak resident memory (/usr/bin/time -v).")
+    if notes:
+        print()
+        for n in notes:
+            print("- " + n)
+
+
+def main(argv):
+    if len(argv) < 2:
+        raise SystemExit(__doc__)
+    cmd = argv[1]
+    if cmd == "scene":
+        n, delta, xs = int(argv[2]), float(argv[3]), float(argv[4])
+        dt_factor = float(argv[5]) if len(argv) > 5 else 50.0
+        gamma_n = float(argv[6]) if len(argv) > 6 else 0.0136
+        print(fmt_kv(scene(n, delta, xs, dt_factor, gamma_n)))
+    elif cmd == "lammps":
+        print(fmt_kv(parse_lammps(argv[2])))
+    elif cmd == "rss":
+        print(fmt_kv(parse_rss(argv[2])))
+    elif cmd == "table":
+        table(argv[2])
+    else:
+        raise SystemExit(f"bench_util: unknown subcommand '{cmd}'\n{__doc__}")
+
+
+if __name__ == "__main__":
+    main(sys.argv)

@@ -1,0 +1,196 @@
+#!/usr/bin/env bash
+# run_bench.sh: the producer's speed benchmark of issue 3 ("Speed: model only what the
+# scene needs"). For each (delta, X_S) it runs, in one go and on the same scene and
+# schedule (SPEC.md 1-3, producer/protocol.cpp):
+#   - jamlines-produce on 1 and 2 threads,
+#   - bench/producer_floor (the producer's force loop over a fixed contact list plus
+#     integration: the floor),
+#   - LAMMPS (bench/producer/lammps/in.scene: pair granular hooke with absolute damping,
+#     fix viscous, fix deform) on 1 process with neighbor bin and multi at several skins,
+#     and on 2 MPI ranks with its best 1-process setting (this Debian build has no OPENMP
+#     package, so MPI is LAMMPS's only way to use 2 cores),
+# times the loading branch phi0 -> phimax of every code, and prints a Markdown table of
+# particle-steps per second, ratios and peak memory. See bench/README_bench_producer.md.
+#
+# The protocol is the producer's with every duration multiplied by one time scale chosen
+# so that the loading branch takes --load-steps steps at the point's dt.
+#
+# Usage: bench/producer/run_bench.sh [--quick] [--build DIR] [--out DIR] [--n N]
+#          [--load-steps S] [--points "0.73:0.3 0.41:0.3 ..."] [--threads "1 2"]
+#          [--skins "F1 F2 ..."] [--no-lammps] [--no-mpi] [--no-jamlines] [--dphi D]
+#   --quick        N = 2000, 600 loading steps, one LAMMPS skin: checks the script (< 1 min)
+#   --build DIR    build directory holding bin/jamlines-produce and bin/producer_floor
+#                  (default: build-bench next to the source tree, else build)
+#   --out DIR      where logs, data files and results.tsv go (default DIR/bench-producer;
+#                  never inside the source tree)
+#   --skins        LAMMPS skins as multiples of the small diameter (default "0.07 0.14 0.28")
+set -euo pipefail
+
+HERE="$(cd "$(dirname "$0")" && pwd)"
+SRC="$(cd "$HERE/../.." && pwd)"
+PY=/usr/bin/python3
+UTIL="$HERE/bench_util.py"
+INPUT="$HERE/lammps/in.scene"
+
+N=6000
+LOAD_STEPS=10000
+POINTS="0.73:0.3 0.41:0.3 0.15:0.2 0.15:0.1"
+THREADS="1 2"
+SKINS="0.07 0.14 0.28"
+DPHI=0.02
+SEED=1
+PERIOD=12000
+QUICK=0
+USE_LAMMPS=1
+USE_MPI=1
+USE_JAMLINES=1
+BUILD=""
+OUT=""
+FLOOR_SAMPLES=5
+FLOOR_SAMPLE_STEPS=1000
+
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --quick) QUICK=1 ;;
+    --build) BUILD="$2"; shift ;;
+    --out) OUT="$2"; shift ;;
+    --n) N="$2"; shift ;;
+    --load-steps) LOAD_STEPS="$2"; shift ;;
+    --points) POINTS="$2"; shift ;;
+    --threads) THREADS="$2"; shift ;;
+    --skins) SKINS="$2"; shift ;;
+    --dphi) DPHI="$2"; shift ;;
+    --no-lammps) USE_LAMMPS=0 ;;
+    --no-mpi) USE_MPI=0 ;;
+    --no-jamlines) USE_JAMLINES=0 ;;
+    -h|--help) sed -n '2,28p' "$0"; exit 0 ;;
+    *) echo "run_bench.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
+  esac
+  shift
+done
+if [ "$QUICK" = 1 ]; then
+  N=2000; LOAD_STEPS=600; SKINS="0.14"; FLOOR_SAMPLES=2; FLOOR_SAMPLE_STEPS=100
+fi
+
+if [ -z "$BUILD" ]; then
+  if [ -x "$SRC/build-bench/bin/jamlines-produce" ]; then BUILD="$SRC/build-bench"; else BUILD="$SRC/build"; fi
+fi
+PRODUCE="$BUILD/bin/jamlines-produce"
+FLOOR="$BUILD/bin/producer_floor"
+if [ "$USE_JAMLINES" = 1 ]; then
+  [ -x "$PRODUCE" ] || { echo "run_bench.sh: $PRODUCE not found: build the target jamlines-produce (or pass --build)" >&2; exit 1; }
+  [ -x "$FLOOR" ] || { echo "run_bench.sh: $FLOOR not found: build the target producer_floor (or pass --build)" >&2; exit 1; }
+fi
+[ -x /usr/bin/time ] || { echo "run_bench.sh: /usr/bin/time missing: apt-get install time (scripts/setup.sh)" >&2; exit 1; }
+if [ "$USE_LAMMPS" = 1 ] && ! command -v lmp >/dev/null 2>&1; then
+  echo "run_bench.sh: note: 'lmp' is not installed: LAMMPS columns skipped (NA)" >&2
+  USE_LAMMPS=0
+fi
+if [ "$USE_MPI" = 1 ] && ! command -v mpirun >/dev/null 2>&1; then USE_MPI=0; fi
+MPIRUN=(mpirun -np 2)
+[ "$(id -u)" = 0 ] && MPIRUN=(mpirun --allow-run-as-root -np 2)
+
+[ -n "$OUT" ] || OUT="$BUILD/bench-producer"
+mkdir -p "$OUT"
+RESULTS="$OUT/results.tsv"
+printf '# point\tcode\tthreads\tparticle_steps_per_s\tpeak_rss_mb\tnote\n' > "$RESULTS"
+
+kv() {  # kv "k1=v1<TAB>k2=v2..." key -> value
+  printf '%s\n' "$1" | tr '\t' '\n' | sed -n "s/^$2=//p" | head -1
+}
+
+echo "run_bench.sh: $(date -u '+%Y-%m-%d %H:%M UTC'), N = $N, loading branch = $LOAD_STEPS steps, out = $OUT" >&2
+echo "run_bench.sh: load average before: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
+
+for point in $POINTS; do
+  delta=${point%%:*}; xs=${point##*:}
+  sc=$($PY "$UTIL" scene "$N" "$delta" "$xs")
+  nl=$(kv "$sc" n_large); ns=$(kv "$sc" n_small); dt=$(kv "$sc" dt)
+  # Time scale such that the loading branch (T/2) takes LOAD_STEPS steps; the producer's
+  # schedule in steps (producer/protocol.cpp: round(ts * duration / dt)).
+  sched=$($PY - "$dt" "$LOAD_STEPS" "$PERIOD" <<'EOF'
+import math, sys
+dt, s, period = float(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
+ts = 2.0 * s * dt / period
+r = lambda x: int(math.floor(x + 0.5))
+n_ini, n_comp, n_rel = r(ts * 100.0 / dt), max(1, r(ts * 1000.0 / dt)), r(ts * 1000.0 / dt)
+n_per = max(2, 2 * r(0.5 * ts * period / dt))
+print(f"ts={ts!r}\tn_ini={n_ini}\tn_comp={n_comp}\tn_rel={n_rel}\tn_per={n_per}")
+EOF
+)
+  ts=$(kv "$sched" ts); n_per=$(kv "$sched" n_per); n_load=$((n_per / 2))
+  echo "run_bench.sh: point delta=$delta X_S=$xs: N_L=$nl N_S=$ns dt=$dt time-scale=$ts $(printf '%s' "$sched" | tr '\t' ' ')" >&2
+  tag="d${delta}_x${xs}"
+
+  # ---- jamlines-produce
+  for t in $THREADS; do
+    [ "$USE_JAMLINES" = 1 ] || break
+    log="$OUT/${tag}_jamlines_t$t"
+    /usr/bin/time -v -o "$log.time" "$PRODUCE" --n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" \
+      --time-scale "$ts" --dphi "$DPHI" --threads "$t" --force -o "$log.h5" >"$log.out" 2>"$log.err" ||
+      { echo "run_bench.sh: jamlines-produce failed, see $log.err" >&2; tail -3 "$log.err" >&2; exit 1; }
+    res=$($PY "$UTIL" produce "$log.err")
+    rss=$(kv "$($PY "$UTIL" rss "$log.time")" rss_mb)
+    printf '%s\tjamlines\t%s\t%s\t%s\t%s\n' "$point" "$t" "$(kv "$res" psps)" "$rss" "$(kv "$res" note)" >> "$RESULTS"
+    echo "run_bench.sh:   jamlines ${t}T: $(kv "$res" psps) particle-steps/s, $rss MB" >&2
+  done
+
+  # ---- floor
+  for t in $THREADS; do
+    [ "$USE_JAMLINES" = 1 ] || break
+    log="$OUT/${tag}_floor_t$t"
+    "$FLOOR" --n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" --threads "$t" \
+      --samples "$FLOOR_SAMPLES" --sample-steps "$FLOOR_SAMPLE_STEPS" >"$log.out" 2>"$log.err" ||
+      { echo "run_bench.sh: producer_floor failed, see $log.err" >&2; tail -3 "$log.err" >&2; exit 1; }
+    res=$(cat "$log.out")
+    note="contacts/particle $(kv "$res" contacts_per_particle), list pairs/particle $(kv "$res" list_pairs_per_particle), floor with skin list $(kv "$res" floor_skin_psps), Dynamics::step $(kv "$res" dynamics_psps) ($(kv "$res" dynamics_rebuilds) rebuilds)"
+    printf '%s\tfloor\t%s\t%s\tNA\t%s\n' "$point" "$t" "$(kv "$res" floor_psps)" "$note" >> "$RESULTS"
+    printf '%s\tdynamics\t%s\t%s\tNA\t%s rebuilds\n' "$point" "$t" "$(kv "$res" dynamics_psps)" "$(kv "$res" dynamics_rebuilds)" >> "$RESULTS"
+    echo "run_bench.sh:   floor ${t}T: $(kv "$res" floor_psps), Dynamics::step $(kv "$res" dynamics_psps) particle-steps/s" >&2
+  done
+
+  # ---- LAMMPS
+  if [ "$USE_LAMMPS" = 1 ]; then
+    common=(-var nl "$nl" -var ns "$ns" -var delta "$delta" -var seed "$SEED" -var dt "$dt"
+            -var phi0 "$(kv "$sc" phi0)" -var phimax "$(kv "$sc" phimax)"
+            -var n_ini "$(kv "$sched" n_ini)" -var n_comp "$(kv "$sched" n_comp)" -var n_rel "$(kv "$sched" n_rel)"
+            -var n_per "$n_per" -var n_timed "$n_load" -var data "$OUT/${tag}.data")
+    lmp -in "$INPUT" -screen none -log "$OUT/${tag}_lammps_prep.log" -var stage prep -var skin "$(
+      $PY -c "print(0.14*$delta)")" -var nstyle multi "${common[@]}" >/dev/null ||
+      { echo "run_bench.sh: LAMMPS prep failed, see $OUT/${tag}_lammps_prep.log" >&2; exit 1; }
+    best=""; best_ps=0
+    for style in bin multi; do
+      for f in $SKINS; do
+        skin=$($PY -c "print(round($f*$delta, 6))")
+        log="$OUT/${tag}_lammps_${style}_s$skin"
+        /usr/bin/time -v -o "$log.time" lmp -in "$INPUT" -screen none -log "$log.log" -var stage timed \
+          -var skin "$skin" -var nstyle "$style" "${common[@]}" >/dev/null ||
+          { echo "run_bench.sh: LAMMPS failed, see $log.log" >&2; exit 1; }
+        res=$($PY "$UTIL" lammps "$log.log")
+        ps=$(kv "$res" psps); rss=$(kv "$($PY "$UTIL" rss "$log.time")" rss_mb)
+        note="skin $skin: builds $(kv "$res" builds), pair $(kv "$res" pct_pair)%, neigh $(kv "$res" pct_neigh)%, comm $(kv "$res" pct_comm)%, modify $(kv "$res" pct_modify)%"
+        echo "run_bench.sh:   LAMMPS $style skin $skin: $ps particle-steps/s ($note)" >&2
+        # One row per setting; the table keeps the best skin of each neighbour style.
+        printf '%s\tlammps-%s\t1\t%s\t%s\t%s\n' "$point" "$style" "$ps" "$rss" "$note" >> "$RESULTS"
+        if $PY -c "import sys; sys.exit(0 if $ps > $best_ps else 1)"; then best_ps=$ps; best="$style $skin"; fi
+      done
+    done
+    if [ "$USE_MPI" = 1 ]; then
+      set -- $best
+      log="$OUT/${tag}_lammps_mpi2"
+      "${MPIRUN[@]}" lmp -in "$INPUT" -screen none -log "$log.log" -var stage timed -var nstyle "$1" \
+        -var skin "$2" "${common[@]}" >/dev/null 2>"$log.err" ||
+        { echo "run_bench.sh: LAMMPS with 2 MPI ranks failed, see $log.err" >&2; exit 1; }
+      res=$($PY "$UTIL" lammps "$log.log")
+      printf '%s\tlammps-mpi\t2\t%s\tNA\t%s\n' "$point" "$(kv "$res" psps)" "2 MPI ranks, $best" >> "$RESULTS"
+      echo "run_bench.sh:   LAMMPS 2 MPI ranks ($best): $(kv "$res" psps) particle-steps/s" >&2
+      set --
+    fi
+  fi
+done
+
+echo "run_bench.sh: load average after: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
+echo
+echo "N = $N, loading branch of $LOAD_STEPS steps per point (time scale 2 S dt / T, T = $PERIOD), dphi = $DPHI; $(date -u '+%Y-%m-%d')"
+echo
+$PY "$UTIL" table "$RESULTS"

@@ -1,0 +1,56 @@
+// contact_model: the frictionless linear spring-dashpot normal force (SPEC.md 2, paper
+// Sec. II.B) as a small evaluator with a Params struct of derived constants (t_c, e, dt).
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "producer/scene.hpp"
+
+namespace jamlines::producer {
+
+/// Contact pair types; the index into ContactModel::Params arrays.
+enum class PairType : int { LL = 0, LS = 1, SS = 2 };
+const char* to_string(PairType t);
+
+/// Material constants of the contact law, dimensionless (SPEC.md 1-2).
+struct ContactMaterial {
+  double kappa_n = 1.0;     ///< normal stiffness, units of kappa_u (= 1 by the choice of units)
+  double gamma_n = 0.0136;  ///< normal dashpot, absolute (force per velocity), units of m_u / t_u
+  bool clip_tensile = false;  ///< clip the (slightly tensile) dashpot force at zero; off as in the paper
+};
+
+/// The evaluator: f_ij = (kappa_n alpha + gamma_n d(alpha)/dt) n_ij on particle i (SPEC.md 2,
+/// paper Sec. II.B). Params holds what the pair loop and the protocol need, derived once.
+struct ContactModel {
+  struct Params {
+    double kappa_n = 1.0;
+    double gamma_n = 0.0136;
+    bool clip_tensile = false;
+    /// Reduced mass m_ij = m_i m_j / (m_i + m_j) per pair type (eqs. A2-A4), units of m_u.
+    std::array<double, 3> reduced_mass{};
+    /// Contact duration t_c = pi / sqrt(kappa/m_ij - (gamma/(2 m_ij))^2) (eq. A5), units of t_u.
+    std::array<double, 3> t_c{};
+    /// Restitution e = exp(-gamma t_c / (2 m_ij)) (eq. A1), dimensionless.
+    std::array<double, 3> restitution{};
+    /// Pair types that can occur: SS needs N_S >= 2, LS N_S, N_L >= 1, LL N_L >= 2.
+    std::array<bool, 3> present{};
+    PairType fastest = PairType::LL;  ///< the present type with the shortest t_c
+    double dt_factor = 50.0;          ///< dt = t_c(fastest) / dt_factor (paper: 50)
+    double dt = 0.0;                  ///< integration time step, units of t_u
+  };
+
+  /// Normal force magnitude (positive = repulsive) for overlap alpha > 0 (units of 2 r_L)
+  /// and overlap rate alpha_dot = -(v_i - v_j) . n_ij (units of 2 r_L / t_u).
+  static double normal_force(const Params& p, double alpha, double alpha_dot) {
+    const double f = p.kappa_n * alpha + p.gamma_n * alpha_dot;
+    return (p.clip_tensile && f < 0.0) ? 0.0 : f;
+  }
+};
+
+/// Derives the Params of `scene`. Throws std::invalid_argument naming the flag when
+/// kappa_n <= 0, gamma_n < 0, dt_factor < 5 (the lower bound; --dt-factor) or when a
+/// present pair type is overdamped (t_c imaginary: --gamma-n too large for this delta).
+ContactModel::Params make_contact_params(const Scene& scene, const ContactMaterial& material, double dt_factor);
+
+}  // namespace jamlines::producer

@@ -1,0 +1,87 @@
+// integrator: velocity Verlet with a second-order velocity prediction for the dissipative
+// forces, background damping relative to the affine flow, and affine box motion.
+#pragma once
+
+#include <cstdint>
+
+#include "formats/box.hpp"
+#include "producer/contact_model.hpp"
+#include "producer/neighbor_list.hpp"
+#include "producer/pair_forces.hpp"
+#include "producer/particles.hpp"
+
+namespace jamlines::producer {
+
+struct DynamicsParams {
+  ContactModel::Params contact;  ///< includes dt (units of t_u)
+  double gamma_b = 0.0136;       ///< background damping, absolute, units of m_u / t_u
+  double skin = 0.045;           ///< Verlet skin, units of 2 r_L
+  int threads = 1;               ///< OpenMP threads; also the number of force chunks
+};
+
+/// What one step saw, for the instability test and the statistics.
+struct StepReport {
+  double max_step_displacement = 0.0;  ///< largest |dt v| of the step, units of 2 r_L (NaN if any non-finite)
+  bool rebuilt = false;                ///< the neighbour list was rebuilt in this step
+};
+
+/// Equations integrated (x: position, v: velocity relative to the affine flow, e(t) = L'/L):
+///   dx/dt = v + e(t) x,     m dv/dt = F_contact(x, v) - gamma_b v.
+/// Positions follow the box affinely (LAMMPS "fix deform remap x"); the p-SLLOD term -m e v
+/// is left out: at the protocol's e ~ 1e-5 it is below 1e-3 of the background damping.
+///
+/// One step of dt (velocity Verlet, kick-drift-kick):
+///   v'  = v(t) + dt/2 a(t)
+///   x(t+dt) = s x(t) + s2 dt v',  s = L(t+dt)/L(t), s2 = L(t+dt)/L(t+dt/2)
+///     (Strang splitting of the drift and the exactly solved affine flow: second order)
+///   v~ = v' + dt/2 a(t)  (= v(t) + dt a(t) = v(t+dt) + O(dt^2): the prediction for the
+///     velocity-dependent forces, so that the dashpot and the background damping are
+///     evaluated with an O(dt^2) error and the scheme stays second order; LAMMPS and most
+///     DEM codes use v', which is O(dt) off and makes the dissipation first order)
+///   a(t+dt) = [F_contact(x(t+dt), v~) - gamma_b v~] / m
+///   v(t+dt) = v' + dt/2 a(t+dt)
+/// Without damping this is the symplectic velocity Verlet (energy error O(dt^2), bounded).
+class Dynamics {
+ public:
+  /// Takes the particles (positions in [0, L) of `box`, velocities, no forces needed),
+  /// builds the neighbour list and evaluates the forces with v~ = v.
+  Dynamics(Particles particles, const Box& box, const DynamicsParams& params);
+
+  /// Advances by dt while the box edges go from scale() * ref_edges to scale_new *
+  /// ref_edges; scale_mid is the scale at t + dt/2 and rate_new = L'/L at t + dt.
+  StepReport step(double scale_new, double scale_mid, double rate_new);
+  /// A step at a fixed box.
+  StepReport step() { return step(scale_, scale_, 0.0); }
+
+  /// Replaces the whole dynamical state (checkpoint restore): positions, velocities and
+  /// forces exactly as saved, the box scale and rate. Rebuilds the neighbour list; the
+  /// forces are not recomputed (they depend on the previous step's prediction).
+  void restore(const Particles& state, double scale, double rate);
+
+  const Particles& particles() const { return p_; }
+  const Box& box() const { return box_; }
+  const Vec3& ref_edges() const { return ref_edges_; }
+  double scale() const { return scale_; }
+  double rate() const { return rate_; }
+  const NeighborList& list() const { return list_; }
+  const DynamicsParams& params() const { return prm_; }
+  double dt() const { return prm_.contact.dt; }
+
+ private:
+  void compute_contact_forces();  // contacts at (x, v~) into force_
+  void sum_forces(std::size_t i, double& fx, double& fy, double& fz) const;
+  void pack_positions();
+
+  Particles p_;
+  DynamicsParams prm_;
+  Vec3 ref_edges_;
+  double scale_ = 1.0, rate_ = 0.0;
+  double r_max_ = 0.0;
+  Box box_;
+  NeighborList list_;
+  Packed4Array pos4_;              // (x, y, z, r): the pair loop's copy of the positions
+  Packed4Array vel4_;              // (v~, 0): predicted velocities
+  std::vector<Packed4Array> force_;  // per-chunk contact forces
+};
+
+}  // namespace jamlines::producer

@@ -1,0 +1,104 @@
+// jamlines-produce: command line of the producer (CLI11 only: parse, validate once, run).
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include "formats/error.hpp"
+#include "producer/run.hpp"
+
+namespace {
+
+std::string join_command_line(int argc, char** argv) {
+  std::string s;
+  for (int i = 0; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a.find_first_of(" \t\"'") != std::string::npos) a = "'" + a + "'";
+    if (i) s += ' ';
+    s += a;
+  }
+  return s;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using jamlines::producer::RunOptions;
+  RunOptions o;
+  CLI::App app{
+      "jamlines-produce: DEM simulation of one bidisperse scene (N, delta, X_S, seed) through the protocol of\n"
+      "Petit et al. (random start at phi_ini, compression to phi_0, relaxation, cosine loading to phi_max and\n"
+      "unloading back to phi_0), written as H5MD. Dimensionless units: length 2 r_L, density 1, kappa_n = 1\n"
+      "(time unit t_u = sqrt(m_u / kappa_n)). Options can also come from --config FILE (key = value, keys are\n"
+      "the long option names without dashes)."};
+  app.option_defaults()->always_capture_default();
+  app.set_config("--config", "", "read options from this TOML/INI file (keys: the long option names)");
+
+  app.add_option("--n", o.scene.n, "number of particles N = N_L + N_S (>= 2)");
+  app.add_option("--delta", o.scene.delta, "size ratio r_S / r_L, in (0, 1]");
+  app.add_option("--xs", o.scene.x_s, "volume concentration of small particles X_S, in [0, 1]");
+  app.add_option("--seed", o.seed, "random seed of the initial placement and velocities");
+  app.add_option("-o,--output", o.output, "output H5MD file (its checkpoint is OUTPUT.ckpt)")->required();
+
+  app.add_option("--phi-ini", o.protocol.phi_ini, "volume fraction of the random start, in (0, 1)");
+  app.add_option("--phi0", o.protocol.phi0,
+                 "phi_0: end of compression, start and end of the cosine cycle, in (phi_ini, 1) "
+                 "[default: 0.60, or 0.70 for delta < 0.25 with both species present]")
+      ->default_str("by delta");
+  app.add_option("--phimax", o.protocol.phimax,
+                 "phi_max: turning point of the cosine cycle, in (phi_0, 1) [default: 0.82, or 0.95 for delta < 0.25 "
+                 "with both species present]")
+      ->default_str("by delta");
+  app.add_option("--period", o.protocol.period, "period T of the cosine loading and unloading, units of t_u (paper: ~12000)");
+  app.add_option("--t-initial", o.protocol.t_initial, "duration of the random start at phi_ini, units of t_u");
+  app.add_option("--t-compression", o.protocol.t_compression, "duration of the compression phi_ini -> phi_0, units of t_u");
+  app.add_option("--t-relaxation", o.protocol.t_relaxation, "duration of the relaxation at phi_0, units of t_u");
+  app.add_option("--time-scale", o.protocol.time_scale,
+                 "factor on every duration (period, phases, trace interval): < 1 for quick runs");
+  app.add_option("--dphi", o.protocol.dphi, "snapshot spacing in phi on loading and unloading (dimensionless)");
+  app.add_option("--trace-interval", o.protocol.trace_interval,
+                 "time between samples of the fine trace (phi, energies, pressure), units of t_u (scaled by --time-scale)");
+
+  app.add_option("--dt-factor", o.dt_factor, "dt = t_c / dt-factor, t_c of the fastest contact type present (>= 5)");
+  app.add_option("--kappa-n", o.material.kappa_n, "normal stiffness, units of kappa_u (the unit: 1)");
+  app.add_option("--gamma-n", o.material.gamma_n, "normal contact damping (absolute, force per velocity), units of m_u / t_u");
+  app.add_option("--gamma-b", o.gamma_b, "background damping on the velocity relative to the affine flow, units of m_u / t_u")
+      ->default_str("= gamma-n");
+  app.add_flag("--clip-tensile", o.material.clip_tensile, "clip the tensile part of the dashpot force (paper: no)");
+  app.add_option("--v-ini", o.v_ini,
+                 "initial velocities: each component uniform in [-v, v], units of 2 r_L / t_u (mean removed)");
+  app.add_option("--skin", o.skin, "Verlet skin, in units of the smallest diameter present");
+
+  app.add_option("--threads", o.threads, "OpenMP threads (results are bit-identical for the same seed and threads)");
+  app.add_option("--checkpoint-interval", o.checkpoint_interval, "wall-clock seconds between checkpoints");
+  app.add_flag("--resume", o.resume, "continue the run of OUTPUT from OUTPUT.ckpt (same options required)");
+  app.add_flag("--force", o.force, "overwrite an existing OUTPUT");
+  app.add_flag("-q,--quiet", o.quiet, "no progress line on stderr");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);
+    std::fprintf(stderr, "jamlines-produce: error: %s (see --help)\n", e.what());
+    return 2;
+  }
+  o.command_line = join_command_line(argc, argv);
+  try {
+    jamlines::producer::validate(o);
+    jamlines::producer::run(o);
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "jamlines-produce: error: %s\n", e.what());
+    return 2;
+  } catch (const jamlines::producer::InstabilityError& e) {
+    std::fprintf(stderr, "jamlines-produce: %s\n", e.what());
+    return 3;
+  } catch (const jamlines::producer::Interrupted& e) {
+    std::fprintf(stderr, "jamlines-produce: %s\n", e.what());
+    return 130;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "jamlines-produce: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,71 @@
+// neighbor_list: Verlet list with a skin, built from one cell grid per species, with the
+// rebuild test that counts the affine box deformation since the last build.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "formats/box.hpp"
+#include "producer/neighbor_grid.hpp"
+#include "producer/particles.hpp"
+
+namespace jamlines::producer {
+
+/// Half list: pair (i, j) is stored once, in the list of the larger index i (j < i).
+/// Because large particles come first, a large-small pair sits in the small particle's
+/// list: a large particle among thousands of small ones keeps a short list, and the work
+/// per list stays even across threads. Each list is sorted by j, so that the force sum of
+/// a particle depends only on which pairs touch, never on when the list was built (this
+/// keeps a resumed run bit-identical to an uninterrupted one).
+///
+/// Search: every species has its own grid with cells at least its own cutoff 2 r + skin;
+/// pair (i, j) is looked up in the grid of j's species with a stencil reaching
+/// r_i + r_j + skin (LAMMPS "neighbor multi"). At delta = 0.15 the small grid has cells
+/// of ~0.2 and the large grid cells of ~1: a small particle visits 27 small cells and 27
+/// large cells, a large particle 27 large cells.
+class NeighborList {
+ public:
+  /// skin: extra distance beyond contact (units of 2 r_L); threads: OpenMP threads.
+  NeighborList(double skin, int threads);
+
+  /// Builds the list for the current positions (in [0, L]) and box, and records them as
+  /// the reference of the rebuild test.
+  void build(const Particles& p, const Box& box);
+
+  /// The largest displacement relative to the affine flow since the build that keeps
+  /// the list complete in `box` (which must be the build box scaled on each axis):
+  /// a pair outside the list had |x0_ij| >= R + skin; now |x_ij| >= s (R + skin) - 2 u_max,
+  /// so it cannot touch while 2 u_max < s (R + skin) - R for every present pair type R.
+  double allowed_displacement(const Box& box) const;
+
+  std::uint32_t count(std::size_t i) const { return count_[i]; }
+  const std::uint32_t* neighbors(std::size_t i) const { return nb_.data() + i * stride_; }
+  std::size_t stride() const { return stride_; }
+  std::size_t pairs() const { return pairs_; }
+  std::int64_t builds() const { return builds_; }
+  double skin() const { return skin_; }
+  /// Reference positions and box edges of the last build (for the displacement test).
+  const std::vector<double>& ref_x() const { return x0_; }
+  const std::vector<double>& ref_y() const { return y0_; }
+  const std::vector<double>& ref_z() const { return z0_; }
+  const Vec3& ref_edges() const { return edges0_; }
+
+ private:
+  std::size_t fill(const Particles& p, const Box& box);  // returns the largest count found
+
+  double skin_;
+  int threads_;
+  std::size_t stride_ = 16;
+  std::size_t pairs_ = 0;
+  std::int64_t builds_ = 0;
+  double rmax_[2] = {0.0, 0.0};
+  bool has_[2] = {false, false};
+  CellGrid grid_[2];
+  std::vector<std::uint32_t> count_;
+  std::vector<std::uint32_t> nb_;
+  std::vector<double> x0_, y0_, z0_;
+  Vec3 edges0_{0.0, 0.0, 0.0};
+};
+
+}  // namespace jamlines::producer

@@ -1,0 +1,117 @@
+// pair_forces: half-list contact force loop with per-chunk buffers (Newton's third law).
+#include "producer/pair_forces.hpp"
+
+#include <cmath>
+#include <cstring>
+#include <omp.h>
+
+#include "producer/periodic.hpp"
+
+namespace jamlines::producer {
+
+namespace {
+
+// One pair's arithmetic, written once for 4-wide vectors (GCC/Clang vector extensions:
+// one AVX instruction per line where the target has AVX, two SSE2 ones otherwise). The
+// order of every operation is fixed, so the result does not depend on the target.
+typedef double v4d __attribute__((vector_size(32)));
+typedef long long v4l __attribute__((vector_size(32)));
+
+inline v4d load(const Packed4& p) {
+  v4d a;
+  std::memcpy(&a, p.v, sizeof a);
+  return a;
+}
+inline void store(Packed4& p, v4d a) { std::memcpy(p.v, &a, sizeof a); }
+
+/// Forces of the listed pairs (i, j < i) on i, accumulated in registers and added to
+/// out[i]; each is subtracted from out[j]. Periodic = false skips the minimum image: valid
+/// when i lies at least r_i + r_max from every face, because then every partner j that can
+/// touch i is its own nearest image (a pair that needed a shift is far apart and
+/// contributes nothing), and the touching pairs get bit-identical separations either way.
+template <class Model, bool Periodic>
+inline void pair_range(const PairForceInput& in, const typename Model::Params& prm, v4d L, v4d H, std::size_t i,
+                       const std::uint32_t* __restrict nb, std::uint32_t cnt, Packed4* __restrict out) {
+  const Packed4* __restrict P = in.position;
+  const Packed4* __restrict V = in.velocity;
+  const double rate = in.strain_rate;
+  const v4d pi = load(P[i]), vi = load(V[i]);
+  const v4l xyz = {-1, -1, -1, 0};
+  v4d fi = {0.0, 0.0, 0.0, 0.0};
+  for (std::uint32_t k = 0; k < cnt; ++k) {
+    const std::uint32_t j = nb[k];
+    const v4d pj = load(P[j]);
+    v4d d = pi - pj;  // lanes: x_ij (3), r_i - r_j (unused)
+    if constexpr (Periodic) {
+      d = d - (v4d)((v4l)(d > H) & (v4l)L);
+      d = d + (v4d)((v4l)(d < -H) & (v4l)L);
+    }
+    const v4d sq = d * d;
+    const double r2 = (sq[0] + sq[1]) + sq[2];
+    const double rsum = pi[3] + pj[3];
+    if (r2 >= rsum * rsum) continue;  // not touching (alpha <= 0)
+    v4d f;
+    if (r2 == 0.0) {  // coincident centres (random start): a fixed, antisymmetric direction
+      const v4d w = vi - load(V[j]);
+      f = v4d{Model::normal_force(prm, rsum, -w[0]), 0.0, 0.0, 0.0};
+    } else {
+      const double r = std::sqrt(r2);
+      const double inv = 1.0 / r;
+      const v4d w = (vi - load(V[j])) * d;
+      const double vn = ((w[0] + w[1]) + w[2]) * inv;  // (v_i - v_j) . n_ij
+      const double alpha = rsum - r;                   // overlap, SPEC.md 2
+      const double alpha_dot = -vn - rate * r;         // affine relative velocity rate x_ij along n: rate r
+      const double fn = Model::normal_force(prm, alpha, alpha_dot);
+      f = (v4d)((v4l)(d * (fn * inv)) & xyz);
+    }
+    fi += f;
+    store(out[j], load(out[j]) - f);
+  }
+  store(out[i], load(out[i]) + fi);
+}
+
+template <class Model>
+void pair_loop(const PairForceInput& in, const NeighborList& list, const typename Model::Params& prm,
+               std::size_t begin, std::size_t end, Packed4* __restrict out) {
+  const Vec3& e = in.box.edges();
+  const v4d L = {e[0], e[1], e[2], 0.0};
+  const v4d H = {0.5 * e[0], 0.5 * e[1], 0.5 * e[2], 1e300};
+  const Packed4* __restrict P = in.position;
+  for (std::size_t i = begin; i < end; ++i) {
+    // Interior particles (most of them) need no minimum image.
+    const double c = P[i].v[3] + in.r_max;
+    const double* x = P[i].v;
+    const bool interior = x[0] >= c && x[0] <= e[0] - c && x[1] >= c && x[1] <= e[1] - c && x[2] >= c &&
+                          x[2] <= e[2] - c;
+    if (interior)
+      pair_range<Model, false>(in, prm, L, H, i, list.neighbors(i), list.count(i), out);
+    else
+      pair_range<Model, true>(in, prm, L, H, i, list.neighbors(i), list.count(i), out);
+  }
+}
+
+}  // namespace
+
+void contact_forces(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
+                    int chunks, std::vector<Packed4Array>& out) {
+  const std::size_t n = in.n;
+  const auto nch = static_cast<std::size_t>(chunks < 1 ? 1 : chunks);
+  if (out.size() < nch) out.resize(nch);
+  for (std::size_t c = 0; c < nch; ++c)
+    if (out[c].size() != n) out[c].assign(n, Packed4{});
+  if (nch == 1) {
+    std::memset(static_cast<void*>(out[0].data()), 0, n * sizeof(Packed4));
+    pair_loop<ContactModel>(in, list, model, 0, n, out[0].data());
+    return;
+  }
+#pragma omp parallel num_threads(static_cast<int>(nch))
+  {
+    const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+    for (std::size_t c = static_cast<std::size_t>(omp_get_thread_num()); c < nch; c += nt) {
+      std::memset(static_cast<void*>(out[c].data()), 0, n * sizeof(Packed4));
+      pair_loop<ContactModel>(in, list, model, c * n / nch, (c + 1) * n / nch, out[c].data());
+    }
+  }
+}
+
+}  // namespace jamlines::producer

@@ -1,0 +1,42 @@
+// pair_forces: the one pair loop over the Verlet list, templated on the contact evaluator.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "formats/box.hpp"
+#include "producer/contact_model.hpp"
+#include "producer/neighbor_list.hpp"
+
+namespace jamlines::producer {
+
+/// Four doubles per particle, 32-byte aligned: what the pair loop reads of one partner
+/// (x, y, z, radius or vx, vy, vz, 0) or writes (fx, fy, fz, 0), in one cache-line half.
+/// The integrator keeps the state itself as structure-of-arrays (particles.hpp) and fills
+/// these packed copies in its drift loop, where they cost one store per component.
+struct alignas(32) Packed4 {
+  double v[4];
+};
+using Packed4Array = std::vector<Packed4>;
+
+/// Inputs of one force evaluation: positions wrapped into [0, L) with the radius as 4th
+/// component, and the velocities (relative to the affine flow) the dashpot should see.
+struct PairForceInput {
+  const Packed4* position = nullptr;  ///< (x, y, z, r), units of 2 r_L
+  const Packed4* velocity = nullptr;  ///< (vx, vy, vz, 0), units of 2 r_L / t_u
+  std::size_t n = 0;
+  double r_max = 0.0;  ///< largest radius (for the interior test)
+  Box box;
+  double strain_rate = 0.0;  ///< (dL/dt) / L, units of 1/t_u (affine flow u = rate * x)
+};
+
+/// Contact forces (no background damping), cut into `chunks` fixed ranges of particle
+/// index (chunk c owns [c N/chunks, (c+1) N/chunks)); chunk c accumulates into out[c]
+/// (resized to N as needed). The caller sums out[0] + out[1] + ... in that order: the
+/// result is bit-identical for the same chunk count whatever OpenMP does, and depends
+/// only on the set of touching pairs, not on which extra pairs the list holds (lists are
+/// sorted by partner). d(alpha)/dt includes the affine part: -(v_i - v_j + rate x_ij) . n.
+void contact_forces(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
+                    int chunks, std::vector<Packed4Array>& out);
+
+}  // namespace jamlines::producer

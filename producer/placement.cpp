@@ -1,0 +1,53 @@
+// placement: random start and the generator's state as text.
+#include "producer/placement.hpp"
+
+#include <cmath>
+#include <fmt/core.h>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+namespace jamlines::producer {
+
+std::string Random::state() const {
+  std::ostringstream os;
+  os << engine_;
+  return os.str();
+}
+
+void Random::set_state(const std::string& s) {
+  std::istringstream is(s);
+  std::mt19937_64 e;
+  is >> e;
+  if (!is) throw std::invalid_argument("malformed random generator state");
+  engine_ = e;
+}
+
+Box place_randomly(Particles& p, const PlacementParams& params, Random& rng) {
+  if (!(params.phi_ini > 0.0 && params.phi_ini < 1.0))
+    throw std::invalid_argument(fmt::format("--phi-ini must be in (0, 1), got {}", params.phi_ini));
+  if (!(params.v_ini >= 0.0 && std::isfinite(params.v_ini)))
+    throw std::invalid_argument(fmt::format("--v-ini must be >= 0, got {}", params.v_ini));
+  double solid = 0.0;
+  for (double r : p.radius) solid += (4.0 / 3.0) * std::numbers::pi * r * r * r;
+  const Box box = Box::cubic(std::cbrt(solid / params.phi_ini));
+  const double l = box.edge(0);
+  const std::size_t n = p.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    p.x[i] = rng.uniform() * l;
+    p.y[i] = rng.uniform() * l;
+    p.z[i] = rng.uniform() * l;
+  }
+  double px = 0.0, py = 0.0, pz = 0.0, m = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    p.vx[i] = params.v_ini * (2.0 * rng.uniform() - 1.0);
+    p.vy[i] = params.v_ini * (2.0 * rng.uniform() - 1.0);
+    p.vz[i] = params.v_ini * (2.0 * rng.uniform() - 1.0);
+    px += p.mass[i] * p.vx[i], py += p.mass[i] * p.vy[i], pz += p.mass[i] * p.vz[i];
+    m += p.mass[i];
+  }
+  for (std::size_t i = 0; i < n; ++i) p.vx[i] -= px / m, p.vy[i] -= py / m, p.vz[i] -= pz / m;
+  return box;
+}
+
+}  // namespace jamlines::producer

@@ -1,0 +1,425 @@
+// run: the protocol loop around Dynamics, with output, checkpoints and progress.
+#include "producer/run.hpp"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <fmt/core.h>
+#include <memory>
+#include <omp.h>
+
+#include "formats/h5md_writer.hpp"
+#include "formats/snapshot.hpp"
+#include "producer/checkpoint.hpp"
+#include "producer/integrator.hpp"
+#include "producer/observables.hpp"
+#include "producer/particles.hpp"
+
+namespace jamlines::producer {
+
+namespace {
+
+volatile std::sig_atomic_t g_signal = 0;
+extern "C" void on_signal(int sig) { g_signal = sig; }
+
+/// Installs the SIGINT/SIGTERM handlers for the lifetime of a run, restoring the old ones.
+class SignalGuard {
+ public:
+  SignalGuard() {
+    g_signal = 0;
+    struct sigaction sa {};
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~SignalGuard() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  SignalGuard(const SignalGuard&) = delete;
+  SignalGuard& operator=(const SignalGuard&) = delete;
+
+ private:
+  struct sigaction old_int_ {};
+  struct sigaction old_term_ {};
+};
+
+double gamma_b_of(const RunOptions& o) { return std::isnan(o.gamma_b) ? o.material.gamma_n : o.gamma_b; }
+
+double skin_of(const RunOptions& o, const Scene& s) { return o.skin * (s.n_small > 0 ? 2.0 * s.r_small : 2.0 * s.r_large); }
+
+/// Everything derived from the options once: scene, contact constants, protocol.
+struct Setup {
+  Scene scene;
+  ContactModel::Params contact;
+  Protocol protocol;
+  double gamma_b;
+  double skin;
+};
+
+Setup make_setup(const RunOptions& o) {
+  Scene scene = make_scene(o.scene);
+  const ContactModel::Params contact = make_contact_params(scene, o.material, o.dt_factor);
+  const double gb = gamma_b_of(o);
+  if (!(gb >= 0.0 && std::isfinite(gb))) throw std::invalid_argument(fmt::format("--gamma-b must be >= 0, got {}", gb));
+  if (!(o.skin > 0.0 && o.skin <= 2.0 && std::isfinite(o.skin)))
+    throw std::invalid_argument(fmt::format("--skin must be in (0, 2] (units of the smallest diameter), got {}", o.skin));
+  if (!(o.v_ini >= 0.0 && std::isfinite(o.v_ini)))
+    throw std::invalid_argument(fmt::format("--v-ini must be >= 0, got {}", o.v_ini));
+  if (o.threads < 1 || o.threads > 1024)
+    throw std::invalid_argument(fmt::format("--threads must be in [1, 1024], got {}", o.threads));
+  if (!(o.checkpoint_interval > 0.0)) throw std::invalid_argument("--checkpoint-interval must be > 0");
+  Protocol protocol(o.protocol, scene, contact.dt);
+  // The minimum image needs every box edge above twice the largest cutoff, at phimax.
+  const double skin = skin_of(o, scene);
+  double solid = static_cast<double>(scene.n_large) * std::pow(scene.r_large, 3) +
+                 static_cast<double>(scene.n_small) * std::pow(scene.r_small, 3);
+  solid *= 4.0 / 3.0 * 3.14159265358979323846;
+  const double edge_min = std::cbrt(solid / protocol.params().phimax);
+  const double r_max = scene.n_large > 0 ? scene.r_large : scene.r_small;
+  if (edge_min < 2.0 * (2.0 * r_max + skin))
+    throw std::invalid_argument(fmt::format(
+        "--n {} is too small: at phimax the box edge {:.3g} is below twice the contact cutoff {:.3g}, which the "
+        "minimum-image convention needs (use more particles)",
+        o.scene.n, edge_min, 2.0 * r_max + skin));
+  return Setup{std::move(scene), contact, std::move(protocol), gb, skin};
+}
+
+RunInfo make_info(const RunOptions& o, const Setup& s) {
+  RunInfo info;
+  const auto n = static_cast<std::size_t>(s.scene.n());
+  const auto nl = static_cast<std::size_t>(s.scene.n_large);
+  info.species.resize(n);
+  info.radius.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    info.species[i] = i < nl ? Species::Large : Species::Small;
+    info.radius[i] = i < nl ? s.scene.r_large : s.scene.r_small;
+  }
+  info.format = "h5md";
+  info.path = o.output;
+  Parameters& p = info.parameters;
+  const ProtocolParams& pp = s.protocol.params();
+  p.set("n", s.scene.n());
+  p.set("n_large", s.scene.n_large);
+  p.set("n_small", s.scene.n_small);
+  p.set("delta", s.scene.delta);
+  p.set("x_s", s.scene.x_s);
+  p.set("x_s_requested", o.scene.x_s);
+  p.set("r_large", s.scene.r_large);
+  p.set("r_small", s.scene.r_small);
+  p.set("m_large", s.scene.m_large);
+  p.set("m_small", s.scene.m_small);
+  p.set("kappa_n", s.contact.kappa_n);
+  p.set("gamma_n", s.contact.gamma_n);
+  p.set("gamma_b", s.gamma_b);
+  p.set("clip_tensile", std::int64_t{s.contact.clip_tensile ? 1 : 0});
+  p.set("dt", s.contact.dt);
+  p.set("dt_factor", s.contact.dt_factor);
+  p.set("fastest_pair_type", std::string(to_string(s.contact.fastest)));
+  const char* names[3] = {"ll", "ls", "ss"};
+  for (int t = 0; t < 3; ++t) {
+    const auto ti = static_cast<std::size_t>(t);
+    if (!s.contact.present[ti]) continue;
+    p.set(fmt::format("t_c_{}", names[t]), s.contact.t_c[ti]);
+    p.set(fmt::format("e_{}", names[t]), s.contact.restitution[ti]);
+  }
+  p.set("seed", static_cast<std::int64_t>(o.seed));
+  p.set("threads", std::int64_t{o.threads});
+  p.set("phi_ini", pp.phi_ini);
+  p.set("phi0", pp.phi0);
+  p.set("phimax", pp.phimax);
+  p.set("period", pp.period);
+  p.set("t_initial", pp.t_initial);
+  p.set("t_compression", pp.t_compression);
+  p.set("t_relaxation", pp.t_relaxation);
+  p.set("time_scale", pp.time_scale);
+  p.set("dphi", pp.dphi);
+  p.set("trace_interval", pp.trace_interval);
+  p.set("v_ini", o.v_ini);
+  p.set("skin", s.skin);
+  p.set("total_steps", s.protocol.total_steps());
+  p.set("version", std::string(JAMLINES_VERSION));
+  p.set("command_line", o.command_line);
+  return info;
+}
+
+/// Canonical text of the parameters that determine the trajectory (resume must match).
+std::string fingerprint(const Parameters& p) {
+  std::string s;
+  for (const auto& [k, v] : p.all()) {
+    if (k == "command_line" || k == "version") continue;
+    s += k + "=";
+    if (const auto* i = std::get_if<std::int64_t>(&v)) s += std::to_string(*i);
+    if (const auto* d = std::get_if<double>(&v)) s += fmt::format("{:a}", *d);
+    if (const auto* t = std::get_if<std::string>(&v)) s += *t;
+    s += "\n";
+  }
+  return s;
+}
+
+/// The first differing key of two fingerprints, for the resume error.
+std::string first_difference(const std::string& a, const std::string& b) {
+  std::size_t i = 0, j = 0;
+  while (i < a.size() && j < b.size()) {
+    const std::size_t ie = a.find('\n', i), je = b.find('\n', j);
+    const std::string la = a.substr(i, ie - i), lb = b.substr(j, je - j);
+    if (la != lb) return la.substr(0, la.find('='));
+    i = ie + 1, j = je + 1;
+  }
+  return "?";
+}
+
+std::string duration(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  const auto t = static_cast<long long>(s + 0.5);
+  if (t >= 3600) return fmt::format("{}h{:02}m", t / 3600, (t / 60) % 60);
+  if (t >= 60) return fmt::format("{}m{:02}s", t / 60, t % 60);
+  return fmt::format("{}s", t);
+}
+
+/// The written state: positions wrapped with Box::wrap, as the analysis will read them.
+struct Snapshot {
+  std::vector<Vec3> position, velocity;
+  void fill(const Particles& p, const Box& box) {
+    const std::size_t n = p.size();
+    position.resize(n);
+    velocity.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      position[i] = box.wrap(p.position(i));
+      velocity[i] = p.velocity(i);
+    }
+  }
+};
+
+}  // namespace
+
+std::string checkpoint_path(const std::string& output) { return output + ".ckpt"; }
+
+void validate(const RunOptions& o) {
+  if (o.output.empty()) throw std::invalid_argument("-o/--output is required");
+  (void)make_setup(o);
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (o.resume && o.force) throw std::invalid_argument("--resume and --force exclude each other");
+  if (o.resume) {
+    if (!fs::exists(o.output, ec))
+      throw std::invalid_argument(fmt::format("--resume: output {} does not exist", o.output));
+    if (!fs::exists(checkpoint_path(o.output), ec))
+      throw std::invalid_argument(fmt::format("--resume: no checkpoint {}", checkpoint_path(o.output)));
+  } else if (fs::exists(o.output, ec) && !o.force) {
+    throw std::invalid_argument(
+        fmt::format("output {} exists: add --force to overwrite it or --resume to continue it", o.output));
+  }
+}
+
+void run(const RunOptions& o) {
+  validate(o);
+  const Setup s = make_setup(o);
+  const Protocol& pr = s.protocol;
+  RunInfo info = make_info(o, s);
+  const std::string fp = fingerprint(info.parameters);
+  const std::string ckpt = checkpoint_path(o.output);
+  omp_set_dynamic(0);
+
+  DynamicsParams dp;
+  dp.contact = s.contact;
+  dp.gamma_b = s.gamma_b;
+  dp.skin = s.skin;
+  dp.threads = o.threads;
+
+  Random rng(o.seed);
+  Particles particles = Particles::of_scene(s.scene);
+  std::unique_ptr<Dynamics> dyn;
+  std::unique_ptr<H5mdWriter> writer;
+  std::int64_t step = 0, last_frame_step = -1;
+  std::vector<TraceSample> trace_since_frame;
+  double wall_before = 0.0, energy_max = 0.0;
+  std::int64_t builds_before = 0;
+
+  if (o.resume) {
+    Checkpoint c = load_checkpoint(ckpt);
+    if (c.fingerprint != fp)
+      throw std::invalid_argument(fmt::format(
+          "--resume: the checkpoint was written with other parameters (first difference: {}); give the same options",
+          first_difference(c.fingerprint, fp)));
+    rng.set_state(c.rng_state);
+    load_particles(c, particles);
+    Particles state = particles;
+    dyn = std::make_unique<Dynamics>(std::move(particles), Box(c.ref_edges), dp);
+    dyn->restore(state, c.scale, c.rate);
+    writer = H5mdWriter::reopen(o.output, c.frames_written);
+    for (const auto& t : c.trace_since_frame) writer->append_trace(t.step, t.time, t.values);
+    writer->flush();
+    step = c.step;
+    last_frame_step = c.last_frame_step;
+    trace_since_frame = std::move(c.trace_since_frame);
+    wall_before = c.wall_seconds;
+    energy_max = c.energy_max;
+    builds_before = c.list_builds;
+  } else {
+    std::error_code ec;
+    std::filesystem::remove(ckpt, ec);  // a stale checkpoint of an overwritten run
+    PlacementParams pl;
+    pl.phi_ini = pr.params().phi_ini;
+    pl.v_ini = o.v_ini;
+    const Box box = place_randomly(particles, pl, rng);
+    dyn = std::make_unique<Dynamics>(std::move(particles), box, dp);
+    H5mdWriterOptions wo;
+    wo.overwrite = o.force;
+    writer = std::make_unique<H5mdWriter>(o.output, info, wo);
+  }
+
+  SignalGuard signals;
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  using clock = std::chrono::steady_clock;
+  const auto t_start = clock::now();
+  auto t_ckpt = t_start, t_prog = t_start;
+  std::int64_t prog_step = step;
+  const double n_particles = static_cast<double>(s.scene.n());
+  const double dt = pr.dt();
+  Snapshot snap;
+  bool progress_open = false;
+
+  auto observe = [&]() {
+    snap.fill(dyn->particles(), dyn->box());
+    return compute_observables(dyn->box(), snap.position, snap.velocity, info.radius, dyn->particles().mass,
+                               dyn->list(), s.contact, dyn->rate());
+  };
+  auto write_checkpoint = [&](std::int64_t k) {
+    writer->flush();
+    Checkpoint c;
+    c.fingerprint = fp;
+    c.step = k;
+    c.scale = dyn->scale();
+    c.rate = dyn->rate();
+    c.ref_edges = dyn->ref_edges();
+    c.rng_state = rng.state();
+    c.frames_written = writer->frames_written();
+    c.last_frame_step = last_frame_step;
+    c.trace_since_frame = trace_since_frame;
+    c.wall_seconds = wall_before + std::chrono::duration<double>(clock::now() - t_start).count();
+    c.energy_max = energy_max;
+    c.list_builds = builds_before + dyn->list().builds();
+    store_particles(dyn->particles(), c);
+    save_checkpoint(ckpt, c);
+  };
+  auto end_progress_line = [&] {
+    if (progress_open) std::fputc('\n', stderr);
+    progress_open = false;
+  };
+  auto unstable = [&](std::int64_t k, const std::string& what, const std::string& remedy) {
+    end_progress_line();
+    writer->flush();
+    return InstabilityError(fmt::format(
+        "unstable at step {} (t = {:.6g}, phase {}): {}; {}. Frames written so far are kept in {}", k,
+        static_cast<double>(k) * dt, to_string(pr.phase_of(k)), what, remedy, o.output));
+  };
+  // Samples and frames of step k (also step 0 of a fresh run).
+  auto record = [&](std::int64_t k) {
+    const bool trace = k % pr.trace_every() == 0;
+    const bool frame = pr.writes_frame(k);
+    if (!trace && !frame) return;
+    const Observables ob = observe();
+    const double etot = ob.kinetic_energy + ob.potential_energy;
+    // Energy enters only through the random start and the box's work; a kinetic energy
+    // far above anything seen before is a numerical blow-up.
+    if (!(ob.kinetic_energy <= 100.0 * energy_max + 1e-300) && k > 0)
+      throw unstable(k, fmt::format("kinetic energy {:.3g} exceeds 100 x the largest total energy so far ({:.3g})",
+                                    ob.kinetic_energy, energy_max),
+                     fmt::format("increase --dt-factor (now {})", o.dt_factor));
+    energy_max = std::max(energy_max, etot);
+    const std::map<std::string, double> values = {{"volume_fraction", ob.volume_fraction},
+                                                  {"kinetic_energy", ob.kinetic_energy},
+                                                  {"potential_energy", ob.potential_energy},
+                                                  {"pressure", ob.pressure},
+                                                  {"pressure_damping", ob.pressure_damping}};
+    if (trace) {
+      std::map<std::string, double> tv = values;
+      tv["phase"] = static_cast<double>(static_cast<int>(pr.phase_of(k)));
+      tv["contacts"] = static_cast<double>(ob.contacts);
+      writer->append_trace(k, static_cast<double>(k) * dt, tv);
+      trace_since_frame.push_back({k, static_cast<double>(k) * dt, tv});
+    }
+    if (frame) {
+      Frame f;
+      f.step = k;
+      f.time = static_cast<double>(k) * dt;
+      f.phase = pr.phase_of(k);
+      f.box = dyn->box();
+      f.position = snap.position;
+      f.velocity = snap.velocity;
+      f.observables = values;
+      writer->append(f);
+      last_frame_step = k;
+      trace_since_frame.clear();  // the writer keeps samples up to the last frame on reopen
+    }
+  };
+
+  if (!o.resume) record(0);
+  const std::int64_t total = pr.total_steps();
+  while (step < total) {
+    const std::int64_t k = step + 1;
+    const double kd = static_cast<double>(k);
+    const StepReport rep = dyn->step(pr.scale(kd), pr.scale(kd - 0.5), pr.rate(kd));
+    if (std::isnan(rep.max_step_displacement))
+      throw unstable(k, "a position or velocity is not finite", fmt::format("increase --dt-factor (now {})", o.dt_factor));
+    if (rep.max_step_displacement > s.skin)
+      throw unstable(k,
+                     fmt::format("a particle moved {:.3g} in one step, more than the skin {:.3g}",
+                                 rep.max_step_displacement, s.skin),
+                     fmt::format("increase --dt-factor (now {}) or --skin (now {})", o.dt_factor, o.skin));
+    step = k;
+    record(k);
+
+    if ((k & 63) == 0 || g_signal != 0 || k == total) {
+      const auto now = clock::now();
+      if (g_signal != 0) {
+        write_checkpoint(k);
+        end_progress_line();
+        throw Interrupted(fmt::format("interrupted by signal {} at step {}: checkpoint written to {}; continue with --resume",
+                                      static_cast<int>(g_signal), k, ckpt));
+      }
+      if (std::chrono::duration<double>(now - t_ckpt).count() >= o.checkpoint_interval) {
+        write_checkpoint(k);
+        t_ckpt = now;
+      }
+      const double since = std::chrono::duration<double>(now - t_prog).count();
+      if (!o.quiet && (since >= (tty ? o.progress_interval : 30.0 * o.progress_interval) || k == total)) {
+        const double rate = static_cast<double>(k - prog_step) * n_particles / std::max(since, 1e-9);
+        const double eta = static_cast<double>(total - k) * n_particles / rate;
+        const std::string line =
+            fmt::format("{:<11} phi {:.4f}  step {}/{} ({:.1f}%)  {:.3g} particle-steps/s  ETA {}",
+                        to_string(pr.phase_of(k)), pr.phi_at(kd), k, total, 100.0 * kd / static_cast<double>(total),
+                        rate, duration(eta));
+        if (tty) {
+          std::fprintf(stderr, "\r%-100s", line.c_str());
+          progress_open = true;
+        } else {
+          std::fprintf(stderr, "%s\n", line.c_str());
+        }
+        std::fflush(stderr);
+        t_prog = now;
+        prog_step = k;
+      }
+    }
+  }
+  writer->flush();
+  end_progress_line();
+  const double wall = wall_before + std::chrono::duration<double>(clock::now() - t_start).count();
+  if (!o.quiet)
+    std::fprintf(stderr, "done: %lld steps, %zu frames, %lld neighbour-list builds, %s, %.3g particle-steps/s\n",
+                 static_cast<long long>(total), writer->frames_written(),
+                 static_cast<long long>(builds_before + dyn->list().builds()), duration(wall).c_str(),
+                 static_cast<double>(total) * n_particles / std::max(wall, 1e-9));
+  writer.reset();
+  std::error_code ec;
+  std::filesystem::remove(ckpt, ec);  // the run is complete
+}
+
+}  // namespace jamlines::producer

@@ -1,0 +1,62 @@
+// run: the driver of one simulation through the whole protocol: writer, trace, progress
+// line, checkpoints, signals and instability detection.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+#include "producer/contact_model.hpp"
+#include "producer/placement.hpp"
+#include "producer/protocol.hpp"
+#include "producer/scene.hpp"
+
+namespace jamlines::producer {
+
+/// Every option of jamlines-produce, with the defaults of the paper (SPEC.md 1-3).
+struct RunOptions {
+  SceneParams scene;                 ///< --n, --delta, --xs
+  ContactMaterial material;          ///< --kappa-n, --gamma-n, --clip-tensile
+  /// Background damping, absolute, units of m_u / t_u; NaN = equal to gamma_n (paper).
+  double gamma_b = std::numeric_limits<double>::quiet_NaN();
+  double dt_factor = 50.0;           ///< dt = t_c(fastest pair type) / dt_factor
+  ProtocolParams protocol;           ///< --phi-ini, --phi0, --phimax, durations, --dphi, ...
+  double v_ini = 0.1;                ///< initial velocity scale, units of 2 r_L / t_u (placement.hpp)
+  /// Verlet skin in units of the smallest diameter present (2 r_S, or 2 r_L without small ones).
+  double skin = 0.3;
+  std::uint64_t seed = 1;
+  int threads = 1;
+  std::string output;          ///< the H5MD file; its checkpoint is output + ".ckpt"
+  bool force = false;          ///< overwrite an existing output
+  bool resume = false;         ///< continue from output + ".ckpt"
+  bool quiet = false;          ///< no progress line
+  double checkpoint_interval = 300.0;  ///< wall-clock seconds between checkpoints
+  double progress_interval = 2.0;      ///< wall-clock seconds between progress updates
+  std::string command_line;            ///< recorded in /parameters
+};
+
+/// A run stopped because the dynamics became unstable; what() names the step and a remedy.
+class InstabilityError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// A run stopped by SIGINT/SIGTERM after writing its checkpoint.
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Checks every option (std::invalid_argument naming the flag), including that the output
+/// exists only with --force or --resume, before any work.
+void validate(const RunOptions& options);
+
+/// Runs the protocol (or resumes it). Throws std::invalid_argument for bad options,
+/// InstabilityError, Interrupted, jamlines::FormatError or std::runtime_error for I/O.
+void run(const RunOptions& options);
+
+/// output + ".ckpt"
+std::string checkpoint_path(const std::string& output);
+
+}  // namespace jamlines::producer

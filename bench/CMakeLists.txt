@@ -10,3 +10,9 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/producer_floor.cpp AND TARGET jamlines::pr
   add_executable(producer_floor producer_floor.cpp)
   target_link_libraries(producer_floor PRIVATE jamlines::producer CLI11::CLI11 fmt::fmt jamlines_warnings)
 endif()
+
+# Formats: speed of the LAMMPS dump and MercuryDPM .data readers (bench/text_readers.cpp).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/text_readers.cpp AND TARGET jamlines::formats)
+  add_executable(bench_text_readers text_readers.cpp)
+  target_link_libraries(bench_text_readers PRIVATE jamlines::formats CLI11::CLI11 fmt::fmt jamlines_warnings)
+endif()

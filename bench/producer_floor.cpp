@@ -6,8 +6,8 @@
 // The states are those of the benchmark's timed segment, made with the producer library
 // itself: place_randomly() at phi_ini, then the producer's Protocol (initial, compression,
 // relaxation; the same --time-scale as jamlines-produce gives the same schedule), then the
-// loading branch phi0 -> phimax stepped with Dynamics::step (timed: "dynamics"). At
-// --samples evenly spaced steps of the loading branch a copy of the state is taken and
+// loading/unloading cycle phi0 -> phimax -> phi0 stepped with Dynamics::step (timed:
+// "dynamics"). At --samples evenly spaced steps of the cycle a copy of the state is taken and
 //   floor        contact_forces() over the list of touching pairs (list skin 1e-9)
 //                + the integrator's kick-drift-kick loops, for --sample-steps steps;
 //   floor_skin   the same over the list built with the production skin (what the real
@@ -16,6 +16,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -34,6 +35,7 @@
 #include "producer/periodic.hpp"
 #include "producer/placement.hpp"
 #include "producer/protocol.hpp"
+#include "producer/run.hpp"
 #include "producer/scene.hpp"
 
 namespace {
@@ -49,29 +51,38 @@ struct FloorOptions {
   std::uint64_t seed = 1;
   ProtocolParams protocol;  ///< phi_ini, phi0/phimax (NaN = paper default), time_scale
   double v_ini = PlacementParams{}.v_ini;  ///< units of 2 r_L / t_u
-  int samples = 5;         ///< floor measurements along the loading branch
+  int samples = 5;          ///< floor measurements along the loading/unloading cycle
   int sample_steps = 1000;  ///< steps of each floor measurement
   int threads = 1;
   double gamma_n = ContactMaterial{}.gamma_n;  ///< units of m_u / t_u
   double gamma_b = DynamicsParams{}.gamma_b;   ///< units of m_u / t_u
   double dt_factor = 50.0;
-  double skin = DynamicsParams{}.skin;  ///< units of 2 r_L (the producer's default)
+  double skin = RunOptions{}.skin;  ///< units of the smallest diameter present (as jamlines-produce --skin)
 };
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 /// The integrator's step (integrator.cpp) at a fixed box and without the rebuild test:
-/// v' = v + dt/2 a; x += dt v'; v~ = v' + dt/2 a; F(x, v~) over the fixed list; a = (F -
-/// gamma_b v~)/m; v = v' + dt/2 a. Returns the wall time of `steps` steps.
+/// v' = v + dt/2 a; x += dt v' (and its packed copy); v~ = v' + dt/2 a; contact_forces at
+/// (x, v~) over the fixed list; a = (F - gamma_b v~)/m; v = v' + dt/2 a. Returns the wall
+/// time of `steps` steps.
 double time_floor(Particles p, const Box& box, const NeighborList& list, const DynamicsParams& prm, int steps) {
   const std::size_t n = p.size();
   const double dt = prm.contact.dt, hdt = 0.5 * dt, gb = prm.gamma_b;
   const double lx = box.edge(0), ly = box.edge(1), lz = box.edge(2);
-  std::vector<double> vpx(p.vx), vpy(p.vy), vpz(p.vz);
-  ForceScratch scratch;
+  Packed4Array pos4(n), vel4(n);
+  std::vector<Packed4Array> force;
+  double r_max = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    pos4[i] = Packed4{{p.x[i], p.y[i], p.z[i], p.radius[i]}};
+    vel4[i] = Packed4{{p.vx[i], p.vy[i], p.vz[i], 0.0}};
+    r_max = std::max(r_max, p.radius[i]);
+  }
   PairForceInput in;
-  in.particles = &p;
-  in.vx = vpx.data(), in.vy = vpy.data(), in.vz = vpz.data();
+  in.position = pos4.data();
+  in.velocity = vel4.data();
+  in.n = n;
+  in.r_max = r_max;
   in.box = box;
   in.strain_rate = 0.0;
   double* __restrict x = p.x.data();
@@ -84,9 +95,9 @@ double time_floor(Particles p, const Box& box, const NeighborList& list, const D
   double* __restrict fy = p.fy.data();
   double* __restrict fz = p.fz.data();
   const double* __restrict im = p.inv_mass.data();
-  double* __restrict px = vpx.data();
-  double* __restrict py = vpy.data();
-  double* __restrict pz = vpz.data();
+  const double* __restrict rad = p.radius.data();
+  Packed4* __restrict P = pos4.data();
+  Packed4* __restrict W = vel4.data();
   const int nt = prm.threads;
 
   const auto t0 = Clock::now();
@@ -97,17 +108,22 @@ double time_floor(Particles p, const Box& box, const NeighborList& list, const D
       const double ax = h * fx[i], ay = h * fy[i], az = h * fz[i];
       const double wx = vx[i] + ax, wy = vy[i] + ay, wz = vz[i] + az;
       vx[i] = wx, vy[i] = wy, vz[i] = wz;
-      px[i] = wx + ax, py[i] = wy + ay, pz[i] = wz + az;
-      x[i] = wrap_once(x[i] + dt * wx, lx);
-      y[i] = wrap_once(y[i] + dt * wy, ly);
-      z[i] = wrap_once(z[i] + dt * wz, lz);
+      W[i] = Packed4{{wx + ax, wy + ay, wz + az, 0.0}};
+      const double nx = wrap_once(x[i] + dt * wx, lx);
+      const double ny = wrap_once(y[i] + dt * wy, ly);
+      const double nz = wrap_once(z[i] + dt * wz, lz);
+      x[i] = nx, y[i] = ny, z[i] = nz;
+      P[i] = Packed4{{nx, ny, nz, rad[i]}};
     }
-    contact_forces(in, list, prm.contact, nt, scratch, fx, fy, fz);
+    contact_forces(in, list, prm.contact, nt, force);
+    const std::size_t nch = force.size();
 #pragma omp parallel for num_threads(nt) schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
-      const double h = hdt * im[i];
-      const double tx = fx[i] - gb * px[i], ty = fy[i] - gb * py[i], tz = fz[i] - gb * pz[i];
+      double tx = 0.0, ty = 0.0, tz = 0.0;
+      for (std::size_t c = 0; c < nch; ++c) tx += force[c][i].v[0], ty += force[c][i].v[1], tz += force[c][i].v[2];
+      tx -= gb * W[i].v[0], ty -= gb * W[i].v[1], tz -= gb * W[i].v[2];
       fx[i] = tx, fy[i] = ty, fz[i] = tz;
+      const double h = hdt * im[i];
       vx[i] += h * tx;
       vy[i] += h * ty;
       vz[i] += h * tz;
@@ -134,7 +150,8 @@ int run(const FloorOptions& o) {
   DynamicsParams prm;
   prm.contact = make_contact_params(scene, ContactMaterial{1.0, o.gamma_n, false}, o.dt_factor);
   prm.gamma_b = o.gamma_b;
-  prm.skin = o.skin;
+  // The producer's rule (run.cpp): the skin in units of the smallest diameter present.
+  prm.skin = o.skin * 2.0 * (scene.n_small > 0 ? scene.r_small : scene.r_large);
   prm.threads = o.threads;
   const Protocol pr(o.protocol, scene, prm.contact.dt);
 
@@ -147,11 +164,11 @@ int run(const FloorOptions& o) {
   place.v_ini = o.v_ini;
   const Box box_ini = place_randomly(start, place, rng);
   Dynamics dyn(std::move(start), box_ini, prm);
-  const std::int64_t k_load = pr.begin(Phase::Loading), k_end = pr.end(Phase::Loading);
+  const std::int64_t k_load = pr.begin(Phase::Loading), k_end = pr.end(Phase::Unloading);
   for (std::int64_t k = 1; k <= k_load; ++k) checked_step(dyn, pr, k);
   const double prep_seconds = seconds_since(tp);
 
-  // The loading branch, timed step by step; floor samples on copies in between.
+  // The loading and unloading cycle, timed step by step; floor samples on copies in between.
   const std::int64_t n_load = k_end - k_load;
   std::vector<std::int64_t> sample_at;
   for (int m = 0; m < o.samples; ++m) sample_at.push_back(k_load + (n_load * (2 * m + 1)) / (2 * o.samples));
@@ -169,7 +186,7 @@ int run(const FloorOptions& o) {
       const Particles& state = dyn.particles();
       NeighborList touching(1e-9, o.threads);  // the list needs skin > 0: 1e-9 keeps the touching pairs
       touching.build(state, dyn.box());
-      NeighborList padded(o.skin, o.threads);
+      NeighborList padded(prm.skin, o.threads);
       padded.build(state, dyn.box());
       contacts += 2.0 * static_cast<double>(touching.pairs()) / n_part;
       padded_pairs += 2.0 * static_cast<double>(padded.pairs()) / n_part;
@@ -182,11 +199,11 @@ int run(const FloorOptions& o) {
   const double floor_ps = n_part * ns * o.sample_steps;
   fmt::print(
       "n={}\tn_large={}\tn_small={}\tdelta={}\tx_s={:.6f}\tphi0={}\tphimax={}\tdt={:.9g}\tthreads={}\tskin={}\t"
-      "loading_steps={}\tsamples={}\tsample_steps={}\tmean_sample_phi={:.4f}\tcontacts_per_particle={:.4f}\t"
+      "cycle_steps={}\tsamples={}\tsample_steps={}\tmean_sample_phi={:.4f}\tcontacts_per_particle={:.4f}\t"
       "list_pairs_per_particle={:.4f}\tfloor_psps={:.6e}\tfloor_skin_psps={:.6e}\tdynamics_psps={:.6e}\t"
       "dynamics_rebuilds={}\tprep_seconds={:.3f}\n",
       scene.n(), scene.n_large, scene.n_small, o.delta, scene.x_s, pr.params().phi0, pr.params().phimax,
-      prm.contact.dt, o.threads, o.skin, n_load, o.samples, o.sample_steps, phi_sum / ns, contacts / ns,
+      prm.contact.dt, o.threads, prm.skin, n_load, o.samples, o.sample_steps, phi_sum / ns, contacts / ns,
       padded_pairs / ns, floor_ps / t_floor, floor_ps / t_floor_skin, n_part * static_cast<double>(n_load) / t_dyn,
       rebuilds, prep_seconds);
   return 0;
@@ -198,7 +215,7 @@ int main(int argc, char** argv) {
   FloorOptions o;
   ProtocolParams& pp = o.protocol;
   CLI::App app{"producer_floor: particle-steps/s of the producer's force loop over a fixed contact list plus "
-               "integration (the floor), and of the library's Dynamics::step, along the loading branch"};
+               "integration (the floor), and of the library's Dynamics::step, over the loading/unloading cycle"};
   app.add_option("--n", o.n, "number of particles N")->capture_default_str();
   app.add_option("--delta", o.delta, "size ratio r_S / r_L, in (0, 1]")->capture_default_str();
   app.add_option("--xs", o.x_s, "volume concentration of small particles X_S, in [0, 1]")->capture_default_str();
@@ -211,7 +228,7 @@ int main(int argc, char** argv) {
   app.add_option("--time-scale", pp.time_scale, "multiplies every protocol duration")->capture_default_str();
   app.add_option("--v-ini", o.v_ini, "initial velocity components uniform in [-v, v], units of 2 r_L / t_u")
       ->capture_default_str();
-  app.add_option("--samples", o.samples, "floor measurements along the loading branch")
+  app.add_option("--samples", o.samples, "floor measurements along the cycle")
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   app.add_option("--sample-steps", o.sample_steps, "steps of each floor measurement")
@@ -223,7 +240,9 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1e6));
   app.add_option("--dt-factor", o.dt_factor, "dt = t_c / dt-factor")->capture_default_str();
-  app.add_option("--skin", o.skin, "Verlet skin, units of 2 r_L")->capture_default_str()->check(CLI::Range(1e-6, 10.0));
+  app.add_option("--skin", o.skin, "Verlet skin, units of the smallest diameter present")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-6, 2.0));
   CLI11_PARSE(app, argc, argv);
   try {
     return run(o);

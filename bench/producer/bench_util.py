@@ -4,6 +4,7 @@
 Subcommands (each prints one line of tab-separated key=value pairs, or a table):
   scene N DELTA XS [DT_FACTOR GAMMA_N]   counts, dt and the paper's (phi0, phimax), SPEC.md 1-2
   lammps LOGFILE                          timing of the LAST run in a LAMMPS log
+  produce ERRFILE                         steps, frames and list builds from jamlines-produce's "done:" line
   rss TIMEFILE                            peak resident memory from /usr/bin/time -v
   table RESULTS.tsv                       the benchmark table (Markdown) from collected rows
 Standard library only, so it runs under any python3.
@@ -69,6 +70,17 @@ def parse_lammps(path):
     if m:
         out["phi_end"] = float(m.group(1))
     return out
+
+
+def parse_produce(path):
+    """The summary line jamlines-produce prints on stderr at the end of a run."""
+    with open(path, encoding="utf-8", errors="replace") as f:
+        text = f.read()
+    m = re.search(r"done: (\d+) steps, (\d+) frames, (\d+) neighbour-list builds, .*?, ([0-9.eE+-]+) particle-steps/s",
+                  text)
+    if not m:
+        raise SystemExit(f"{path}: no 'done:' line from jamlines-produce (run without --quiet?)")
+    return dict(steps=int(m.group(1)), frames=int(m.group(2)), builds=int(m.group(3)), psps_whole=float(m.group(4)))
 
 
 def parse_rss(path):
@@ -155,7 +167,7 @@ def table(path):
                 notes.append(f"{delta}/{xs} {r['code']} {r['threads']}T {m(r['psps'])}: {r['note']}")
     print("\n".join(lines))
     print()
-    print("Million particle-steps per second over the timed loading branch. ratio = jamlines / LAMMPS "
+    print("Million particle-steps per second over the timed loading/unloading cycle. ratio = jamlines / LAMMPS "
           "(best neighbour style and skin on 1 process; 2 MPI ranks with that setting). floor = the "
           "producer's force loop over a fixed list of touching pairs plus integration; Dynamics::step = "
           "the library step (neighbour list, rebuild test) without protocol or output; full/floor = floor "
@@ -178,6 +190,8 @@ def main(argv):
         print(fmt_kv(scene(n, delta, xs, dt_factor, gamma_n)))
     elif cmd == "lammps":
         print(fmt_kv(parse_lammps(argv[2])))
+    elif cmd == "produce":
+        print(fmt_kv(parse_produce(argv[2])))
     elif cmd == "rss":
         print(fmt_kv(parse_rss(argv[2])))
     elif cmd == "table":

@@ -1,29 +1,33 @@
 #!/usr/bin/env bash
 # run_bench.sh: the producer's speed benchmark of issue 3 ("Speed: model only what the
-# scene needs"). For each (delta, X_S) it runs, in one go and on the same scene and
-# schedule (SPEC.md 1-3, producer/protocol.cpp):
+# scene needs"). For each (delta, X_S) it runs, in one go, on the same scene and schedule
+# (SPEC.md 1-3, producer/protocol.cpp):
 #   - jamlines-produce on 1 and 2 threads,
-#   - bench/producer_floor (the producer's force loop over a fixed contact list plus
-#     integration: the floor),
+#   - bench/producer_floor: the producer's force loop over a fixed contact list plus the
+#     integration (the floor), and the library's Dynamics::step without protocol/output,
 #   - LAMMPS (bench/producer/lammps/in.scene: pair granular hooke with absolute damping,
 #     fix viscous, fix deform) on 1 process with neighbor bin and multi at several skins,
 #     and on 2 MPI ranks with its best 1-process setting (this Debian build has no OPENMP
-#     package, so MPI is LAMMPS's only way to use 2 cores),
-# times the loading branch phi0 -> phimax of every code, and prints a Markdown table of
-# particle-steps per second, ratios and peak memory. See bench/README_bench_producer.md.
+#     package: MPI is LAMMPS's only way to use 2 cores here),
+# and times the loading/unloading cycle phi0 -> phimax -> phi0 of each code; prints a
+# Markdown table of particle-steps per second, ratios and peak memory.
 #
-# The protocol is the producer's with every duration multiplied by one time scale chosen
-# so that the loading branch takes --load-steps steps at the point's dt.
+# Schedule: the producer's protocol with every duration multiplied by one time scale, chosen
+# so that the cycle takes --cycle-steps steps at the point's dt; the trace interval is set
+# so that the trace is sampled as often per step as in a production run (every 2 t_u).
+# jamlines-produce has no flag to time one phase, so its cycle time is the difference of
+# two runs that are bit-identical up to the end of relaxation: the full protocol, and the
+# same protocol with a 2-step cycle of amplitude 2e-4 in phi.
 #
 # Usage: bench/producer/run_bench.sh [--quick] [--build DIR] [--out DIR] [--n N]
-#          [--load-steps S] [--points "0.73:0.3 0.41:0.3 ..."] [--threads "1 2"]
-#          [--skins "F1 F2 ..."] [--no-lammps] [--no-mpi] [--no-jamlines] [--dphi D]
-#   --quick        N = 2000, 600 loading steps, one LAMMPS skin: checks the script (< 1 min)
-#   --build DIR    build directory holding bin/jamlines-produce and bin/producer_floor
-#                  (default: build-bench next to the source tree, else build)
-#   --out DIR      where logs, data files and results.tsv go (default DIR/bench-producer;
-#                  never inside the source tree)
+#          [--cycle-steps S] [--points "0.73:0.3 0.41:0.3 ..."] [--threads "1 2"]
+#          [--skins "F1 F2 ..."] [--dphi D] [--no-lammps] [--no-mpi] [--no-jamlines]
+#   --quick        N = 2000, 1000 cycle steps, one LAMMPS skin: checks the script (~1 min)
+#   --build DIR    build directory with bin/jamlines-produce and bin/producer_floor
+#                  (default: build-bench next to the source tree if it has them, else build)
+#   --out DIR      logs, data files and results.tsv (default BUILD/bench-producer)
 #   --skins        LAMMPS skins as multiples of the small diameter (default "0.07 0.14 0.28")
+#   --dphi         snapshot spacing of jamlines-produce (default 0.02)
 set -euo pipefail
 
 HERE="$(cd "$(dirname "$0")" && pwd)"
@@ -33,13 +37,14 @@ UTIL="$HERE/bench_util.py"
 INPUT="$HERE/lammps/in.scene"
 
 N=6000
-LOAD_STEPS=10000
+CYCLE_STEPS=10000
 POINTS="0.73:0.3 0.41:0.3 0.15:0.2 0.15:0.1"
 THREADS="1 2"
 SKINS="0.07 0.14 0.28"
 DPHI=0.02
 SEED=1
 PERIOD=12000
+TRACE_TU=2.0
 QUICK=0
 USE_LAMMPS=1
 USE_MPI=1
@@ -55,7 +60,7 @@ while [ $# -gt 0 ]; do
     --build) BUILD="$2"; shift ;;
     --out) OUT="$2"; shift ;;
     --n) N="$2"; shift ;;
-    --load-steps) LOAD_STEPS="$2"; shift ;;
+    --cycle-steps) CYCLE_STEPS="$2"; shift ;;
     --points) POINTS="$2"; shift ;;
     --threads) THREADS="$2"; shift ;;
     --skins) SKINS="$2"; shift ;;
@@ -63,13 +68,13 @@ while [ $# -gt 0 ]; do
     --no-lammps) USE_LAMMPS=0 ;;
     --no-mpi) USE_MPI=0 ;;
     --no-jamlines) USE_JAMLINES=0 ;;
-    -h|--help) sed -n '2,28p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
     *) echo "run_bench.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
 done
 if [ "$QUICK" = 1 ]; then
-  N=2000; LOAD_STEPS=600; SKINS="0.14"; FLOOR_SAMPLES=2; FLOOR_SAMPLE_STEPS=100
+  N=2000; CYCLE_STEPS=1000; SKINS="0.14"; FLOOR_SAMPLES=2; FLOOR_SAMPLE_STEPS=100
 fi
 
 if [ -z "$BUILD" ]; then
@@ -98,99 +103,121 @@ printf '# point\tcode\tthreads\tparticle_steps_per_s\tpeak_rss_mb\tnote\n' > "$R
 kv() {  # kv "k1=v1<TAB>k2=v2..." key -> value
   printf '%s\n' "$1" | tr '\t' '\n' | sed -n "s/^$2=//p" | head -1
 }
+now() { date +%s.%N; }
+py() { $PY -c "$1"; }
 
-echo "run_bench.sh: $(date -u '+%Y-%m-%d %H:%M UTC'), N = $N, loading branch = $LOAD_STEPS steps, out = $OUT" >&2
+# jamlines-produce once; sets RUN_WALL (s), RUN_STEPS, RUN_BUILDS, RUN_FRAMES, RUN_RSS (MB).
+run_produce() {
+  local log=$1; shift
+  local t0 t1 res
+  t0=$(now)
+  /usr/bin/time -v -o "$log.time" "$PRODUCE" "$@" -o "$log.h5" >"$log.out" 2>"$log.err" ||
+    { echo "run_bench.sh: jamlines-produce failed, see $log.err" >&2; tail -3 "$log.err" >&2; exit 1; }
+  t1=$(now)
+  res=$($PY "$UTIL" produce "$log.err")
+  RUN_WALL=$(py "print($t1 - $t0)")
+  RUN_STEPS=$(kv "$res" steps); RUN_BUILDS=$(kv "$res" builds); RUN_FRAMES=$(kv "$res" frames)
+  RUN_RSS=$(kv "$($PY "$UTIL" rss "$log.time")" rss_mb)
+  rm -f "$log.h5"
+}
+
+echo "run_bench.sh: $(date -u '+%Y-%m-%d %H:%M UTC'), N = $N, cycle = $CYCLE_STEPS steps, out = $OUT" >&2
 echo "run_bench.sh: load average before: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
 
 for point in $POINTS; do
   delta=${point%%:*}; xs=${point##*:}
   sc=$($PY "$UTIL" scene "$N" "$delta" "$xs")
   nl=$(kv "$sc" n_large); ns=$(kv "$sc" n_small); dt=$(kv "$sc" dt)
-  # Time scale such that the loading branch (T/2) takes LOAD_STEPS steps; the producer's
-  # schedule in steps (producer/protocol.cpp: round(ts * duration / dt)).
-  sched=$($PY - "$dt" "$LOAD_STEPS" "$PERIOD" <<'EOF'
+  phi0=$(kv "$sc" phi0); phimax=$(kv "$sc" phimax)
+  # The producer's schedule in steps (producer/protocol.cpp: round(ts * duration / dt)).
+  sched=$($PY - "$dt" "$CYCLE_STEPS" "$PERIOD" "$TRACE_TU" <<'EOF'
 import math, sys
-dt, s, period = float(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
-ts = 2.0 * s * dt / period
+dt, s, period, trace_tu = float(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4])
+ts = s * dt / period
 r = lambda x: int(math.floor(x + 0.5))
 n_ini, n_comp, n_rel = r(ts * 100.0 / dt), max(1, r(ts * 1000.0 / dt)), r(ts * 1000.0 / dt)
 n_per = max(2, 2 * r(0.5 * ts * period / dt))
-print(f"ts={ts!r}\tn_ini={n_ini}\tn_comp={n_comp}\tn_rel={n_rel}\tn_per={n_per}")
+# --trace-interval is scaled by --time-scale: trace_tu / ts gives trace_tu in real time.
+print(f"ts={ts!r}\tn_ini={n_ini}\tn_comp={n_comp}\tn_rel={n_rel}\tn_per={n_per}\t"
+      f"trace={trace_tu / ts!r}\tshort_period={2.0 * dt / ts!r}")
 EOF
 )
-  ts=$(kv "$sched" ts); n_per=$(kv "$sched" n_per); n_load=$((n_per / 2))
-  echo "run_bench.sh: point delta=$delta X_S=$xs: N_L=$nl N_S=$ns dt=$dt time-scale=$ts $(printf '%s' "$sched" | tr '\t' ' ')" >&2
+  ts=$(kv "$sched" ts); n_per=$(kv "$sched" n_per)
+  echo "run_bench.sh: point delta=$delta X_S=$xs: N_L=$nl N_S=$ns dt=$dt phi0=$phi0 phimax=$phimax $(printf '%s' "$sched" | tr '\t' ' ')" >&2
   tag="d${delta}_x${xs}"
 
-  # ---- jamlines-produce
-  for t in $THREADS; do
-    [ "$USE_JAMLINES" = 1 ] || break
-    log="$OUT/${tag}_jamlines_t$t"
-    /usr/bin/time -v -o "$log.time" "$PRODUCE" --n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" \
-      --time-scale "$ts" --dphi "$DPHI" --threads "$t" --force -o "$log.h5" >"$log.out" 2>"$log.err" ||
-      { echo "run_bench.sh: jamlines-produce failed, see $log.err" >&2; tail -3 "$log.err" >&2; exit 1; }
-    res=$($PY "$UTIL" produce "$log.err")
-    rss=$(kv "$($PY "$UTIL" rss "$log.time")" rss_mb)
-    printf '%s\tjamlines\t%s\t%s\t%s\t%s\n' "$point" "$t" "$(kv "$res" psps)" "$rss" "$(kv "$res" note)" >> "$RESULTS"
-    echo "run_bench.sh:   jamlines ${t}T: $(kv "$res" psps) particle-steps/s, $rss MB" >&2
-  done
+  # ---- jamlines-produce: full protocol minus the same protocol with a 2-step cycle.
+  if [ "$USE_JAMLINES" = 1 ]; then
+    for t in $THREADS; do
+      common=(--n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" --threads "$t" --force
+              --trace-interval "$(kv "$sched" trace)")
+      run_produce "$OUT/${tag}_jamlines_t${t}_full" "${common[@]}" --dphi "$DPHI"
+      w_full=$RUN_WALL; s_full=$RUN_STEPS; b_full=$RUN_BUILDS; f_full=$RUN_FRAMES; rss=$RUN_RSS
+      run_produce "$OUT/${tag}_jamlines_t${t}_prep" "${common[@]}" --phimax "$(py "print($phi0 + 2e-4)")" \
+        --dphi 1e-4 --period "$(kv "$sched" short_period)"
+      w_prep=$RUN_WALL; s_prep=$RUN_STEPS; b_prep=$RUN_BUILDS
+      ps=$(py "print($N * ($s_full - $s_prep) / ($w_full - $w_prep))")
+      note="cycle $((s_full - s_prep)) steps in $(py "print(round($w_full - $w_prep, 2))") s (runs of $w_full s and $w_prep s), $((b_full - b_prep)) list builds, $f_full frames"
+      printf '%s\tjamlines\t%s\t%s\t%s\t%s\n' "$point" "$t" "$ps" "$rss" "$note" >> "$RESULTS"
+      echo "run_bench.sh:   jamlines ${t}T: $ps particle-steps/s, $rss MB ($note)" >&2
+    done
 
-  # ---- floor
-  for t in $THREADS; do
-    [ "$USE_JAMLINES" = 1 ] || break
-    log="$OUT/${tag}_floor_t$t"
-    "$FLOOR" --n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" --threads "$t" \
-      --samples "$FLOOR_SAMPLES" --sample-steps "$FLOOR_SAMPLE_STEPS" >"$log.out" 2>"$log.err" ||
-      { echo "run_bench.sh: producer_floor failed, see $log.err" >&2; tail -3 "$log.err" >&2; exit 1; }
-    res=$(cat "$log.out")
-    note="contacts/particle $(kv "$res" contacts_per_particle), list pairs/particle $(kv "$res" list_pairs_per_particle), floor with skin list $(kv "$res" floor_skin_psps), Dynamics::step $(kv "$res" dynamics_psps) ($(kv "$res" dynamics_rebuilds) rebuilds)"
-    printf '%s\tfloor\t%s\t%s\tNA\t%s\n' "$point" "$t" "$(kv "$res" floor_psps)" "$note" >> "$RESULTS"
-    printf '%s\tdynamics\t%s\t%s\tNA\t%s rebuilds\n' "$point" "$t" "$(kv "$res" dynamics_psps)" "$(kv "$res" dynamics_rebuilds)" >> "$RESULTS"
-    echo "run_bench.sh:   floor ${t}T: $(kv "$res" floor_psps), Dynamics::step $(kv "$res" dynamics_psps) particle-steps/s" >&2
-  done
+    # ---- floor and Dynamics::step (same schedule, same start)
+    for t in $THREADS; do
+      log="$OUT/${tag}_floor_t$t"
+      "$FLOOR" --n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" --threads "$t" \
+        --samples "$FLOOR_SAMPLES" --sample-steps "$FLOOR_SAMPLE_STEPS" >"$log.out" 2>"$log.err" ||
+        { echo "run_bench.sh: producer_floor failed, see $log.err" >&2; tail -3 "$log.err" >&2; exit 1; }
+      res=$(cat "$log.out")
+      note="contacts/particle $(kv "$res" contacts_per_particle), list pairs/particle $(kv "$res" list_pairs_per_particle) (skin $(kv "$res" skin)), floor over the skin list $(kv "$res" floor_skin_psps)"
+      printf '%s\tfloor\t%s\t%s\tNA\t%s\n' "$point" "$t" "$(kv "$res" floor_psps)" "$note" >> "$RESULTS"
+      printf '%s\tdynamics\t%s\t%s\tNA\t%s list builds\n' "$point" "$t" "$(kv "$res" dynamics_psps)" \
+        "$(kv "$res" dynamics_rebuilds)" >> "$RESULTS"
+      echo "run_bench.sh:   floor ${t}T: $(kv "$res" floor_psps), Dynamics::step $(kv "$res" dynamics_psps) particle-steps/s ($note)" >&2
+    done
+  fi
 
-  # ---- LAMMPS
+  # ---- LAMMPS: one preparation, then the timed cycle per neighbour setting.
   if [ "$USE_LAMMPS" = 1 ]; then
     common=(-var nl "$nl" -var ns "$ns" -var delta "$delta" -var seed "$SEED" -var dt "$dt"
-            -var phi0 "$(kv "$sc" phi0)" -var phimax "$(kv "$sc" phimax)"
+            -var phi0 "$phi0" -var phimax "$phimax"
             -var n_ini "$(kv "$sched" n_ini)" -var n_comp "$(kv "$sched" n_comp)" -var n_rel "$(kv "$sched" n_rel)"
-            -var n_per "$n_per" -var n_timed "$n_load" -var data "$OUT/${tag}.data")
-    lmp -in "$INPUT" -screen none -log "$OUT/${tag}_lammps_prep.log" -var stage prep -var skin "$(
-      $PY -c "print(0.14*$delta)")" -var nstyle multi "${common[@]}" >/dev/null ||
-      { echo "run_bench.sh: LAMMPS prep failed, see $OUT/${tag}_lammps_prep.log" >&2; exit 1; }
+            -var n_per "$n_per" -var n_timed "$n_per" -var data "$OUT/${tag}.data")
+    lmp -in "$INPUT" -screen none -log "$OUT/${tag}_lammps_prep.log" -var stage prep \
+      -var skin "$(py "print(0.14 * $delta)")" -var nstyle multi "${common[@]}" >/dev/null ||
+      { echo "run_bench.sh: LAMMPS preparation failed, see $OUT/${tag}_lammps_prep.log" >&2; exit 1; }
     best=""; best_ps=0
     for style in bin multi; do
       for f in $SKINS; do
-        skin=$($PY -c "print(round($f*$delta, 6))")
+        skin=$(py "print(round($f * $delta, 6))")
         log="$OUT/${tag}_lammps_${style}_s$skin"
         /usr/bin/time -v -o "$log.time" lmp -in "$INPUT" -screen none -log "$log.log" -var stage timed \
           -var skin "$skin" -var nstyle "$style" "${common[@]}" >/dev/null ||
           { echo "run_bench.sh: LAMMPS failed, see $log.log" >&2; exit 1; }
         res=$($PY "$UTIL" lammps "$log.log")
         ps=$(kv "$res" psps); rss=$(kv "$($PY "$UTIL" rss "$log.time")" rss_mb)
-        note="skin $skin: builds $(kv "$res" builds), pair $(kv "$res" pct_pair)%, neigh $(kv "$res" pct_neigh)%, comm $(kv "$res" pct_comm)%, modify $(kv "$res" pct_modify)%"
-        echo "run_bench.sh:   LAMMPS $style skin $skin: $ps particle-steps/s ($note)" >&2
-        # One row per setting; the table keeps the best skin of each neighbour style.
+        note="skin $skin: $(kv "$res" builds) list builds, pair $(kv "$res" pct_pair)%, neigh $(kv "$res" pct_neigh)%, comm $(kv "$res" pct_comm)%, modify $(kv "$res" pct_modify)%"
+        # One row per setting; the table keeps the fastest of each neighbour style.
         printf '%s\tlammps-%s\t1\t%s\t%s\t%s\n' "$point" "$style" "$ps" "$rss" "$note" >> "$RESULTS"
-        if $PY -c "import sys; sys.exit(0 if $ps > $best_ps else 1)"; then best_ps=$ps; best="$style $skin"; fi
+        echo "run_bench.sh:   LAMMPS $style: $ps particle-steps/s ($note)" >&2
+        if py "import sys; sys.exit(0 if $ps > $best_ps else 1)"; then best_ps=$ps; best="$style $skin"; fi
       done
     done
     if [ "$USE_MPI" = 1 ]; then
-      set -- $best
+      read -r bstyle bskin <<< "$best"
       log="$OUT/${tag}_lammps_mpi2"
-      "${MPIRUN[@]}" lmp -in "$INPUT" -screen none -log "$log.log" -var stage timed -var nstyle "$1" \
-        -var skin "$2" "${common[@]}" >/dev/null 2>"$log.err" ||
-        { echo "run_bench.sh: LAMMPS with 2 MPI ranks failed, see $log.err" >&2; exit 1; }
+      "${MPIRUN[@]}" lmp -in "$INPUT" -screen none -log "$log.log" -var stage timed -var nstyle "$bstyle" \
+        -var skin "$bskin" "${common[@]}" >/dev/null 2>"$log.err" ||
+        { echo "run_bench.sh: LAMMPS on 2 MPI ranks failed, see $log.err" >&2; exit 1; }
       res=$($PY "$UTIL" lammps "$log.log")
       printf '%s\tlammps-mpi\t2\t%s\tNA\t%s\n' "$point" "$(kv "$res" psps)" "2 MPI ranks, $best" >> "$RESULTS"
       echo "run_bench.sh:   LAMMPS 2 MPI ranks ($best): $(kv "$res" psps) particle-steps/s" >&2
-      set --
     fi
   fi
 done
 
 echo "run_bench.sh: load average after: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
 echo
-echo "N = $N, loading branch of $LOAD_STEPS steps per point (time scale 2 S dt / T, T = $PERIOD), dphi = $DPHI; $(date -u '+%Y-%m-%d')"
+echo "N = $N; timed: the loading/unloading cycle, $CYCLE_STEPS steps per point (time scale = S dt / T, T = $PERIOD); jamlines dphi = $DPHI, trace every $TRACE_TU t_u; $(date -u '+%Y-%m-%d')"
 echo
 $PY "$UTIL" table "$RESULTS"

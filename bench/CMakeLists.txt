@@ -11,6 +11,16 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/producer_floor.cpp AND TARGET jamlines::pr
   target_link_libraries(producer_floor PRIVATE jamlines::producer CLI11::CLI11 fmt::fmt jamlines_warnings)
 endif()
 
+# Analysis: contact search, k-core, partials and `jamlines series` against the Python
+# baseline bench/python/series_baseline.py; driven by bench/analysis_bench.sh.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/analysis_bench.cpp AND TARGET jamlines::analysis)
+  add_executable(analysis_bench analysis_bench.cpp)
+  target_link_libraries(analysis_bench PRIVATE jamlines::analysis CLI11::CLI11 fmt::fmt jamlines_warnings)
+  target_compile_definitions(analysis_bench PRIVATE JAMLINES_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
+                             JAMLINES_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(analysis_bench jamlines)
+endif()
+
 # Formats: speed of the LAMMPS dump and MercuryDPM .data readers (bench/text_readers.cpp).
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/text_readers.cpp AND TARGET jamlines::formats)
   add_executable(bench_text_readers text_readers.cpp)

@@ -28,23 +28,29 @@ inline double min_image(double d, double L, double half) {
 /// the reach covers the whole axis: then images are resolved by min_image()).
 struct AxisCells {
   int count = 0;
+  bool whole_axis = false;  // every cell once: images by min_image() on this axis
   std::vector<int> cell;
   std::vector<double> gap;
+  std::vector<double> shift;  // the visited image of cell[k] is the cell shifted by shift[k]
 };
 
-inline void axis_cells(double x, double reach, double c, int n, AxisCells& out) {
+inline void axis_cells(double x, double reach, double c, int n, double len, AxisCells& out) {
   const int lo = static_cast<int>(std::floor((x - reach) / c));
   const int hi = static_cast<int>(std::floor((x + reach) / c));
   out.count = 0;
-  const int span = std::min(hi - lo + 1, n);
-  if (out.cell.size() < static_cast<std::size_t>(span)) {
-    out.cell.resize(static_cast<std::size_t>(span));
-    out.gap.resize(static_cast<std::size_t>(span));
+  const auto span = static_cast<std::size_t>(std::min(hi - lo + 1, n));
+  if (out.cell.size() < span) {
+    out.cell.resize(span);
+    out.gap.resize(span);
+    out.shift.resize(span);
   }
-  if (hi - lo + 1 >= n) {
+  out.whole_axis = hi - lo + 1 >= n;
+  if (out.whole_axis) {
     for (int k = 0; k < n; ++k) {
-      out.cell[static_cast<std::size_t>(out.count)] = k;
-      out.gap[static_cast<std::size_t>(out.count++)] = 0.0;
+      const auto u = static_cast<std::size_t>(out.count++);
+      out.cell[u] = k;
+      out.gap[u] = 0.0;
+      out.shift[u] = 0.0;
     }
     return;
   }
@@ -52,8 +58,10 @@ inline void axis_cells(double x, double reach, double c, int n, AxisCells& out) 
     const double a = k * c, b = (k + 1) * c;
     const double g = x < a ? a - x : (x > b ? x - b : 0.0);
     const int w = ((k % n) + n) % n;
-    out.cell[static_cast<std::size_t>(out.count)] = w;
-    out.gap[static_cast<std::size_t>(out.count++)] = g;
+    const auto u = static_cast<std::size_t>(out.count++);
+    out.cell[u] = w;
+    out.gap[u] = g;
+    out.shift[u] = static_cast<double>((k - w) / n) * len;  // -L, 0 or +L (reach <= L/2)
   }
 }
 
@@ -111,15 +119,14 @@ void ContactNetwork::build_grid(Grid& g, const Box& box, std::span<const double>
   }
   for (std::size_t c = 0; c < cells; ++c) g.start[c + 1] += g.start[c];
   g.member.resize(ids.size());
-  g.pos.resize(ids.size());
-  g.rad.resize(ids.size());
+  g.xr.resize(ids.size());
   // Counting sort by cell; ids are ascending, so members stay ascending within a cell.
   std::vector<std::uint32_t> fill(g.start.begin(), g.start.end() - 1);
   for (std::size_t k = 0; k < ids.size(); ++k) {
     const std::uint32_t slot = fill[cell_of_[k]]++;
     g.member[slot] = ids[k];
-    g.pos[slot] = wrapped_[ids[k]];
-    g.rad[slot] = radius[ids[k]];
+    const Vec3& x = wrapped_[ids[k]];
+    g.xr[slot] = {x[0], x[1], x[2], radius[ids[k]]};
   }
 }
 
@@ -140,6 +147,72 @@ void ContactNetwork::add(std::uint32_t a, std::uint32_t b, double ra, double rb,
 }
 
 void ContactNetwork::like_pairs(const Grid& g, const Box& box, std::span<const Species> species) {
+  if (g.n[0] < 3 || g.n[1] < 3 || g.n[2] < 3) {
+    like_pairs_small_grid(g, box, species);
+    return;
+  }
+  // Half stencil: the own cell (pairs q > p) and 13 of the 26 neighbours, each unordered
+  // pair of cells once. The image of a neighbour across the boundary is its cell shifted by
+  // +-L: d = (x_p - x_q) - shift is then the minimum image, bit for bit as d - L round(d/L).
+  static constexpr int kHalf[13][3] = {{1, -1, -1}, {1, -1, 0}, {1, -1, 1}, {1, 0, -1}, {1, 0, 0},
+                                       {1, 0, 1},   {1, 1, -1}, {1, 1, 0},  {1, 1, 1},  {0, 1, -1},
+                                       {0, 1, 0},   {0, 1, 1},  {0, 0, 1}};
+  const Vec3 L = box.edges();
+  const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
+  auto wrap = [](int c, int n, double len, double& shift) {
+    shift = 0.0;
+    if (c >= n) {
+      shift = len;
+      return c - n;
+    }
+    if (c < 0) {
+      shift = -len;
+      return c + n;
+    }
+    return c;
+  };
+  for (int cx = 0; cx < nx; ++cx)
+    for (int cy = 0; cy < ny; ++cy)
+      for (int cz = 0; cz < nz; ++cz) {
+        const std::size_t c = (static_cast<std::size_t>(cx) * ny + cy) * nz + cz;
+        const std::uint32_t a0 = g.start[c], a1 = g.start[c + 1];
+        if (a0 == a1) continue;
+        for (std::uint32_t p = a0; p < a1; ++p) {
+          const auto& xp = g.xr[p];
+          for (std::uint32_t q = p + 1; q < a1; ++q) {
+            const auto& xq = g.xr[q];
+            const Vec3 d{xp[0] - xq[0], xp[1] - xq[1], xp[2] - xq[2]};
+            const double d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            const double rr = xp[3] + xq[3];
+            if (d2 < rr * rr) add(g.member[p], g.member[q], xp[3], xq[3], d, d2, species);
+          }
+        }
+        for (const auto& o : kHalf) {
+          double sx = 0.0, sy = 0.0, sz = 0.0;
+          const int wx = wrap(cx + o[0], nx, L[0], sx);
+          const int wy = wrap(cy + o[1], ny, L[1], sy);
+          const int wz = wrap(cz + o[2], nz, L[2], sz);
+          const std::size_t nc = (static_cast<std::size_t>(wx) * ny + wy) * nz + wz;
+          const std::uint32_t b0 = g.start[nc], b1 = g.start[nc + 1];
+          if (b0 == b1) continue;
+          for (std::uint32_t p = a0; p < a1; ++p) {
+            const auto& xp = g.xr[p];
+            for (std::uint32_t q = b0; q < b1; ++q) {
+              const auto& xq = g.xr[q];
+              // The neighbour's image sits at x_q + shift.
+              const Vec3 d{(xp[0] - xq[0]) - sx, (xp[1] - xq[1]) - sy, (xp[2] - xq[2]) - sz};
+              const double d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+              const double rr = xp[3] + xq[3];
+              if (d2 < rr * rr) add(g.member[p], g.member[q], xp[3], xq[3], d, d2, species);
+            }
+          }
+        }
+      }
+}
+
+// Grids with fewer than 3 cells along an axis: the 27 neighbours are not distinct there, so
+// visit each distinct neighbour cell once, keep pairs with j > i, and take minimum images.
+void ContactNetwork::like_pairs_small_grid(const Grid& g, const Box& box, std::span<const Species> species) {
   const Vec3 L = box.edges();
   const Vec3 half{0.5 * L[0], 0.5 * L[1], 0.5 * L[2]};
   const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
@@ -174,16 +247,16 @@ void ContactNetwork::like_pairs(const Grid& g, const Box& box, std::span<const S
               const std::uint32_t b0 = g.start[nc], b1 = g.start[nc + 1];
               for (std::uint32_t p = a0; p < a1; ++p) {
                 const std::uint32_t ip = g.member[p];
-                const Vec3& xi = g.pos[p];
-                const double ri = g.rad[p];
+                const auto& xi = g.xr[p];
+                const double ri = xi[3];
                 for (std::uint32_t q = b0; q < b1; ++q) {
                   if (g.member[q] <= ip) continue;  // each pair once, from its lower index
-                  const Vec3 d{min_image(xi[0] - g.pos[q][0], L[0], half[0]),
-                               min_image(xi[1] - g.pos[q][1], L[1], half[1]),
-                               min_image(xi[2] - g.pos[q][2], L[2], half[2])};
+                  const auto& xq = g.xr[q];
+                  const Vec3 d{min_image(xi[0] - xq[0], L[0], half[0]), min_image(xi[1] - xq[1], L[1], half[1]),
+                               min_image(xi[2] - xq[2], L[2], half[2])};
                   const double d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                  const double rr = ri + g.rad[q];
-                  if (d2 < rr * rr) add(ip, g.member[q], ri, g.rad[q], d, d2, species);
+                  const double rr = ri + xq[3];
+                  if (d2 < rr * rr) add(ip, g.member[q], ri, xq[3], d, d2, species);
                 }
               }
             }
@@ -197,32 +270,38 @@ void ContactNetwork::mixed_pairs(const Grid& from, const Grid& to, const Box& bo
   const Vec3 half{0.5 * L[0], 0.5 * L[1], 0.5 * L[2]};
   AxisCells ax, ay, az;
   for (std::size_t p = 0; p < from.member.size(); ++p) {
-    const Vec3& xi = from.pos[p];
-    const double ri = from.rad[p];
+    const auto& xp = from.xr[p];
+    const double ri = xp[3];
     const double reach = ri + to.r_max;
     const double reach2 = reach * reach;
-    axis_cells(xi[0], reach, to.cell[0], to.n[0], ax);
-    axis_cells(xi[1], reach, to.cell[1], to.n[1], ay);
-    axis_cells(xi[2], reach, to.cell[2], to.n[2], az);
+    axis_cells(xp[0], reach, to.cell[0], to.n[0], L[0], ax);
+    axis_cells(xp[1], reach, to.cell[1], to.n[1], L[1], ay);
+    axis_cells(xp[2], reach, to.cell[2], to.n[2], L[2], az);
+    const bool any_whole = ax.whole_axis || ay.whole_axis || az.whole_axis;
     for (int kx = 0; kx < ax.count; ++kx) {
-      const double gx = ax.gap[static_cast<std::size_t>(kx)] * ax.gap[static_cast<std::size_t>(kx)];
+      const auto ux = static_cast<std::size_t>(kx);
+      const double gx = ax.gap[ux] * ax.gap[ux];
       for (int ky = 0; ky < ay.count; ++ky) {
-        const double gxy = gx + ay.gap[static_cast<std::size_t>(ky)] * ay.gap[static_cast<std::size_t>(ky)];
+        const auto uy = static_cast<std::size_t>(ky);
+        const double gxy = gx + ay.gap[uy] * ay.gap[uy];
         if (gxy >= reach2) continue;
         for (int kz = 0; kz < az.count; ++kz) {
+          const auto uz = static_cast<std::size_t>(kz);
           // Skip cells entirely outside the sphere of reach (most of the cube at small delta).
-          if (gxy + az.gap[static_cast<std::size_t>(kz)] * az.gap[static_cast<std::size_t>(kz)] >= reach2) continue;
-          const std::size_t c = (static_cast<std::size_t>(ax.cell[static_cast<std::size_t>(kx)]) * to.n[1] +
-                                 ay.cell[static_cast<std::size_t>(ky)]) *
-                                    to.n[2] +
-                                az.cell[static_cast<std::size_t>(kz)];
+          if (gxy + az.gap[uz] * az.gap[uz] >= reach2) continue;
+          const std::size_t c = (static_cast<std::size_t>(ax.cell[ux]) * to.n[1] + ay.cell[uy]) * to.n[2] + az.cell[uz];
+          const double sx = ax.shift[ux], sy = ay.shift[uy], sz = az.shift[uz];
           for (std::uint32_t q = to.start[c]; q < to.start[c + 1]; ++q) {
-            const Vec3 d{min_image(xi[0] - to.pos[q][0], L[0], half[0]),
-                         min_image(xi[1] - to.pos[q][1], L[1], half[1]),
-                         min_image(xi[2] - to.pos[q][2], L[2], half[2])};
+            const auto& xq = to.xr[q];
+            Vec3 d{(xp[0] - xq[0]) - sx, (xp[1] - xq[1]) - sy, (xp[2] - xq[2]) - sz};
+            if (any_whole) {
+              if (ax.whole_axis) d[0] = min_image(d[0], L[0], half[0]);
+              if (ay.whole_axis) d[1] = min_image(d[1], L[1], half[1]);
+              if (az.whole_axis) d[2] = min_image(d[2], L[2], half[2]);
+            }
             const double d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            const double rr = ri + to.rad[q];
-            if (d2 < rr * rr) add(from.member[p], to.member[q], ri, to.rad[q], d, d2, species);
+            const double rr = ri + xq[3];
+            if (d2 < rr * rr) add(from.member[p], to.member[q], ri, xq[3], d, d2, species);
           }
         }
       }
@@ -231,7 +310,7 @@ void ContactNetwork::mixed_pairs(const Grid& from, const Grid& to, const Box& bo
 }
 
 void ContactNetwork::sort_contacts(std::size_t n) {
-  // Counting sort by i, then insertion sort by j within each (short) run: the order is
+  // Counting sort by i, then a sort by j within each (mostly short) run: the order is
   // (i, j) whatever the cell layout, so results do not depend on where the cells fall.
   offset_.assign(n + 1, 0);
   for (const auto& c : found_) ++offset_[c.i + 1];
@@ -245,6 +324,10 @@ void ContactNetwork::sort_contacts(std::size_t n) {
   for (std::size_t k = 0; k < n; ++k) {
     auto* b = contacts_.data() + offset_[k];
     auto* e = contacts_.data() + offset_[k + 1];
+    if (e - b > 16) {  // a large particle among many small ones: hundreds of contacts
+      std::sort(b, e, [](const Contact& x, const Contact& y) { return x.j < y.j; });
+      continue;
+    }
     for (auto* p = b + 1; p < e; ++p)
       for (auto* q = p; q > b && (q - 1)->j > q->j; --q) std::swap(*q, *(q - 1));
   }
@@ -268,6 +351,7 @@ void ContactNetwork::compute(const Box& box, std::span<const Vec3> position, std
   if (!box.valid()) throw std::invalid_argument("contact search: the box is empty");
   if (n > 0xffffffffu) throw std::invalid_argument("contact search: more than 2^32 particles");
   double r_max = 0.0;
+  std::array<double, 2> r_species{0.0, 0.0};
   wrapped_.resize(n);
   ids_[0].clear();
   ids_[1].clear();
@@ -279,9 +363,17 @@ void ContactNetwork::compute(const Box& box, std::span<const Vec3> position, std
       throw std::invalid_argument("particle " + std::to_string(k) + " has radius " + std::to_string(radius[k]) +
                                   " (must be finite and > 0)");
     r_max = std::max(r_max, radius[k]);
+    auto& rs = r_species[species[k] == Species::Large ? 0 : 1];
+    rs = std::max(rs, radius[k]);
     wrapped_[k] = box.wrap(x);
-    ids_[species[k] == Species::Large ? 0 : 1].push_back(static_cast<std::uint32_t>(k));
   }
+  // Two grids pay off only when the sizes differ a lot: scanning the small grid from every
+  // large particle visits many cells. For r_S >= 0.45 r_L one grid (cells >= 2 r_L, half
+  // stencil) is faster (N = 6000: 1.7x at delta = 0.73, even at 0.41, 2x slower at 0.3).
+  const double lo = std::min(r_species[0], r_species[1]), hi = std::max(r_species[0], r_species[1]);
+  const bool one_grid = lo == 0.0 || lo >= 0.45 * hi;
+  for (std::size_t k = 0; k < n; ++k)
+    ids_[one_grid || species[k] == Species::Large ? 0 : 1].push_back(static_cast<std::uint32_t>(k));
   for (int a = 0; a < 3; ++a)
     if (4.0 * r_max > box.edge(a))
       throw std::invalid_argument("box edge " + std::to_string(box.edge(a)) + " is shorter than 4 r_max = " +

@@ -39,12 +39,13 @@ class CoincidentParticlesError : public std::invalid_argument {
   std::size_t i_, j_;
 };
 
-/// Contacts of one snapshot. Cell lists per species, each with cells >= the species' largest
-/// diameter: like pairs search the 27 neighbouring cells of their own grid, mixed pairs are
-/// searched only from the side of the species with the larger radius, in the cells of the
-/// other grid that intersect the sphere of reach r_i + r_max(other). At delta = 0.15 this
-/// avoids both a grid sized for large particles (hundreds of small ones per cell) and a
-/// small-particle stencil around every small particle that would reach r_L.
+/// Contacts of one snapshot, with size-aware cell lists. When the radii differ a lot
+/// (r_S < 0.45 r_L) each species has its own grid, cells >= its largest diameter: like pairs
+/// search half of the 27 neighbouring cells of their own grid, mixed pairs are searched only
+/// from the side of the species with the larger radius, in the cells of the other grid that
+/// intersect the sphere of reach r_i + r_max(other). At delta = 0.15 this avoids both a grid
+/// sized for large particles (hundreds of small ones per cell) and a stencil around every
+/// small particle that would reach r_L. For similar radii one grid serves all pairs.
 /// Buffers are kept between compute() calls, so one object serves many frames.
 /// Not thread-safe: use one object per thread.
 class ContactNetwork {
@@ -77,13 +78,13 @@ class ContactNetwork {
     Vec3 cell{};                        // cell edge per axis, >= the group's largest diameter
     std::vector<std::uint32_t> start;   // first member of each cell (size cells + 1)
     std::vector<std::uint32_t> member;  // particle indices, by cell, ascending within a cell
-    std::vector<Vec3> pos;              // their wrapped positions (same order)
-    std::vector<double> rad;            // their radii (same order)
+    std::vector<std::array<double, 4>> xr;  // their wrapped positions and radii (same order)
     double r_max = 0.0;
     std::size_t cells() const { return static_cast<std::size_t>(n[0]) * n[1] * n[2]; }
   };
   void build_grid(Grid& g, const Box& box, std::span<const double> radius, const std::vector<std::uint32_t>& ids);
   void like_pairs(const Grid& g, const Box& box, std::span<const Species> species);
+  void like_pairs_small_grid(const Grid& g, const Box& box, std::span<const Species> species);
   void mixed_pairs(const Grid& from, const Grid& to, const Box& box, std::span<const Species> species);
   void add(std::uint32_t a, std::uint32_t b, double ra, double rb, const Vec3& d, double d2,
            std::span<const Species> species);

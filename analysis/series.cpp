@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <exception>
 #include <stdexcept>
@@ -116,32 +117,57 @@ std::vector<SnapshotRow> compute_series(TrajectoryReader& reader, const SeriesOp
   std::vector<SnapshotAnalyzer> analyzers;
   analyzers.reserve(static_cast<std::size_t>(threads));
   for (int t = 0; t < threads; ++t) analyzers.emplace_back(options.rattlers, popts);
-  std::vector<Frame> buffer(std::min(batch, frames.size()));
-  std::vector<std::exception_ptr> errors(buffer.size());
-
+  // Two buffers: while the threads analyse batch b, one of them reads batch b + 1 (the
+  // reader is not thread-safe, so only ever one thread reads, in frame order) and then joins
+  // the analysis. Each frame is analysed by one thread alone: results do not depend on the
+  // number of threads or on the schedule.
+  const std::size_t slots = std::min(batch, frames.size());
+  std::array<std::vector<Frame>, 2> buffer{std::vector<Frame>(slots), std::vector<Frame>(slots)};
+  std::vector<std::exception_ptr> errors(slots);
+  auto read_batch = [&](std::size_t b0, std::vector<Frame>& into) {
+    const std::size_t b1 = std::min(frames.size(), b0 + batch);
+    for (std::size_t k = b0; k < b1; ++k) into[k - b0] = reader.read_frame(frames[k]);
+  };
+  if (!frames.empty()) read_batch(0, buffer[0]);
+  std::size_t cur = 0;
   for (std::size_t b0 = 0; b0 < frames.size(); b0 += batch) {
     const std::size_t b1 = std::min(frames.size(), b0 + batch);
-    // The reader is not thread-safe: read the whole batch from this thread.
-    for (std::size_t k = b0; k < b1; ++k) buffer[k - b0] = reader.read_frame(frames[k]);
+    const std::size_t next = b1;  // first frame of the following batch
+    std::exception_ptr read_error;
     const auto m = static_cast<std::ptrdiff_t>(b1 - b0);
-#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
-    for (std::ptrdiff_t k = 0; k < m; ++k) {
-      const auto uk = static_cast<std::size_t>(k);
-      try {
-        SnapshotAnalyzer& an = analyzers[static_cast<std::size_t>(omp_get_thread_num())];
-        const Frame& f = buffer[uk];
-        SnapshotRow& row = rows[b0 + uk];
-        row.frame = frames[b0 + uk];
-        row.step = f.step;
-        row.time = f.time;
-        row.phase = f.phase;
-        row.q = an.analyze(info, f);
-        errors[uk] = nullptr;
-      } catch (...) {
-        errors[uk] = std::current_exception();
+    const std::vector<Frame>& now = buffer[cur];
+#pragma omp parallel num_threads(threads)
+    {
+#pragma omp single nowait
+      {
+        if (next < frames.size()) {
+          try {
+            read_batch(next, buffer[1 - cur]);
+          } catch (...) {
+            read_error = std::current_exception();
+          }
+        }
+      }
+#pragma omp for schedule(dynamic, 1)
+      for (std::ptrdiff_t k = 0; k < m; ++k) {
+        const auto uk = static_cast<std::size_t>(k);
+        try {
+          SnapshotAnalyzer& an = analyzers[static_cast<std::size_t>(omp_get_thread_num())];
+          const Frame& f = now[uk];
+          SnapshotRow& row = rows[b0 + uk];
+          row.frame = frames[b0 + uk];
+          row.step = f.step;
+          row.time = f.time;
+          row.phase = f.phase;
+          row.q = an.analyze(info, f);
+          errors[uk] = nullptr;
+        } catch (...) {
+          errors[uk] = std::current_exception();
+        }
       }
     }
-    // Report the first failing frame, whatever thread met it first.
+    // Report the first failing frame, whatever thread met it first; a read error of the
+    // next batch comes after every frame of this one.
     for (std::size_t k = 0; k < static_cast<std::size_t>(m); ++k) {
       if (!errors[k]) continue;
       try {
@@ -152,7 +178,9 @@ std::vector<SnapshotRow> compute_series(TrajectoryReader& reader, const SeriesOp
         throw FormatError(info.path, e.what(), static_cast<std::int64_t>(frames[b0 + k]));
       }
     }
+    if (read_error) std::rethrow_exception(read_error);
     if (options.progress) options.progress(b1, frames.size());
+    cur = 1 - cur;
   }
   return rows;
 }

@@ -87,11 +87,15 @@ ModulusReport compute_moduli(std::span<const double> phi, const std::vector<std:
           if (rep.phi[i] > phi_ref) part.k_fit[i] = bulk_modulus(fit, rep.phi[i]).k;
       }
     }
-    // Five-point K on the jammed side: frames above phi_ref and above the last P <= 0 there,
-    // so the stencil never straddles the kink at jamming.
+    // Five-point K on the jammed side: frames above phi_ref and above the last unjammed one
+    // there (P <= p_floor x max P, as in the scan), so the stencil never straddles the kink.
+    double pmax = 0.0;
+    for (std::size_t i = 0; i < rep.phi.size(); ++i)
+      if (rep.phi[i] > phi_ref) pmax = std::max(pmax, p[i]);
+    const double floor = options.scan.p_floor * pmax;
     std::size_t lo = rep.phi.size();
     for (std::size_t i = rep.phi.size(); i-- > 0 && rep.phi[i] > phi_ref;) {
-      if (!(p[i] > 0.0)) break;
+      if (!(p[i] > floor)) break;
       lo = i;
     }
     if (rep.phi.size() - lo >= 5) {

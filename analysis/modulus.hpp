@@ -43,7 +43,8 @@ struct ModulusPart {
   std::optional<PowerLawFit> fit;       ///< the chosen fit
   std::optional<ModulusValue> at_eval;  ///< K from the fit at phi_eval
   /// Five-point cross-check at phi_eval: phi dP/dphi of the data on the jammed side
-  /// (frames above phi_ref with P > 0), linearly interpolated between frames.
+  /// (frames above phi_ref and above the last with P <= p_floor max P), linearly
+  /// interpolated between frames.
   std::optional<double> five_point_at_eval;
   std::vector<std::optional<double>> k_fit, k_five_point;  ///< per frame of ModulusReport::phi
 };

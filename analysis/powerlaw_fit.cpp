@@ -144,13 +144,36 @@ LeastSquaresResult solve_least_squares(const LeastSquaresProblem& problem, std::
     for (std::size_t i = 0; i < n; ++i) start_chi2 += gsl_vector_get(f0, i) * gsl_vector_get(f0, i);
   }
   int info = 0;
-  if (status == GSL_SUCCESS)
-    status = gsl_multifit_nlinear_driver(options.max_iterations, options.xtol, options.gtol, options.ftol, nullptr,
-                                         nullptr, &info, w.get());
+  bool hopeless = false;
+  // The loop of gsl_multifit_nlinear_driver, written out so that a hopeless iterate can stop
+  // it early. GSL_ENOPROG: no step lowers chi^2 any more (at a minimum to rounding, or
+  // stuck); stationarity below tells which.
+  if (status == GSL_SUCCESS) {
+    status = GSL_CONTINUE;
+    for (std::size_t it = 0; it < options.max_iterations && status == GSL_CONTINUE; ++it) {
+      const int st = gsl_multifit_nlinear_iterate(w.get());
+      if (st != GSL_SUCCESS) {
+        status = st;
+        break;
+      }
+      if (problem.hopeless) {
+        const gsl_vector* xc = gsl_multifit_nlinear_position(w.get());
+        if (problem.hopeless(copy_params(xc, data))) {
+          hopeless = true;
+          status = GSL_EFAILED;
+          break;
+        }
+      }
+      status = gsl_multifit_nlinear_test(options.xtol, options.gtol, options.ftol, &info, w.get());
+    }
+    if (status == GSL_CONTINUE) status = GSL_EMAXITER;
+  }
   const gsl_vector* x = gsl_multifit_nlinear_position(w.get());
   res.iterations = gsl_multifit_nlinear_niter(w.get());
   for (std::size_t j = 0; j < np; ++j) res.params[j] = gsl_vector_get(x, j);
-  const char* gsl_reason = status == GSL_SUCCESS ? (info == 1 ? "small step" : "small gradient") : gsl_strerror(status);
+  const char* gsl_reason = hopeless                ? "gave up: parameters ran somewhere hopeless"
+                           : status == GSL_SUCCESS ? (info == 1 ? "small step" : "small gradient")
+                                                   : gsl_strerror(status);
   const bool stopped_cleanly = status == GSL_SUCCESS || status == GSL_ENOPROG || status == GSL_EMAXITER;
 
   // Residuals and Jacobian at a point, through the same guards as the GSL callbacks.
@@ -435,6 +458,13 @@ PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p
   prob.n_params = np;
   prob.residuals = [&](std::span<const double> q, std::span<double> r) { model.residuals(q, r); };
   prob.jacobian = [&](std::span<const double> q, std::span<double> J) { model.jacobian(q, J); };
+  // Far outside anything physical: |a| beyond 20 a_max, P0 beyond e^+-300 of the data scale,
+  // or phi_J more than e^30 spans below the data.
+  prob.hopeless = [&](std::span<const double> q) {
+    const double a = model.a(q.data()), v = model.v(q.data());
+    return std::abs(a) > 20.0 * options.a_max || std::abs(v) > 300.0 ||
+           (!options.phi_j_fixed && q[0] > std::log(pts.span) + 30.0);
+  };
   LeastSquaresOptions sopt = options.solver;
   double ynorm = 0;
   for (std::size_t i = 0; i < pts.y.size(); ++i) ynorm += std::pow(pts.y[i] * pts.sw[i], 2);
@@ -534,6 +564,7 @@ void RangeScanOptions::validate() const {
   if (n_min < np) throw std::invalid_argument(fmt::format("n_min must be >= {} (the number of parameters)", np));
   if (n_max != 0 && n_max < n_min) throw std::invalid_argument("n_max must be 0 (all) or >= n_min");
   if (!(plateau_ratio > 1.0) || !std::isfinite(plateau_ratio)) throw std::invalid_argument("plateau_ratio must be > 1");
+  if (!(p_floor >= 0.0 && p_floor < 1.0)) throw std::invalid_argument("p_floor must lie in [0, 1)");
   if (plateau_min_fits < 2) throw std::invalid_argument("plateau_min_fits must be >= 2");
   if (phi_start && !std::isfinite(*phi_start)) throw std::invalid_argument("phi_start must be finite");
   if (forced_n && forced_phi_max) throw std::invalid_argument("force either the number of points or phi_max, not both");
@@ -551,7 +582,20 @@ double median(std::vector<double> v) {
 
 }  // namespace
 
+namespace {
+RangeScan scan_and_choose(std::span<const double> phi, std::span<const double> p, const RangeScanOptions& options);
+}
+
 RangeScan scan_fit_range(std::span<const double> phi, std::span<const double> p, const RangeScanOptions& options) {
+  RangeScan scan = scan_and_choose(phi, p, options);
+  if (!scan.skipped.empty())
+    scan.choice += fmt::format("; {} point(s) at the lower edge skipped as below jamming (phi {:.6g} .. {:.6g})",
+                               scan.skipped.size(), scan.skipped.front(), scan.skipped.back());
+  return scan;
+}
+
+namespace {
+RangeScan scan_and_choose(std::span<const double> phi, std::span<const double> p, const RangeScanOptions& options) {
   options.validate();
   if (phi.size() != p.size())
     throw std::invalid_argument(fmt::format("range scan: {} phi values but {} pressures", phi.size(), p.size()));
@@ -565,11 +609,16 @@ RangeScan scan_fit_range(std::span<const double> phi, std::span<const double> p,
   double lower = -std::numeric_limits<double>::infinity();
   if (options.phi_start) lower = *options.phi_start;
   if (options.fit.phi_j_fixed) lower = std::max(lower, *options.fit.phi_j_fixed);
-  // The jammed side is where P > 0 all the way up: skip everything up to the last P <= 0.
+  // The jammed side is where P > 0 all the way up: skip everything up to the last P <= 0
+  // (or at most p_floor of the largest P).
+  double pmax = 0.0;
+  for (std::size_t k : order)
+    if (phi[k] > lower) pmax = std::max(pmax, p[k]);
+  const double floor = options.p_floor * pmax;
   std::vector<double> x, y;
   for (std::size_t k : order) {
     if (!(phi[k] > lower)) continue;
-    if (!(p[k] > 0.0)) {
+    if (!(p[k] > floor)) {
       x.clear();
       y.clear();
       continue;
@@ -578,6 +627,17 @@ RangeScan scan_fit_range(std::span<const double> phi, std::span<const double> p,
     y.push_back(p[k]);
   }
   RangeScan scan;
+  // Lower-edge cleaning (see RangeScanOptions::max_skipped).
+  if (!options.fit.phi_j_fixed) {
+    const std::size_t m = std::max<std::size_t>(2 * options.n_min, 8);
+    while (scan.skipped.size() < options.max_skipped && x.size() > m + 1) {
+      const auto f = fit_power_law(std::span(x).subspan(1, m), std::span(y).subspan(1, m), options.fit);
+      if (!f.params || f.status == FitStatus::did_not_converge || f.params->phi_j < x.front()) break;
+      scan.skipped.push_back(x.front());
+      x.erase(x.begin());
+      y.erase(y.begin());
+    }
+  }
   scan.n_available = x.size();
   scan.phi_first = x.empty() ? 0.0 : x.front();
   const std::size_t n_last = options.n_max ? std::min(options.n_max, x.size()) : x.size();
@@ -595,6 +655,7 @@ RangeScan scan_fit_range(std::span<const double> phi, std::span<const double> p,
     scan.choice = fmt::format("no fit: {} points above phi = {:.6g} (need {})", x.size(), lower, options.n_min);
     return scan;
   }
+
 
   if (options.forced_n || options.forced_phi_max) {
     for (std::size_t k = 0; k < scan.rows.size(); ++k) {
@@ -679,5 +740,6 @@ RangeScan scan_fit_range(std::span<const double> phi, std::span<const double> p,
   scan.choice = "no fit converged";
   return scan;
 }
+}  // namespace
 
 }  // namespace jamlines::analysis

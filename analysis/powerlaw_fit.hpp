@@ -35,11 +35,14 @@ struct LeastSquaresProblem {
   std::function<void(std::span<const double> p, std::span<double> r)> residuals;
   /// J[i * n_params + j] = d r_i / d p_j (row-major).
   std::function<void(std::span<const double> p, std::span<double> jac)> jacobian;
+  /// Optional: true when the iterate has run somewhere hopeless (e.g. an exponent of 1e3);
+  /// the solver then stops at once with did-not-converge instead of using all iterations.
+  std::function<bool(std::span<const double> p)> hopeless;
 };
 
 struct LeastSquaresOptions {
   TrustRegion method = TrustRegion::levenberg_marquardt;
-  std::size_t max_iterations = 2000;
+  std::size_t max_iterations = 500;
   double xtol = 1e-14;  ///< GSL's relative step test
   double gtol = 1e-14;  ///< GSL's gradient test (scale dependent: keep data O(1))
   double ftol = 0.0;    ///< GSL's residual-change test (off)
@@ -125,11 +128,14 @@ double power_law(const PowerLawParams& q, double phi);
 
 struct RangeScanOptions {
   /// Lower edge: only points with phi > phi_start (e.g. phi_J of the transitions). The
-  /// fitted points are further restricted to those above the last point with P <= 0, since
-  /// pressure is positive all the way up from jamming on the jammed side.
+  /// fitted points are further restricted to those above the last point with P <= 0 (or
+  /// below p_floor), since pressure is positive all the way up from jamming on the jammed side.
   std::optional<double> phi_start;
   std::size_t n_min = 3;          ///< first fit: the first 3 points above phi_start
   std::size_t n_max = 0;          ///< last fit (0: all points)
+  /// Points with P <= p_floor x max(P) (over the candidates) count as unjammed, like P <= 0:
+  /// rattler or transient pressures below a part's own jamming, not a power law.
+  double p_floor = 1e-6;
   /// Plateau: the window of fits n' in [n, max(n + min_fits - 1, floor(ratio n))] whose
   /// parameters vary least: S = range(a)/|median a| + range(phi_J)/median(phi_max - phi_J)
   /// + range(ln P0), over converged fits with dof >= 1; the chosen fit is the one in the
@@ -139,6 +145,10 @@ struct RangeScanOptions {
   std::size_t plateau_min_fits = 3;
   std::optional<std::size_t> forced_n;     ///< force the fit with this many points
   std::optional<double> forced_phi_max;    ///< force the fit of all points up to this phi
+  /// Lower-edge cleaning (phi_J free only): the first point is skipped while a fit of the
+  /// next max(2 n_min, 8) points puts phi_J at or above it, i.e. while it lies below
+  /// jamming (a rattler pressure, or a mid-jump frame); at most this many points. 0: off.
+  std::size_t max_skipped = 10;
   PowerLawFitOptions fit{};
   void validate() const;
 };
@@ -156,6 +166,7 @@ struct RangeScan {
   std::string choice;                 ///< how the fit was chosen, in words
   double phi_first = 0.0;             ///< smallest phi that may enter a fit
   std::size_t n_available = 0;        ///< points available to the scan
+  std::vector<double> skipped;        ///< phi of the points skipped as below jamming
 };
 
 /// Fits the first n points above the lower edge for n = n_min, n_min + 1, ..., each warm

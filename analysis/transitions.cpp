@@ -42,12 +42,13 @@ double estimate_noise(std::span<const double> x, std::span<const double> y, doub
 }
 
 std::optional<JammedSideValue> jammed_side_value(std::span<const double> phi, std::span<const double> y, double phi_j,
-                                                 double window) {
+                                                 double window, double exclude_up_to) {
+  const double lower = std::max(phi_j, exclude_up_to);
   double sx = 0, sy = 0, sxx = 0, sxy = 0;
   std::size_t n = 0;
   double only = 0.0;
   for (std::size_t i = 0; i < phi.size(); ++i) {
-    if (!(phi[i] > phi_j && phi[i] <= phi_j + window) || !std::isfinite(y[i])) continue;
+    if (!(phi[i] > lower && phi[i] <= phi_j + window) || !std::isfinite(y[i])) continue;
     const double dx = phi[i] - phi_j;
     sx += dx;
     sy += y[i];
@@ -262,12 +263,21 @@ TransitionResult find_transitions(const TransitionInput& in, const TransitionOpt
     t.species = species;
     t.peak = p;
     t.phi_j = p.phi;
-    for (const auto& [name, v] : q) t.at.emplace_back(name, jammed_side_value(res.phi, v, t.phi_j, options.jammed_side_window));
-    const auto above = static_cast<std::size_t>(std::upper_bound(res.phi.begin(), res.phi.end(), t.phi_j) - res.phi.begin());
-    if (!time.empty() && above > 0 && above < res.phi.size()) {
-      const double s = (t.phi_j - res.phi[above - 1]) / (res.phi[above] - res.phi[above - 1]);
-      t.time = time[above - 1] + s * (time[above] - time[above - 1]);
+    t.window_inside_jump = !p.right_half || *p.right_half > 0.5 * options.jammed_side_window;
+    // The peak's grid frame is mid-jump: never part of the jammed side, even when the refined
+    // phi_J lies just below it.
+    const double exclude = p.phi_grid;
+    for (const auto& [name, v] : q)
+      t.at.emplace_back(name, jammed_side_value(res.phi, v, t.phi_j, options.jammed_side_window, exclude));
+    const auto upper = [&](double x) {
+      return static_cast<std::size_t>(std::upper_bound(res.phi.begin(), res.phi.end(), x) - res.phi.begin());
+    };
+    const std::size_t bracket = upper(t.phi_j);
+    if (!time.empty() && bracket > 0 && bracket < res.phi.size()) {
+      const double s = (t.phi_j - res.phi[bracket - 1]) / (res.phi[bracket] - res.phi[bracket - 1]);
+      t.time = time[bracket - 1] + s * (time[bracket] - time[bracket - 1]);
     }
+    const std::size_t above = upper(std::max(t.phi_j, exclude));  // first jammed-side frame
     if (!ek.empty() && !ep.empty() && above < res.phi.size() && std::isfinite(ek[above]) && std::isfinite(ep[above]) &&
         ep[above] > 0.0) {
       t.energy_ratio = ek[above] / ep[above];

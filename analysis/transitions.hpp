@@ -15,7 +15,8 @@ namespace jamlines::analysis {
 
 struct TransitionOptions {
   /// Quantities at a transition come from the frames with phi_J < phi <= phi_J + window,
-  /// extrapolated linearly back to phi_J (SPEC.md 5). Dimensionless (volume fraction).
+  /// the peak's own frame excluded, extrapolated linearly back to phi_J (SPEC.md 5).
+  /// Dimensionless (volume fraction).
   double jammed_side_window = 0.005;
   /// A derivative peak is significant when its prominence is at least this many standard
   /// deviations of the prominence's own noise (d_peak - d_base, exact for white noise of n of
@@ -82,6 +83,9 @@ struct Transition {
   /// vanishes, so neither the peak frame nor an extrapolation of the ratio is meaningful.
   std::optional<double> energy_ratio;
   std::optional<double> energy_ratio_phi;
+  /// The peak's right half-width exceeds half the jammed-side window: frames in the window
+  /// are still partly inside the jump, so the jammed-side values are too (a smooth transition).
+  bool window_inside_jump = false;
 };
 
 struct TransitionResult {
@@ -105,9 +109,12 @@ TransitionResult find_transitions(const TransitionInput& in, const TransitionOpt
 /// neighbours| / sqrt(1 + a^2 + b^2), insensitive to a few jumps; never below `floor`.
 double estimate_noise(std::span<const double> x, std::span<const double> y, double floor);
 
-/// The value of y at phi_j from the jammed side (see TransitionOptions::jammed_side_window);
-/// NaN entries of y are skipped; nullopt when no frame lies in the window.
+/// The value of y at phi_j from the jammed side (see TransitionOptions::jammed_side_window):
+/// frames with max(phi_j, exclude_up_to) < phi <= phi_j + window, fitted linearly and
+/// evaluated at phi_j. `exclude_up_to` keeps the peak's own (mid-jump) frame out when the
+/// refined phi_j lies just below it. NaN entries of y are skipped; nullopt when no frame
+/// lies in the window.
 std::optional<JammedSideValue> jammed_side_value(std::span<const double> phi, std::span<const double> y, double phi_j,
-                                                 double window);
+                                                 double window, double exclude_up_to = -1.0);
 
 }  // namespace jamlines::analysis

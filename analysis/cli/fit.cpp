@@ -1,0 +1,176 @@
+// fit: `jamlines fit FILE --quantity P|P_L|P_S|P_LL|P_SS|P_LS`: P = P0 (phi - phi_J)^a on the
+// unloading branch with the fit-range scan behind Figs. 15-16 and the plateau choice
+// (Sec. V, Appendix C), as text or JSON.
+#include <fmt/core.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "analysis/cli/json_out.hpp"
+#include "analysis/cli/series_input.hpp"
+#include "analysis/cli/subcommand.hpp"
+#include "analysis/powerlaw_fit.hpp"
+#include "analysis/transitions.hpp"
+
+namespace jamlines::cli {
+namespace {
+
+struct Args {
+  SeriesInputFlags input;
+  std::string quantity = "P", transition = "first";
+  std::optional<double> phi_j, phi_max, phi_start;
+  std::optional<std::size_t> range;
+  bool json = false, relative = false;
+  double a_min = 0.1, a_max = 10.0;
+};
+
+std::string pm(double v, const std::optional<double>& e, const char* spec) {
+  return e ? fmt::format(fmt::runtime(std::string(spec) + " +- " + spec), v, *e) : fmt::format(fmt::runtime(spec), v);
+}
+
+int run(const Args& a) {
+  const auto branch = load_series_branch(a.input, "fit", 3);
+  const auto phi = branch.finite_column("phi");
+  branch.table.require({a.quantity});
+  const auto p = branch.optional_column(a.quantity);
+  if (p.empty())
+    throw FormatError(branch.path(), fmt::format("column '{}' is NA on every frame of the {} branch (no such species or "
+                                                 "contacts?)",
+                                                 a.quantity, branch.phase));
+
+  analysis::RangeScanOptions so;
+  so.fit.phi_j_fixed = a.phi_j;
+  so.fit.relative_weights = a.relative;
+  so.fit.a_min = a.a_min;
+  so.fit.a_max = a.a_max;
+  so.forced_n = a.range;
+  so.forced_phi_max = a.phi_max;
+  std::string edge_source;
+  if (a.phi_j) {
+    edge_source = "the fixed phi_J";
+  } else if (a.phi_start) {
+    so.phi_start = a.phi_start;
+    edge_source = "--phi-start";
+  } else {
+    analysis::TransitionOptions to;
+    const auto tin = transition_input(branch, to);
+    const auto tr = analysis::find_transitions(tin, to);
+    if (a.transition == "second") {
+      if (!tr.second) throw std::invalid_argument("--transition second: " + tr.second_verdict);
+      so.phi_start = tr.second->phi_j;
+    } else {
+      so.phi_start = tr.first.phi_j;
+    }
+    edge_source = fmt::format("phi_J of the {} transition (peak of dn_{}/dphi)", a.transition,
+                              a.transition == "second" ? tr.second->species : tr.first.species);
+  }
+  so.validate();
+  const auto scan = analysis::scan_fit_range(phi, p, so);
+  const analysis::RangeScanRow* chosen = scan.chosen ? &scan.rows[*scan.chosen] : nullptr;
+
+  if (a.json) {
+    JsonWriter j;
+    j.begin_object();
+    j.field("file", branch.path()).field("quantity", a.quantity).field("phase", branch.phase);
+    j.field("model", "P = P0 (phi - phi_J)^a");
+    j.field("weighting", a.relative ? "relative: (model - P)/P" : "uniform: model - P");
+    j.key("lower_edge").begin_object();
+    j.field("phi", so.phi_start ? *so.phi_start : (a.phi_j ? *a.phi_j : 0.0)).field("source", edge_source);
+    j.field("first_fitted_phi", scan.n_available ? std::optional<double>(scan.phi_first) : std::nullopt);
+    j.field("points_available", static_cast<std::uint64_t>(scan.n_available)).end();
+    j.field("choice", scan.choice);
+    j.key("chosen");
+    if (chosen) {
+      j.begin_object().field("n", static_cast<std::uint64_t>(chosen->n)).field("phi_max", chosen->phi_max);
+      j.key("fit");
+      write_fit(j, chosen->fit);
+      j.end();
+    } else {
+      j.null();
+    }
+    j.key("scan").begin_array();
+    for (const auto& r : scan.rows) {
+      j.begin_object().field("n", static_cast<std::uint64_t>(r.n)).field("phi_max", r.phi_max);
+      j.field("sensitivity", r.sensitivity);
+      j.key("fit");
+      write_fit(j, r.fit);
+      j.end();
+    }
+    j.end();
+    j.end();
+    fmt::print("{}", j.str());
+    return chosen ? 0 : 2;
+  }
+
+  fmt::print("jamlines fit: {}, {} on the {} branch ({} frames)\n", branch.path(), a.quantity, branch.phase, phi.size());
+  fmt::print("model: P = P0 (phi - phi_J)^a by GSL's trust region (Levenberg-Marquardt), {}; residuals {}\n",
+             a.phi_j ? fmt::format("phi_J fixed at {}", *a.phi_j)
+                     : std::string("phi_J free (phi_J = phi_min - exp(u) < every fitted phi, P0 = exp(v) > 0)"),
+             a.relative ? "(model - P)/P" : "model - P");
+  fmt::print("fitted points: phi > {:.6g} ({}) and above the last frame with {} <= 0: {} available\n",
+             so.phi_start ? *so.phi_start : *a.phi_j, edge_source, a.quantity, scan.n_available);
+  fmt::print("choice: {}\n", scan.choice);
+  if (chosen) {
+    const auto& f = chosen->fit;
+    fmt::print("chosen fit: n = {} points, phi {:.6g} .. {:.6g}, status {}\n", chosen->n, f.phi_min, f.phi_max,
+               analysis::to_string(f.status));
+    if (f.params) {
+      fmt::print("  phi_J = {}{}\n", pm(f.params->phi_j, f.errors ? std::optional(f.errors->phi_j) : std::nullopt, "{:.6f}"),
+                 f.phi_j_fixed ? " (fixed)" : "");
+      fmt::print("  a     = {}\n", pm(f.params->a, f.errors ? std::optional(f.errors->a) : std::nullopt, "{:.5f}"));
+      fmt::print("  P0    = {}\n", pm(f.params->p0, f.errors ? std::optional(f.errors->p0) : std::nullopt, "{:.5g}"));
+    }
+    fmt::print("  chi^2 = {:.4g}, dof {}{}; {}\n", f.chi2, f.dof,
+               f.errors ? "; errors: covariance x chi^2/dof" : "; no standard errors", f.message);
+  }
+  fmt::print("\nfit-range scan (Figs. 15-16): the first n points above the lower edge\n");
+  fmt::print("{:>4} {:>9} {:>10} {:>9} {:>8} {:>8} {:>10} {:>9} {:>10} {:>9}  {}\n", "n", "phi_max", "phi_J", "err", "a",
+             "err", "P0", "err", "chi2", "S", "status");
+  auto cell = [](bool have, double v, const char* spec) {
+    return have ? fmt::format(fmt::runtime(spec), v) : std::string("NA");
+  };
+  for (const auto& r : scan.rows) {
+    const auto& f = r.fit;
+    const bool hp = f.params.has_value(), he = f.errors.has_value();
+    fmt::print("{:>4} {:>9.5f} {:>10} {:>9} {:>8} {:>8} {:>10} {:>9} {:>10.3e} {:>9}  {}{}\n", r.n, r.phi_max,
+               cell(hp, hp ? f.params->phi_j : 0, "{:.6f}"), cell(he, he ? f.errors->phi_j : 0, "{:.1e}"),
+               cell(hp, hp ? f.params->a : 0, "{:.4f}"), cell(he, he ? f.errors->a : 0, "{:.1e}"),
+               cell(hp, hp ? f.params->p0 : 0, "{:.4g}"), cell(he, he ? f.errors->p0 : 0, "{:.1e}"), f.chi2,
+               r.sensitivity ? fmt::format("{:.3g}", *r.sensitivity) : "NA", analysis::to_string(f.status),
+               chosen == &r ? "  <- chosen" : "");
+  }
+  if (!chosen) {
+    fmt::print(stderr, "jamlines fit: no fit chosen: {}\n", scan.choice);
+    return 2;
+  }
+  return 0;
+}
+
+std::function<int()> setup(CLI::App& sub) {
+  auto a = std::make_shared<Args>();
+  a->input.add_to(sub);
+  sub.add_option("--quantity", a->quantity, "pressure column to fit")
+      ->check(CLI::IsMember({"P", "P_L", "P_S", "P_LL", "P_SS", "P_LS"}))
+      ->default_val("P");
+  sub.add_option("--phi-j", a->phi_j, "fix phi_J (fit a and P0 only); fitted points have phi > phi_J");
+  auto* range = sub.add_option("--range", a->range, "force the fit of the first n points (n >= 3)")->check(CLI::Range(3, 1000000));
+  auto* pmax = sub.add_option("--phi-max", a->phi_max, "force the fit of all points up to this phi");
+  range->excludes(pmax);
+  auto* start = sub.add_option("--phi-start", a->phi_start, "lower edge: fit points with phi > this (default: the transition)");
+  start->excludes(sub.get_option("--phi-j"));
+  sub.add_option("--transition", a->transition, "lower edge from the first or the second transition")
+      ->check(CLI::IsMember({"first", "second"}))
+      ->default_val("first");
+  sub.add_flag("--relative", a->relative, "relative residuals (model - P)/P instead of model - P");
+  sub.add_option("--a-min", a->a_min, "smallest sane exponent (outside: did-not-converge)")->default_val(0.1);
+  sub.add_option("--a-max", a->a_max, "largest sane exponent")->default_val(10.0);
+  sub.add_flag("--json", a->json, "JSON instead of text");
+  sub.footer("Exit status 2 when no fit of the scan could be chosen (the scan is still printed).");
+  return [a] { return run(*a); };
+}
+
+const Registration reg{"fit", "power-law fit P = P0 (phi - phi_J)^a with the fit-range scan (Figs. 15-16)", setup};
+
+}  // namespace
+}  // namespace jamlines::cli

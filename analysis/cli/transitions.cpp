@@ -1,0 +1,185 @@
+// transitions: `jamlines transitions FILE`: jamming transitions on the unloading branch from
+// the peaks of dn_L/dphi and dn_S/dphi (Sec. III), with the quantities at each transition
+// from the jammed side (SPEC.md 5), as text or JSON.
+#include <fmt/core.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "analysis/cli/json_out.hpp"
+#include "analysis/cli/series_input.hpp"
+#include "analysis/cli/subcommand.hpp"
+#include "analysis/transitions.hpp"
+
+namespace jamlines::cli {
+namespace {
+
+struct Args {
+  SeriesInputFlags input;
+  bool json = false, curves = false;
+  analysis::TransitionOptions opt;
+};
+
+std::string num(const std::optional<double>& v, const char* spec = "{:.6g}") {
+  return v ? fmt::format(fmt::runtime(spec), *v) : std::string("NA");
+}
+
+void json_peak(JsonWriter& j, const analysis::DerivativePeak& p) {
+  j.begin_object();
+  j.field("phi", p.phi).field("phi_grid", p.phi_grid).field("height", p.height).field("prominence", p.prominence);
+  j.field("fwhm", p.fwhm).field("left_half_width", p.left_half).field("right_half_width", p.right_half);
+  j.field("noise", p.noise).field("significance", p.significance).field("at_edge", p.at_edge);
+  j.end();
+}
+
+void json_transition(JsonWriter& j, const analysis::Transition& t) {
+  j.begin_object();
+  j.field("species", t.species).field("phi_J", t.phi_j);
+  j.key("peak");
+  json_peak(j, t.peak);
+  j.field("time", t.time).field("window_inside_jump", t.window_inside_jump);
+  j.key("energy_ratio").begin_object();
+  j.field("E_kin_over_E_pot", t.energy_ratio).field("at_phi", t.energy_ratio_phi);
+  j.field("note", "at the first jammed-side frame above phi_J (the arrows of Fig. 2)").end();
+  j.key("at_transition").begin_object();
+  for (const auto& [name, v] : t.at) {
+    j.key(name);
+    if (!v) {
+      j.null();
+      continue;
+    }
+    j.begin_object().field("value", v->value).field("frames", static_cast<std::uint64_t>(v->frames));
+    j.field("extrapolated", v->extrapolated).end();
+  }
+  j.end();
+  j.end();
+}
+
+void print_peak(const char* what, const analysis::DerivativePeak& p) {
+  fmt::print("  {:<14} phi = {:.5f} (grid {:.5f}), height {:.4g}, prominence {:.4g} = {:.3g} sigma, FWHM {}{}\n", what,
+             p.phi, p.phi_grid, p.height, p.prominence, p.significance, num(p.fwhm, "{:.4f}"),
+             p.at_edge ? " (at the edge of the branch)" : "");
+}
+
+int run(const Args& a) {
+  const auto branch = load_series_branch(a.input, "transitions", 5);
+  auto opt = a.opt;
+  const auto in = transition_input(branch, opt);
+  const auto r = analysis::find_transitions(in, opt);
+  const std::string window_note = fmt::format(
+      "quantities at a transition come from the jammed side: frames with phi_J < phi <= phi_J + {} (the peak's own, "
+      "mid-jump frame excluded), fitted linearly and extrapolated back to phi_J; E_kin/E_pot at the first of them",
+      opt.jammed_side_window);
+
+  if (a.json) {
+    JsonWriter j;
+    j.begin_object();
+    j.field("file", branch.path()).field("phase", branch.phase);
+    j.key("branch").begin_object();
+    j.field("frames", static_cast<std::uint64_t>(r.phi.size()));
+    j.field("duplicates_dropped", static_cast<std::uint64_t>(r.duplicates_dropped));
+    j.field("phi_min", r.phi.front()).field("phi_max", r.phi.back()).end();
+    j.key("noise").begin_object();
+    j.field("n_L", r.dn_l.empty() ? std::optional<double>() : r.noise_n_l);
+    j.field("n_S", r.dn_s.empty() ? std::optional<double>() : r.noise_n_s).end();
+    j.key("first");
+    json_transition(j, r.first);
+    j.key("second");
+    if (r.second)
+      json_transition(j, *r.second);
+    else
+      j.null();
+    j.field("second_verdict", r.second_verdict);
+    j.field("jammed_side", window_note);
+    j.key("main_peaks").begin_object();
+    j.key("n_L");
+    if (r.main_l) json_peak(j, *r.main_l); else j.null();
+    j.key("n_S");
+    if (r.main_s) json_peak(j, *r.main_s); else j.null();
+    j.end();
+    j.key("significant_peaks").begin_object();
+    j.key("n_L").begin_array();
+    for (const auto& p : r.peaks_l) json_peak(j, p);
+    j.end();
+    j.key("n_S").begin_array();
+    for (const auto& p : r.peaks_s) json_peak(j, p);
+    j.end();
+    j.end();
+    j.key("derivative").begin_object();
+    j.field("phi", r.phi).field("dn_L_dphi", r.dn_l).field("dn_S_dphi", r.dn_s);
+    j.field("noise_dn_L_dphi", r.noise_dn_l).field("noise_dn_S_dphi", r.noise_dn_s).end();
+    j.end();
+    fmt::print("{}", j.str());
+    return 0;
+  }
+
+  fmt::print("jamlines transitions: {} ({} branch: {} frames, phi {:.5f} .. {:.5f}{})\n", branch.path(), branch.phase,
+             r.phi.size(), r.phi.front(), r.phi.back(),
+             r.duplicates_dropped ? fmt::format(", {} repeated frames dropped", r.duplicates_dropped) : "");
+  fmt::print("noise of n (robust, floored at 1/(N sqrt 12)): n_L {}, n_S {}\n",
+             r.dn_l.empty() ? "NA" : fmt::format("{:.3g}", r.noise_n_l),
+             r.dn_s.empty() ? "NA" : fmt::format("{:.3g}", r.noise_n_s));
+  fmt::print("peaks of the five-point derivative (global maxima):\n");
+  if (r.main_l) print_peak("dn_L/dphi", *r.main_l);
+  if (r.main_s) print_peak("dn_S/dphi", *r.main_s);
+  auto print_transition = [&](const char* title, const analysis::Transition& t) {
+    fmt::print("{}: phi_J = {:.5f} (from n_{}), time {}\n", title, t.phi_j, t.species, num(t.time, "{:.6g}"));
+    fmt::print("  E_kin/E_pot = {} at phi = {} (first jammed-side frame; Fig. 2 arrow)\n", num(t.energy_ratio, "{:.4g}"),
+               num(t.energy_ratio_phi, "{:.5f}"));
+    if (t.window_inside_jump)
+      fmt::print("  note: the peak's right half-width ({}) exceeds half the window: jammed-side values are partly "
+                 "mid-jump\n",
+                 num(t.peak.right_half, "{:.4f}"));
+  };
+  print_transition("first transition", r.first);
+  if (r.second) print_transition("second transition", *r.second);
+  fmt::print("{}\n", r.second_verdict);
+  fmt::print("{}:\n", window_note);
+  fmt::print("  {:<12} {:>14} {:>7}", "quantity", "first", "frames");
+  if (r.second) fmt::print(" {:>14} {:>7}", "second", "frames");
+  fmt::print("\n");
+  for (std::size_t k = 0; k < r.first.at.size(); ++k) {
+    const auto& [name, v1] = r.first.at[k];
+    auto cell = [](const std::optional<analysis::JammedSideValue>& v) {
+      return v ? fmt::format(" {:>14.6g} {:>7}", v->value, fmt::format("{}{}", v->frames, v->extrapolated ? "" : "*"))
+               : fmt::format(" {:>14} {:>7}", "NA", 0);
+    };
+    fmt::print("  {:<12}{}", name, cell(v1));
+    if (r.second) fmt::print("{}", cell(r.second->at[k].second));
+    fmt::print("\n");
+  }
+  fmt::print("  (* = a single frame, not extrapolated; NA = no frame in the window or no value)\n");
+  if (a.curves) {
+    fmt::print("\n{:>10} {:>14} {:>14} {:>14} {:>14}\n", "phi", "dn_L/dphi", "noise", "dn_S/dphi", "noise");
+    for (std::size_t i = 0; i < r.phi.size(); ++i)
+      fmt::print("{:>10.6f} {:>14} {:>14} {:>14} {:>14}\n", r.phi[i],
+                 r.dn_l.empty() ? "NA" : fmt::format("{:.6g}", r.dn_l[i]),
+                 r.dn_l.empty() ? "NA" : fmt::format("{:.3g}", r.noise_dn_l[i]),
+                 r.dn_s.empty() ? "NA" : fmt::format("{:.6g}", r.dn_s[i]),
+                 r.dn_s.empty() ? "NA" : fmt::format("{:.3g}", r.noise_dn_s[i]));
+  }
+  return 0;
+}
+
+std::function<int()> setup(CLI::App& sub) {
+  auto a = std::make_shared<Args>();
+  a->input.add_to(sub);
+  sub.add_flag("--json", a->json, "JSON instead of text (includes the derivative curves)");
+  sub.add_flag("--curves", a->curves, "text: also print dn_L/dphi and dn_S/dphi per frame (Fig. 3)");
+  sub.add_option("--window", a->opt.jammed_side_window,
+                 "jammed-side window: quantities from frames with phi_J < phi <= phi_J + window")
+      ->default_val(0.005)
+      ->check(CLI::PositiveNumber);
+  sub.add_option("--significance", a->opt.significance,
+                 "second transition: n_S peak prominence in standard deviations of its noise")
+      ->default_val(5.0)
+      ->check(CLI::PositiveNumber);
+  return [a] { return run(*a); };
+}
+
+const Registration reg{"transitions",
+                       "jamming transitions from the peaks of dn_L/dphi and dn_S/dphi on the unloading branch", setup};
+
+}  // namespace
+}  // namespace jamlines::cli

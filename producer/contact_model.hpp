@@ -40,10 +40,28 @@ struct ContactModel {
     double dt = 0.0;                  ///< integration time step, units of t_u
   };
 
-  /// Normal force magnitude (positive = repulsive) for overlap alpha > 0 (units of 2 r_L)
-  /// and overlap rate alpha_dot = -(v_i - v_j) . n_ij (units of 2 r_L / t_u).
+  /// Normal force magnitude (positive = repulsive) of a pair with overlap alpha (units of
+  /// 2 r_L; may be slightly negative for a pair within a step of touching) and overlap rate
+  /// alpha_dot = -(v_i - v_j) . n_ij (units of 2 r_L / t_u).
+  ///
+  /// Spring: kappa_n max(alpha, 0). Dashpot: gamma_n alpha_dot while the pair touches over
+  /// the whole step window [t - dt/2, t + dt/2] (|alpha| > |alpha_dot| dt/2, the usual case);
+  /// in the step where the contact begins or ends the dashpot force jumps, and velocity
+  /// Verlet would then apply it for a whole step whatever part of the step the contact
+  /// lasted: an O(dt) error in e (about 1 % at t_c / 50). There the dashpot instead gives
+  /// the impulse gamma_n [alpha+(t + dt/2) - alpha+(t - dt/2)] of the window, alpha+ =
+  /// max(alpha, 0) extrapolated linearly, which keeps e second order in dt.
   static double normal_force(const Params& p, double alpha, double alpha_dot) {
-    const double f = p.kappa_n * alpha + p.gamma_n * alpha_dot;
+    const double h = 0.5 * p.dt * alpha_dot;
+    double f;
+    if (alpha > (h < 0.0 ? -h : h)) {
+      f = p.kappa_n * alpha + p.gamma_n * alpha_dot;
+    } else {
+      const double up = alpha + h > 0.0 ? alpha + h : 0.0;
+      const double down = alpha - h > 0.0 ? alpha - h : 0.0;
+      const double impulse = up - down;
+      f = (alpha > 0.0 ? p.kappa_n * alpha : 0.0) + (impulse != 0.0 ? p.gamma_n * impulse / p.dt : 0.0);
+    }
     return (p.clip_tensile && f < 0.0) ? 0.0 : f;
   }
 };

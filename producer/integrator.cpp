@@ -61,6 +61,7 @@ void Dynamics::compute_contact_forces() {
   in.r_max = r_max_;
   in.box = box_;
   in.strain_rate = rate_;
+  in.touch_margin = margin_;
   contact_forces(in, list_, prm_.contact, prm_.threads, force_);
 }
 
@@ -100,16 +101,17 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new) {
   const double* __restrict y0 = list_.ref_y().data();
   const double* __restrict z0 = list_.ref_z().data();
 
-  double max_u2 = 0.0, max_d2 = 0.0;
+  double max_u2 = 0.0, max_d2 = 0.0, max_p2 = 0.0;
   bool bad = false;
-#pragma omp parallel for num_threads(prm_.threads) schedule(static) reduction(max : max_u2, max_d2) \
+#pragma omp parallel for num_threads(prm_.threads) schedule(static) reduction(max : max_u2, max_d2, max_p2) \
     reduction(|| : bad)
   for (std::size_t i = 0; i < n; ++i) {
     const double h = hdt * im[i];
     const double ax = h * fx[i], ay = h * fy[i], az = h * fz[i];
     const double wx = vx[i] + ax, wy = vy[i] + ay, wz = vz[i] + az;  // v' = v(t) + dt/2 a(t)
     vx[i] = wx, vy[i] = wy, vz[i] = wz;
-    W[i] = Packed4{{wx + ax, wy + ay, wz + az, 0.0}};  // v~ = v' + dt/2 a(t)
+    const double px = wx + ax, py = wy + ay, pz = wz + az;  // v~ = v' + dt/2 a(t)
+    W[i] = Packed4{{px, py, pz, 0.0}};
     const double nx = wrap_once(s * x[i] + dts2 * wx, lx);
     const double ny = wrap_once(s * y[i] + dts2 * wy, ly);
     const double nz = wrap_once(s * z[i] + dts2 * wz, lz);
@@ -121,13 +123,16 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new) {
     bad = bad || !(d2 < std::numeric_limits<double>::infinity()) || !(u2 < std::numeric_limits<double>::infinity());
     max_u2 = std::max(max_u2, u2);
     max_d2 = std::max(max_d2, d2);
+    max_p2 = std::max(max_p2, px * px + py * py + pz * pz);
   }
   scale_ = scale_new;
   rate_ = rate_new;
   box_ = box_new;
   rep.max_step_displacement = bad ? std::numeric_limits<double>::quiet_NaN() : std::sqrt(max_d2);
   if (bad) return rep;  // the caller stops: nothing below is meaningful
-  if (!(std::sqrt(max_u2) < list_.allowed_displacement(box_))) {
+  // |alpha_dot| dt/2 <= (2 max|v~| + |rate| 2 r_max) dt/2, with a little headroom.
+  margin_ = 1.01 * (std::sqrt(max_p2) + std::abs(rate_) * r_max_) * dt;
+  if (!(std::sqrt(max_u2) < list_.allowed_displacement(box_, margin_))) {
     list_.build(p_, box_);
     rep.rebuilt = true;
   }

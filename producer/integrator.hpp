@@ -77,6 +77,7 @@ class Dynamics {
   Vec3 ref_edges_;
   double scale_ = 1.0, rate_ = 0.0;
   double r_max_ = 0.0;
+  double margin_ = 0.0;  // touch margin of the current forces (PairForceInput::touch_margin)
   Box box_;
   NeighborList list_;
   Packed4Array pos4_;              // (x, y, z, r): the pair loop's copy of the positions

@@ -37,7 +37,8 @@ class NeighborList {
   /// the list complete in `box` (which must be the build box scaled on each axis):
   /// a pair outside the list had |x0_ij| >= R + skin; now |x_ij| >= s (R + skin) - 2 u_max,
   /// so it cannot touch while 2 u_max < s (R + skin) - R for every present pair type R.
-  double allowed_displacement(const Box& box) const;
+  /// `margin` (units of 2 r_L) widens the contact distance R to R + margin.
+  double allowed_displacement(const Box& box, double margin = 0.0) const;
 
   std::uint32_t count(std::size_t i) const { return count_[i]; }
   const std::uint32_t* neighbors(std::size_t i) const { return nb_.data() + i * stride_; }

@@ -35,6 +35,7 @@ inline void pair_range(const PairForceInput& in, const typename Model::Params& p
   const Packed4* __restrict P = in.position;
   const Packed4* __restrict V = in.velocity;
   const double rate = in.strain_rate;
+  const double margin = in.touch_margin;
   const v4d pi = load(P[i]), vi = load(V[i]);
   const v4l xyz = {-1, -1, -1, 0};
   v4d fi = {0.0, 0.0, 0.0, 0.0};
@@ -49,7 +50,8 @@ inline void pair_range(const PairForceInput& in, const typename Model::Params& p
     const v4d sq = d * d;
     const double r2 = (sq[0] + sq[1]) + sq[2];
     const double rsum = pi[3] + pj[3];
-    if (r2 >= rsum * rsum) continue;  // not touching (alpha <= 0)
+    const double cut = rsum + margin;
+    if (r2 >= cut * cut) continue;  // not touching during this step
     v4d f;
     if (r2 == 0.0) {  // coincident centres (random start): a fixed, antisymmetric direction
       const v4d w = vi - load(V[j]);
@@ -79,7 +81,7 @@ void pair_loop(const PairForceInput& in, const NeighborList& list, const typenam
   const Packed4* __restrict P = in.position;
   for (std::size_t i = begin; i < end; ++i) {
     // Interior particles (most of them) need no minimum image.
-    const double c = P[i].v[3] + in.r_max;
+    const double c = P[i].v[3] + in.r_max + in.touch_margin;
     const double* x = P[i].v;
     const bool interior = x[0] >= c && x[0] <= e[0] - c && x[1] >= c && x[1] <= e[1] - c && x[2] >= c &&
                           x[2] <= e[2] - c;

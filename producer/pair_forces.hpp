@@ -28,6 +28,10 @@ struct PairForceInput {
   double r_max = 0.0;  ///< largest radius (for the interior test)
   Box box;
   double strain_rate = 0.0;  ///< (dL/dt) / L, units of 1/t_u (affine flow u = rate * x)
+  /// Pairs with alpha > -touch_margin are evaluated (ContactModel::normal_force handles a
+  /// pair that touches during part of the step); the integrator passes a bound of
+  /// |alpha_dot| dt / 2, units of 2 r_L.
+  double touch_margin = 0.0;
 };
 
 /// Contact forces (no background damping), cut into `chunks` fixed ranges of particle

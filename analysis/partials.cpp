@@ -14,6 +14,8 @@ void PartialsOptions::validate() const {
     throw std::invalid_argument("kappa_n must be finite and > 0, got " + std::to_string(kappa_n));
   if (gamma_n && (!std::isfinite(*gamma_n) || *gamma_n < 0.0))
     throw std::invalid_argument("gamma_n must be finite and >= 0, got " + std::to_string(*gamma_n));
+  if (!std::isfinite(strain_rate))
+    throw std::invalid_argument("strain rate must be finite, got " + std::to_string(strain_rate));
   if (length_unit && (!std::isfinite(*length_unit) || *length_unit <= 0.0))
     throw std::invalid_argument("length unit 2 r_L must be finite and > 0, got " + std::to_string(*length_unit));
 }
@@ -56,14 +58,18 @@ const SnapshotQuantities& Partials::quantities() const {
 
 void Partials::compute(const RunInfo& info, const Frame& frame, const ContactNetwork& network,
                        const Rattlers& rattlers) {
-  std::optional<double> ekin;
-  if (const auto it = frame.observables.find("kinetic_energy"); it != frame.observables.end()) ekin = it->second;
-  compute(frame.box, info.radius, info.species, frame.velocity, network, rattlers, ekin);
+  auto observable = [&](const char* name) -> std::optional<double> {
+    const auto it = frame.observables.find(name);
+    if (it == frame.observables.end() || !std::isfinite(it->second)) return std::nullopt;
+    return it->second;
+  };
+  compute(frame.box, info.radius, info.species, frame.velocity, network, rattlers, observable("kinetic_energy"),
+          observable("strain_rate"));
 }
 
 void Partials::compute(const Box& box, std::span<const double> radius, std::span<const Species> species,
                        std::span<const Vec3> velocity, const ContactNetwork& network, const Rattlers& rattlers,
-                       std::optional<double> kinetic_energy) {
+                       std::optional<double> kinetic_energy, std::optional<double> strain_rate) {
   computed_ = false;
   const std::size_t n = radius.size();
   if (species.size() != n || network.particle_count() != n || rattlers.non_rattler().size() != n)
@@ -132,6 +138,7 @@ void Partials::compute(const Box& box, std::span<const double> radius, std::span
   // parallel, so f_a l_b = f_n |x_ij| n_a n_b and tr(f l) = f_n |x_ij| (eq. B1).
   const double kappa = options_.kappa_n;
   const double gamma = options_.gamma_n.value_or(0.0);
+  const double rate = strain_rate.value_or(options_.strain_rate);
   std::array<double, 3> sum_alpha{0, 0, 0}, max_alpha{0, 0, 0}, sum_fl{0, 0, 0}, sum_dfl{0, 0, 0};
   double sum_alpha2 = 0.0;
   for (const Contact& c : network.contacts()) {
@@ -145,12 +152,13 @@ void Partials::compute(const Box& box, std::span<const double> radius, std::span
     sum_fl[t] += fl;
     add_dyad(q.stress_by_type[t], fl, c.normal);
     if (options_.damping) {
-      // d(alpha)/dt = -(v_i - v_j) . n_ij (SPEC.md 2); f = gamma_n d(alpha)/dt n_ij.
+      // d(alpha)/dt = -(v_i - v_j + rate l) . n_ij (SPEC.md 2, with the affine part of the
+      // relative velocity when v is peculiar); f = gamma_n d(alpha)/dt n_ij.
       const Vec3& vi = velocity[c.i];
       const Vec3& vj = velocity[c.j];
-      const double rate = -((vi[0] - vj[0]) * c.normal[0] + (vi[1] - vj[1]) * c.normal[1] +
-                            (vi[2] - vj[2]) * c.normal[2]);
-      const double dfl = gamma * rate * c.distance;
+      const double vn = (vi[0] - vj[0]) * c.normal[0] + (vi[1] - vj[1]) * c.normal[1] + (vi[2] - vj[2]) * c.normal[2];
+      const double alpha_dot = -vn - rate * c.distance;
+      const double dfl = gamma * alpha_dot * c.distance;
       sum_dfl[t] += dfl;
       add_dyad(q.damping_stress_by_type[t], dfl, c.normal);
     }

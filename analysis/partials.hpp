@@ -25,6 +25,10 @@ struct PartialsOptions {
   /// Normal damping coefficient (force per velocity), used when the run's parameters have
   /// no "gamma_n"; required for `damping` then.
   std::optional<double> gamma_n;
+  /// Rate of the affine deformation L'/L (units of 1/t_u) when the velocities are relative
+  /// to the affine flow (jamlines' producer writes them so): the relative velocity at a
+  /// contact is then v_i - v_j + rate l. A frame's "strain_rate" observable wins over it.
+  double strain_rate = 0.0;
   /// The length unit of every reported quantity, 2 r_L, in the file's length unit.
   /// nullopt: twice the largest radius of the large species (of all particles if there is
   /// no large one); 1 for jamlines files.
@@ -95,12 +99,12 @@ class Partials {
  public:
   explicit Partials(PartialsOptions options = {});
 
-  /// `velocity` may be empty unless damping is requested; `kinetic_energy` is the frame's
-  /// own observable if it has one. Throws std::invalid_argument for mismatched sizes, or
+  /// `velocity` may be empty unless damping is requested; `kinetic_energy` and
+  /// `strain_rate` are the frame's own observables if it has them. Throws std::invalid_argument for mismatched sizes, or
   /// damping without velocities or gamma_n.
   void compute(const Box& box, std::span<const double> radius, std::span<const Species> species,
                std::span<const Vec3> velocity, const ContactNetwork& network, const Rattlers& rattlers,
-               std::optional<double> kinetic_energy = std::nullopt);
+               std::optional<double> kinetic_energy = std::nullopt, std::optional<double> strain_rate = std::nullopt);
   void compute(const RunInfo& info, const Frame& frame, const ContactNetwork& network, const Rattlers& rattlers);
 
   const PartialsOptions& options() const { return options_; }

@@ -26,6 +26,7 @@ struct ContactsArgs {
   int k = 4;
   bool json = false, damping = false;
   std::optional<double> kappa_n, gamma_n;
+  double strain_rate = 0.0;
   ReadFlags read;
 };
 
@@ -147,6 +148,9 @@ std::function<int()> setup(CLI::App& sub) {
   sub.add_flag("--damping", a->damping, "also the dashpot part of the stress (needs velocities and gamma_n)");
   sub.add_option("--kappa-n", a->kappa_n, "normal stiffness when the file does not store kappa_n (default 1)");
   sub.add_option("--gamma-n", a->gamma_n, "normal damping when the file does not store gamma_n (for --damping)");
+  sub.add_option("--strain-rate", a->strain_rate,
+                 "for --damping: L'/L (1/t_u) when velocities are relative to the affine flow and the frame has no "
+                 "strain_rate observable (default 0)");
   a->read.add_to(sub);
   return [a] {
     analysis::RattlerOptions ro{a->k};
@@ -155,6 +159,7 @@ std::function<int()> setup(CLI::App& sub) {
     if (a->kappa_n) po.kappa_n = *a->kappa_n;
     po.gamma_n = a->gamma_n;
     po.damping = a->damping;
+    po.strain_rate = a->strain_rate;
     po.validate();
     auto reader = open_any(a->file, a->read.options());
     for (const auto& w : reader->warnings()) fmt::print(stderr, "jamlines contacts: warning: {}\n", w);

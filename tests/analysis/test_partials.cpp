@@ -256,6 +256,14 @@ TEST(Damping, TwoApproachingParticles) {
   EXPECT_NEAR(q.damping_stress[0][0], 0.5 * 0.3 * d / V, 1e-16);
   EXPECT_NEAR(q.damping_stress[1][1], 0.0, 1e-18);
   EXPECT_NEAR(*q.alpha_mean[1], 0.15, 1e-15);
+  // Velocities relative to the affine flow: the contact sees v_i - v_j + rate l as well;
+  // a frame's "strain_rate" observable wins over the option.
+  c.frame.observables["strain_rate"] = -0.1;  // compression: alpha grows by 0.1 * d
+  EXPECT_NEAR(*an.analyze(c.info, c.frame).P_damp, 0.5 * (0.3 + 0.1 * d) * d / (3 * V), 1e-16);
+  c.frame.observables.erase("strain_rate");
+  ja::PartialsOptions pr = po;
+  pr.strain_rate = 0.2;
+  EXPECT_NEAR(*ja::SnapshotAnalyzer({}, pr).analyze(c.info, c.frame).P_damp, 0.5 * (0.3 - 0.2 * d) * d / (3 * V), 1e-16);
   // E_kin from the velocities (density 1) when the frame has no observable, else the observable.
   const double m0 = 4.0 / 3.0 * std::numbers::pi * 0.125, m1 = 4.0 / 3.0 * std::numbers::pi * 0.015625;
   EXPECT_NEAR(*q.E_kin, 0.5 * m0 * 0.01 + 0.5 * m1 * (0.04 + 0.0025), 1e-15);

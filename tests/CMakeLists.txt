@@ -25,3 +25,8 @@ foreach(src IN LISTS h5md_test_srcs)
 endforeach()
 jamlines_area_tests(producer jamlines::producer)
 jamlines_area_tests(analysis jamlines::analysis)
+
+# The producer's end-to-end tests run the built jamlines-produce: build it first.
+if(TARGET producer_test_cli AND TARGET jamlines-produce)
+  add_dependencies(producer_test_cli jamlines-produce)
+endif()

@@ -1,6 +1,7 @@
 // jamlines-produce: command line of the producer (CLI11 only: parse, validate once, run).
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <string>
@@ -82,6 +83,17 @@ int main(int argc, char** argv) {
     if (e.get_exit_code() == 0) return app.exit(e);
     std::fprintf(stderr, "jamlines-produce: error: %s (see --help)\n", e.what());
     return 2;
+  }
+  // NaN stands for "the default" in RunOptions (phi0, phimax by delta; gamma_b = gamma_n):
+  // a NaN given on the command line is an error, not a request for the default.
+  for (const char* flag : {"--phi0", "--phimax", "--gamma-b"}) {
+    const double v = std::string(flag) == "--phi0"     ? o.protocol.phi0
+                     : std::string(flag) == "--phimax" ? o.protocol.phimax
+                                                       : o.gamma_b;
+    if (app.count(flag) > 0 && std::isnan(v)) {
+      std::fprintf(stderr, "jamlines-produce: error: %s must be a number, got nan\n", flag);
+      return 2;
+    }
   }
   o.command_line = join_command_line(argc, argv);
   try {

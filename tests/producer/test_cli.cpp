@@ -1,0 +1,244 @@
+// jamlines-produce end to end: bad parameters fail before any work with one line naming
+// the flag; a short protocol gives both branches and a pressure that vanishes below
+// jamming on unloading; a run killed by SIGKILL and resumed ends with the identical file.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "formats/h5md_reader.hpp"
+
+extern char** environ;
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kProduce = std::string(JAMLINES_BIN_DIR) + "/jamlines-produce";
+
+/// A fresh directory per test, removed at the end.
+class TempDir {
+ public:
+  TempDir() {
+    path_ = fs::temp_directory_path() / ("jamlines_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter_++));
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  fs::path path_;
+  static inline int counter_ = 0;
+};
+
+struct Result {
+  int status = -1;
+  std::string err;
+};
+
+/// Runs jamlines-produce with `args`, stdout discarded, stderr captured.
+Result produce(const std::vector<std::string>& args, const std::string& err_file) {
+  std::string cmd = kProduce;
+  for (const auto& a : args) cmd += " '" + a + "'";
+  cmd += " > /dev/null 2> '" + err_file + "'";
+  Result r;
+  const int rc = std::system(cmd.c_str());
+  r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  std::ifstream f(err_file);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  r.err = ss.str();
+  return r;
+}
+
+pid_t spawn(const std::vector<std::string>& args, const std::string& err_file) {
+  std::vector<std::string> all = {kProduce};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 2, err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, kProduce.c_str(), &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  return rc == 0 ? pid : -1;
+}
+
+bool produce_available() { return fs::exists(kProduce); }
+
+/// The short scene of these tests: N = 400 at delta = 0.41, the protocol at 1.5 % of its
+/// durations (about 25000 steps).
+std::vector<std::string> scene_args(const std::string& out, const std::string& time_scale = "0.015") {
+  return {"--n", "400", "--delta", "0.41", "--xs", "0.3", "--seed", "3", "--time-scale", time_scale, "-o", out, "--quiet"};
+}
+
+int count_lines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+}  // namespace
+
+class BadParameters : public ::testing::TestWithParam<std::tuple<std::vector<std::string>, std::string>> {};
+
+TEST_P(BadParameters, OneLineNamingTheFlagAndNonZeroExit) {
+  ASSERT_TRUE(produce_available()) << kProduce << " is not built";
+  TempDir dir;
+  const auto [args, flag] = GetParam();
+  std::vector<std::string> all = args;
+  all.push_back("-o");
+  all.push_back(dir.file("run.h5"));
+  const auto start = std::chrono::steady_clock::now();
+  const Result r = produce(all, dir.file("err.txt"));
+  EXPECT_NE(r.status, 0);
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find(flag), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir.file("run.h5"))) << "the output was created before the error";
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 10.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    IssueList, BadParameters,
+    ::testing::Values(std::make_tuple(std::vector<std::string>{"--delta", "0"}, "--delta"),
+                      std::make_tuple(std::vector<std::string>{"--delta", "1.2"}, "--delta"),
+                      std::make_tuple(std::vector<std::string>{"--delta", "abc"}, "--delta"),
+                      std::make_tuple(std::vector<std::string>{"--xs", "-0.1"}, "--xs"),
+                      std::make_tuple(std::vector<std::string>{"--xs", "1.5"}, "--xs"),
+                      std::make_tuple(std::vector<std::string>{"--n", "1"}, "--n"),
+                      std::make_tuple(std::vector<std::string>{"--phi0", "0.25"}, "--phi0"),
+                      std::make_tuple(std::vector<std::string>{"--phi0", "1.0"}, "--phi0"),
+                      std::make_tuple(std::vector<std::string>{"--phi0", "nan"}, "--phi0"),
+                      std::make_tuple(std::vector<std::string>{"--phimax", "1.01"}, "--phimax"),
+                      std::make_tuple(std::vector<std::string>{"--phimax", "0.2"}, "--phimax"),
+                      std::make_tuple(std::vector<std::string>{"--phi0", "0.7", "--phimax", "0.65"}, "--phimax"),
+                      std::make_tuple(std::vector<std::string>{"--dt-factor", "4"}, "--dt-factor"),
+                      std::make_tuple(std::vector<std::string>{"--time-scale", "0"}, "--time-scale"),
+                      std::make_tuple(std::vector<std::string>{"--threads", "0"}, "--threads"),
+                      std::make_tuple(std::vector<std::string>{"--n", "20", "--xs", "0"}, "--n"),
+                      std::make_tuple(std::vector<std::string>{"--gamma-n", "-1"}, "--gamma-n"),
+                      std::make_tuple(std::vector<std::string>{"--resume"}, "--resume")));
+
+TEST(Cli, ExistingOutputNeedsForce) {
+  ASSERT_TRUE(produce_available()) << kProduce << " is not built";
+  TempDir dir;
+  const std::string out = dir.file("run.h5");
+  { std::ofstream(out) << "precious"; }
+  const Result r = produce(scene_args(out), dir.file("err.txt"));
+  EXPECT_NE(r.status, 0);
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("--force"), std::string::npos) << r.err;
+  std::ifstream f(out);
+  std::string content;
+  f >> content;
+  EXPECT_EQ(content, "precious");
+}
+
+TEST(Cli, ShortProtocolHasBothBranchesAndUnjamsOnUnloading) {
+  ASSERT_TRUE(produce_available()) << kProduce << " is not built";
+  TempDir dir;
+  const std::string out = dir.file("run.h5");
+  const Result r = produce(scene_args(out), dir.file("err.txt"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  jamlines::H5mdReader reader(out);
+  const auto& info = reader.info();
+  EXPECT_EQ(info.size(), 400u);
+  EXPECT_EQ(info.parameters.get_int("n"), 400);
+  EXPECT_TRUE(info.parameters.has("dt"));
+  EXPECT_TRUE(info.parameters.has("command_line"));
+  std::vector<double> phi_up, phi_down, p_down;
+  double p_max = 0.0;
+  for (std::size_t k = 0; k < reader.frame_count(); ++k) {
+    const jamlines::Frame f = reader.read_frame(k);
+    const double phi = f.observables.at("volume_fraction"), p = f.observables.at("pressure");
+    EXPECT_NEAR(phi, f.volume_fraction(info), 1e-12);
+    if (f.phase == jamlines::Phase::Loading) phi_up.push_back(phi);
+    if (f.phase == jamlines::Phase::Unloading) phi_down.push_back(phi), p_down.push_back(p);
+    p_max = std::max(p_max, p);
+  }
+  // 220 frames per branch at dphi = 1e-3 between 0.60 and 0.82 (the last is the turning point).
+  EXPECT_EQ(phi_up.size(), 220u);
+  EXPECT_EQ(phi_down.size(), 220u);
+  EXPECT_NEAR(phi_up.back(), 0.82, 1e-9);
+  EXPECT_NEAR(phi_down.back(), 0.60, 1e-9);
+  // Unloading: jammed (P > 0) at phimax, unjammed (P ~ 0) at phi0, with the change in between.
+  ASSERT_GT(p_max, 0.0);
+  EXPECT_GT(p_down.front(), 0.1 * p_max);
+  EXPECT_LT(p_down.back(), 1e-3 * p_max);
+  std::size_t cross = 0;
+  while (cross < p_down.size() && p_down[cross] > 1e-3 * p_max) ++cross;
+  ASSERT_LT(cross, p_down.size());
+  EXPECT_GT(phi_down[cross], 0.60);
+  EXPECT_LT(phi_down[cross], 0.75);
+  for (std::size_t k = cross + 5; k < p_down.size(); ++k) EXPECT_LT(p_down[k], 1e-2 * p_max) << phi_down[k];
+  EXPECT_TRUE(reader.has_trace());
+  const auto trace = reader.read_trace();
+  EXPECT_GT(trace.at("time").size(), 100u);
+  EXPECT_TRUE(trace.count("kinetic_energy") && trace.count("potential_energy") && trace.count("pressure"));
+  EXPECT_FALSE(fs::exists(out + ".ckpt"));  // removed once the run is complete
+}
+
+TEST(Cli, ResumeAfterSigkillGivesTheIdenticalFile) {
+  ASSERT_TRUE(produce_available()) << kProduce << " is not built";
+  TempDir dir;
+  const std::string ref = dir.file("ref.h5"), out = dir.file("run.h5");
+  ASSERT_EQ(produce(scene_args(ref), dir.file("err0.txt")).status, 0);
+
+  std::vector<std::string> args = scene_args(out);
+  args.insert(args.end(), {"--checkpoint-interval", "0.05"});
+  const pid_t pid = spawn(args, dir.file("err1.txt"));
+  ASSERT_GT(pid, 0);
+  // Wait for a checkpoint, let the run go on past it, then kill it without warning.
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!fs::exists(out + ".ckpt") && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  std::this_thread::sleep_for(std::chrono::milliseconds(150));
+  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the run finished before it could be killed: make it longer";
+  ASSERT_TRUE(fs::exists(out + ".ckpt"));
+
+  args = scene_args(out);
+  args.push_back("--resume");
+  const Result r = produce(args, dir.file("err2.txt"));
+  ASSERT_EQ(r.status, 0) << r.err;
+
+  jamlines::H5mdReader a(ref), b(out);
+  ASSERT_EQ(a.frame_count(), b.frame_count());
+  for (std::size_t k = 0; k < a.frame_count(); ++k) {
+    const jamlines::Frame fa = a.read_frame(k), fb = b.read_frame(k);
+    ASSERT_EQ(fa.step, fb.step) << "frame " << k;
+    ASSERT_EQ(fa.time, fb.time);
+    ASSERT_EQ(fa.phase, fb.phase);
+    ASSERT_TRUE(fa.box == fb.box);
+    ASSERT_EQ(fa.position, fb.position) << "frame " << k;
+    ASSERT_EQ(fa.velocity, fb.velocity) << "frame " << k;
+    ASSERT_EQ(fa.observables, fb.observables) << "frame " << k;
+  }
+  const auto ta = a.read_trace(), tb = b.read_trace();
+  ASSERT_EQ(ta.size(), tb.size());
+  for (const auto& [name, va] : ta) EXPECT_EQ(va, tb.at(name)) << "trace " << name;
+}

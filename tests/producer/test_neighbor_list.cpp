@@ -1,0 +1,110 @@
+// neighbor_list: finds every touching pair (brute force reference) over random
+// configurations and size ratios, also while the box is compressed step by step.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <tuple>
+
+#include "producer_test_util.hpp"
+
+using namespace jamlines::producer;
+using namespace jamlines::producer::testing;
+using jamlines::Box;
+
+class ListVsBruteForce : public ::testing::TestWithParam<std::tuple<double, double>> {};
+
+namespace {
+/// Particle count for a scene: enough large particles at delta = 0.15 for a box edge
+/// above twice the large-large cutoff.
+std::int64_t count_for(double delta) { return delta < 0.3 ? 1500 : 400; }
+
+/// The densest phi (<= want) at which the box still fits the minimum image with `skin`.
+double fitting_phi(const Scene& s, double want, double skin) {
+  const double solid = 4.0 / 3.0 * std::numbers::pi *
+                       (static_cast<double>(s.n_large) * std::pow(s.r_large, 3) +
+                        static_cast<double>(s.n_small) * std::pow(s.r_small, 3));
+  const double cut = 2.0 * (s.n_large > 0 ? s.r_large : s.r_small) + skin;
+  return std::min(want, solid / std::pow(2.05 * cut, 3));
+}
+}  // namespace
+
+TEST_P(ListVsBruteForce, HoldsEveryTouchingPairOfRandomConfigurations) {
+  const auto [delta, x_s] = GetParam();
+  const std::int64_t n = count_for(delta);
+  const Scene scene = scene_of(n, delta, x_s);
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
+    const double phi = fitting_phi(scene, 0.3 + 0.05 * static_cast<double>(seed % 8), 0.1 * delta);  // up to 0.65
+    auto [p, box] = random_start(n, delta, x_s, phi, seed);
+    NeighborList list(0.1 * delta, 1);
+    list.build(p, box);
+    const auto ref = touching_pairs(p, box, 0.1 * delta);  // everything within the skin
+    std::size_t found = 0;
+    for (const auto& [i, j] : ref) found += listed(list, i, j) ? 1 : 0;
+    EXPECT_EQ(found, ref.size()) << "seed " << seed;
+    // Nothing beyond the skin, each pair once, every list sorted.
+    EXPECT_EQ(list.pairs(), ref.size()) << "seed " << seed;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const auto* nb = list.neighbors(i);
+      EXPECT_TRUE(std::is_sorted(nb, nb + list.count(i)));
+      for (std::uint32_t k = 0; k < list.count(i); ++k) EXPECT_LT(nb[k], i);
+    }
+  }
+}
+
+TEST_P(ListVsBruteForce, StaysCompleteUnderCompressionAndMotion) {
+  // A warm gas compressed from phi = 0.3 to 0.6: at every step, every pair that touches
+  // (or is within the force loop's margin) must be in the list the integrator uses.
+  const auto [delta, x_s] = GetParam();
+  const std::int64_t n = count_for(delta);
+  const Scene scene = scene_of(n, delta, x_s);
+  DynamicsParams dp;
+  dp.contact = make_contact_params(scene, {}, 50.0);
+  dp.skin = 0.2 * (scene.n_small > 0 ? 2.0 * scene.r_small : 1.0);
+  const double phi_end = fitting_phi(scene, 0.6, dp.skin);
+  ASSERT_GT(phi_end, 0.4);
+  auto [p, box] = random_start(n, delta, x_s, 0.3, 5, 0.5);
+  Dynamics d(std::move(p), box, dp);
+  const int steps = 600;
+  const double s_end = std::cbrt(0.3 / phi_end);
+  for (int k = 1; k <= steps; ++k) {
+    const double u = static_cast<double>(k) / steps, um = (k - 0.5) / steps;
+    d.step(1.0 + (s_end - 1.0) * u, 1.0 + (s_end - 1.0) * um, (s_end - 1.0) / (steps * d.dt()));
+    if (k % 20 != 0 && k > 20) continue;  // every step at first, then every 20th
+    for (const auto& [i, j] : touching_pairs(d.particles(), d.box()))
+      ASSERT_TRUE(listed(d.list(), i, j)) << "step " << k << " pair " << i << " " << j;
+  }
+  EXPECT_GT(d.list().builds(), 1);
+}
+
+INSTANTIATE_TEST_SUITE_P(SizeRatios, ListVsBruteForce,
+                         ::testing::Values(std::make_tuple(0.15, 0.2), std::make_tuple(0.15, 0.6),
+                                           std::make_tuple(0.41, 0.3), std::make_tuple(0.73, 0.5),
+                                           std::make_tuple(1.0, 0.5), std::make_tuple(0.41, 0.0),
+                                           std::make_tuple(0.41, 1.0)));
+
+TEST(NeighborList, RebuildTestCountsTheBoxDeformation) {
+  // Two particles at rest relative to the affine flow: pure compression alone must
+  // trigger a rebuild once it eats half the skin.
+  Particles p = Particles::custom({0.5, 0.5}, {1.0, 1.0}, 2);
+  p.set_position(0, {1.0, 2.5, 2.5});
+  p.set_position(1, {2.5, 2.5, 2.5});
+  const Box box = Box::cubic(5.0);
+  NeighborList list(0.1, 1);
+  list.build(p, box);
+  EXPECT_NEAR(list.allowed_displacement(box), 0.05, 1e-9);
+  // Scaled by s: room s (1 + skin) - 1 shrinks to zero at s = 1 / 1.1.
+  EXPECT_NEAR(list.allowed_displacement(box.scaled(0.95)), 0.5 * (0.95 * 1.1 - 1.0), 1e-9);
+  EXPECT_LT(list.allowed_displacement(box.scaled(0.9)), 0.0);
+  // Expansion never makes room smaller than the skin.
+  EXPECT_GE(list.allowed_displacement(box.scaled(1.2)), 0.05 - 1e-9);
+}
+
+TEST(NeighborList, RejectsABoxTooSmallForTheMinimumImage) {
+  Particles p = Particles::custom({0.5, 0.5}, {1.0, 1.0}, 2);
+  p.set_position(1, {1.0, 0.0, 0.0});
+  NeighborList list(0.1, 1);
+  EXPECT_THROW(list.build(p, Box::cubic(2.1)), std::invalid_argument);
+  EXPECT_NO_THROW(list.build(p, Box::cubic(2.3)));
+}

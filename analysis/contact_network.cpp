@@ -171,6 +171,15 @@ void ContactNetwork::like_pairs(const Grid& g, const Box& box, std::span<const S
     }
     return c;
   };
+  if (pending_.size() < 4096) pending_.resize(4096);
+  std::size_t pending = 0;
+  auto flush = [&] {
+    for (std::size_t k = 0; k < pending; ++k) {
+      const Pending& e = pending_[k];
+      add(g.member[e.p], g.member[e.q], g.xr[e.p][3], g.xr[e.q][3], e.d, e.d2, species);
+    }
+    pending = 0;
+  };
   for (int cx = 0; cx < nx; ++cx)
     for (int cy = 0; cy < ny; ++cy)
       for (int cz = 0; cz < nz; ++cz) {
@@ -197,17 +206,23 @@ void ContactNetwork::like_pairs(const Grid& g, const Box& box, std::span<const S
           if (b0 == b1) continue;
           for (std::uint32_t p = a0; p < a1; ++p) {
             const auto& xp = g.xr[p];
+            if (pending + (b1 - b0) > pending_.size()) flush();
             for (std::uint32_t q = b0; q < b1; ++q) {
               const auto& xq = g.xr[q];
               // The neighbour's image sits at x_q + shift.
-              const Vec3 d{(xp[0] - xq[0]) - sx, (xp[1] - xq[1]) - sy, (xp[2] - xq[2]) - sz};
-              const double d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+              Pending& e = pending_[pending];
+              e.p = p;
+              e.q = q;
+              e.d = {(xp[0] - xq[0]) - sx, (xp[1] - xq[1]) - sy, (xp[2] - xq[2]) - sz};
+              e.d2 = e.d[0] * e.d[0] + e.d[1] * e.d[1] + e.d[2] * e.d[2];
               const double rr = xp[3] + xq[3];
-              if (d2 < rr * rr) add(g.member[p], g.member[q], xp[3], xq[3], d, d2, species);
+              // Written always, kept when in contact: no branch to mispredict (~85 % are not).
+              pending += static_cast<std::size_t>(e.d2 < rr * rr);
             }
           }
         }
       }
+  flush();
 }
 
 // Grids with fewer than 3 cells along an axis: the 27 neighbours are not distinct there, so

@@ -95,6 +95,12 @@ class ContactNetwork {
   std::array<std::vector<std::uint32_t>, 2> ids_;  // particle indices per species
   std::array<Grid, 2> grid_;
   std::vector<std::uint32_t> cell_of_;  // scratch for grid building
+  struct Pending {  // a candidate pair of grid slots, kept when in contact
+    std::uint32_t p, q;
+    Vec3 d;
+    double d2;
+  };
+  std::vector<Pending> pending_;
   std::vector<Contact> found_, contacts_;
   std::vector<std::uint32_t> degree_, offset_;
   std::array<std::size_t, 3> by_type_{0, 0, 0};

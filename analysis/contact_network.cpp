@@ -121,9 +121,9 @@ void ContactNetwork::build_grid(Grid& g, const Box& box, std::span<const double>
   g.member.resize(ids.size());
   g.xr.resize(ids.size());
   // Counting sort by cell; ids are ascending, so members stay ascending within a cell.
-  std::vector<std::uint32_t> fill(g.start.begin(), g.start.end() - 1);
+  fill_.assign(g.start.begin(), g.start.end() - 1);
   for (std::size_t k = 0; k < ids.size(); ++k) {
-    const std::uint32_t slot = fill[cell_of_[k]]++;
+    const std::uint32_t slot = fill_[cell_of_[k]]++;
     g.member[slot] = ids[k];
     const Vec3& x = wrapped_[ids[k]];
     g.xr[slot] = {x[0], x[1], x[2], radius[ids[k]]};

@@ -94,7 +94,7 @@ class ContactNetwork {
   std::vector<Vec3> wrapped_;
   std::array<std::vector<std::uint32_t>, 2> ids_;  // particle indices per species
   std::array<Grid, 2> grid_;
-  std::vector<std::uint32_t> cell_of_;  // scratch for grid building
+  std::vector<std::uint32_t> cell_of_, fill_;  // scratch for grid building
   struct Pending {  // a candidate pair of grid slots, kept when in contact
     std::uint32_t p, q;
     Vec3 d;

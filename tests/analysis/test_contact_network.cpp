@@ -121,6 +121,22 @@ INSTANTIATE_TEST_SUITE_P(
                       SearchCase{"tiny", 12, 0.6, 0.5, 0.3, {1, 1, 1}}),
     [](const auto& tp) { return std::string(tp.param.name); });
 
+TEST(CellListSearch, SpeciesLabelledAgainstTheirSizes) {
+  // "Small" particles that are the larger ones (a type map can do that): the mixed search
+  // then runs from the Small grid; the contacts must not change.
+  Config c = random_config(1200, 0.2, 0.9, 0.75, 21);
+  for (auto& s : c.info.species) s = s == Species::Large ? Species::Small : Species::Large;
+  ja::ContactNetwork net;
+  net.compute(c.info, c.frame);
+  const auto expect = brute_force(c);
+  ASSERT_EQ(net.size(), expect.size());
+  for (std::size_t k = 0; k < expect.size(); ++k) {
+    EXPECT_EQ(net.contacts()[k].i, expect[k].i);
+    EXPECT_EQ(net.contacts()[k].j, expect[k].j);
+    EXPECT_NEAR(net.contacts()[k].overlap, expect[k].overlap, 1e-14);
+  }
+}
+
 /// Every number of a SnapshotQuantities, for comparisons.
 std::vector<double> flatten(const ja::SnapshotQuantities& q) {
   std::vector<double> v;

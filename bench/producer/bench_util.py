@@ -6,6 +6,7 @@ Subcommands (each prints one line of tab-separated key=value pairs, or a table):
   lammps LOGFILE                          timing of the LAST run in a LAMMPS log
   produce ERRFILE                         steps, frames and list builds from jamlines-produce's "done:" line
   rss TIMEFILE                            peak resident memory from /usr/bin/time -v
+  best FILE KEY                           of several key=value lines, the one with the largest KEY
   table RESULTS.tsv                       the benchmark table (Markdown) from collected rows
 Standard library only, so it runs under any python3.
 """
@@ -89,6 +90,21 @@ def parse_rss(path):
     if not m:
         raise SystemExit(f"{path}: no 'Maximum resident set size' (is /usr/bin/time GNU time?)")
     return dict(rss_mb=int(m.group(1)) / 1024.0)
+
+
+def best_line(path, key):
+    """Prints the key=value line of `path` whose `key` is largest (repeated measurements)."""
+    best, best_v = None, -math.inf
+    with open(path, encoding="utf-8") as f:
+        for line in f:
+            for item in line.rstrip("\n").split("\t"):
+                if item.startswith(key + "="):
+                    v = float(item.split("=", 1)[1])
+                    if v > best_v:
+                        best, best_v = line.rstrip("\n"), v
+    if best is None:
+        raise SystemExit(f"{path}: no line with {key}=")
+    print(best)
 
 
 def fmt_kv(d):
@@ -192,6 +208,8 @@ def main(argv):
         print(fmt_kv(parse_lammps(argv[2])))
     elif cmd == "produce":
         print(fmt_kv(parse_produce(argv[2])))
+    elif cmd == "best":
+        best_line(argv[2], argv[3])
     elif cmd == "rss":
         print(fmt_kv(parse_rss(argv[2])))
     elif cmd == "table":

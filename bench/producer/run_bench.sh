@@ -21,13 +21,16 @@
 #
 # Usage: bench/producer/run_bench.sh [--quick] [--build DIR] [--out DIR] [--n N]
 #          [--cycle-steps S] [--points "0.73:0.3 0.41:0.3 ..."] [--threads "1 2"]
-#          [--skins "F1 F2 ..."] [--dphi D] [--no-lammps] [--no-mpi] [--no-jamlines]
-#   --quick        N = 2000, 1000 cycle steps, one LAMMPS skin: checks the script (~1 min)
+#          [--skins "F1 F2 ..."] [--dphi D] [--repeat R] [--no-lammps] [--no-mpi] [--no-jamlines]
+#   --quick        N = 2000, 600 cycle steps, two points, one LAMMPS skin: checks the
+#                  script (under a minute on an idle machine); its numbers mean little
 #   --build DIR    build directory with bin/jamlines-produce and bin/producer_floor
 #                  (default: build-bench next to the source tree if it has them, else build)
 #   --out DIR      logs, data files and results.tsv (default BUILD/bench-producer)
 #   --skins        LAMMPS skins as multiples of the small diameter (default "0.07 0.14 0.28")
 #   --dphi         snapshot spacing of jamlines-produce (default 0.02)
+#   --repeat R     run every timed measurement R times and keep the fastest (default 1;
+#                  more makes a busy machine matter less)
 set -euo pipefail
 
 HERE="$(cd "$(dirname "$0")" && pwd)"
@@ -53,10 +56,17 @@ BUILD=""
 OUT=""
 FLOOR_SAMPLES=5
 FLOOR_SAMPLE_STEPS=1000
+REPEAT=1
 
+# --quick sets small defaults first; options given explicitly still win.
+for a in "$@"; do [ "$a" = --quick ] && QUICK=1; done
+if [ "$QUICK" = 1 ]; then
+  N=2000; CYCLE_STEPS=600; SKINS="0.14"; FLOOR_SAMPLES=2; FLOOR_SAMPLE_STEPS=100
+  POINTS="0.73:0.3 0.15:0.2"
+fi
 while [ $# -gt 0 ]; do
   case "$1" in
-    --quick) QUICK=1 ;;
+    --quick) ;;
     --build) BUILD="$2"; shift ;;
     --out) OUT="$2"; shift ;;
     --n) N="$2"; shift ;;
@@ -65,17 +75,15 @@ while [ $# -gt 0 ]; do
     --threads) THREADS="$2"; shift ;;
     --skins) SKINS="$2"; shift ;;
     --dphi) DPHI="$2"; shift ;;
+    --repeat) REPEAT="$2"; shift ;;
     --no-lammps) USE_LAMMPS=0 ;;
     --no-mpi) USE_MPI=0 ;;
     --no-jamlines) USE_JAMLINES=0 ;;
-    -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
+    -h|--help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; exit 0 ;;
     *) echo "run_bench.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
 done
-if [ "$QUICK" = 1 ]; then
-  N=2000; CYCLE_STEPS=1000; SKINS="0.14"; FLOOR_SAMPLES=2; FLOOR_SAMPLE_STEPS=100
-fi
 
 if [ -z "$BUILD" ]; then
   if [ -x "$SRC/build-bench/bin/jamlines-produce" ]; then BUILD="$SRC/build-bench"; else BUILD="$SRC/build"; fi
@@ -106,16 +114,21 @@ kv() {  # kv "k1=v1<TAB>k2=v2..." key -> value
 now() { date +%s.%N; }
 py() { $PY -c "$1"; }
 
-# jamlines-produce once; sets RUN_WALL (s), RUN_STEPS, RUN_BUILDS, RUN_FRAMES, RUN_RSS (MB).
+# jamlines-produce REPEAT times; sets RUN_WALL (s, the shortest), RUN_STEPS, RUN_BUILDS,
+# RUN_FRAMES, RUN_RSS (MB).
 run_produce() {
   local log=$1; shift
-  local t0 t1 res
-  t0=$(now)
-  /usr/bin/time -v -o "$log.time" "$PRODUCE" "$@" -o "$log.h5" >"$log.out" 2>"$log.err" ||
-    { echo "run_bench.sh: jamlines-produce failed, see $log.err" >&2; tail -3 "$log.err" >&2; exit 1; }
-  t1=$(now)
+  local t0 t1 res r w
+  RUN_WALL=""
+  for ((r = 0; r < REPEAT; r++)); do
+    t0=$(now)
+    /usr/bin/time -v -o "$log.time" "$PRODUCE" "$@" -o "$log.h5" >"$log.out" 2>"$log.err" ||
+      { echo "run_bench.sh: jamlines-produce failed, see $log.err" >&2; tail -3 "$log.err" >&2; exit 1; }
+    t1=$(now)
+    w=$(py "print($t1 - $t0)")
+    if [ -z "$RUN_WALL" ] || py "import sys; sys.exit(0 if $w < $RUN_WALL else 1)"; then RUN_WALL=$w; fi
+  done
   res=$($PY "$UTIL" produce "$log.err")
-  RUN_WALL=$(py "print($t1 - $t0)")
   RUN_STEPS=$(kv "$res" steps); RUN_BUILDS=$(kv "$res" builds); RUN_FRAMES=$(kv "$res" frames)
   RUN_RSS=$(kv "$($PY "$UTIL" rss "$log.time")" rss_mb)
   rm -f "$log.h5"
@@ -165,10 +178,13 @@ EOF
     # ---- floor and Dynamics::step (same schedule, same start)
     for t in $THREADS; do
       log="$OUT/${tag}_floor_t$t"
-      "$FLOOR" --n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" --threads "$t" \
-        --samples "$FLOOR_SAMPLES" --sample-steps "$FLOOR_SAMPLE_STEPS" >"$log.out" 2>"$log.err" ||
-        { echo "run_bench.sh: producer_floor failed, see $log.err" >&2; tail -3 "$log.err" >&2; exit 1; }
-      res=$(cat "$log.out")
+      : > "$log.out"
+      for ((r = 0; r < REPEAT; r++)); do
+        "$FLOOR" --n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" --threads "$t" \
+          --samples "$FLOOR_SAMPLES" --sample-steps "$FLOOR_SAMPLE_STEPS" >>"$log.out" 2>"$log.err" ||
+          { echo "run_bench.sh: producer_floor failed, see $log.err" >&2; tail -3 "$log.err" >&2; exit 1; }
+      done
+      res=$($PY "$UTIL" best "$log.out" floor_psps)
       note="contacts/particle $(kv "$res" contacts_per_particle), list pairs/particle $(kv "$res" list_pairs_per_particle) (skin $(kv "$res" skin)), floor over the skin list $(kv "$res" floor_skin_psps)"
       printf '%s\tfloor\t%s\t%s\tNA\t%s\n' "$point" "$t" "$(kv "$res" floor_psps)" "$note" >> "$RESULTS"
       printf '%s\tdynamics\t%s\t%s\tNA\t%s list builds\n' "$point" "$t" "$(kv "$res" dynamics_psps)" \
@@ -191,10 +207,14 @@ EOF
       for f in $SKINS; do
         skin=$(py "print(round($f * $delta, 6))")
         log="$OUT/${tag}_lammps_${style}_s$skin"
-        /usr/bin/time -v -o "$log.time" lmp -in "$INPUT" -screen none -log "$log.log" -var stage timed \
-          -var skin "$skin" -var nstyle "$style" "${common[@]}" >/dev/null ||
-          { echo "run_bench.sh: LAMMPS failed, see $log.log" >&2; exit 1; }
-        res=$($PY "$UTIL" lammps "$log.log")
+        : > "$log.kv"
+        for ((r = 0; r < REPEAT; r++)); do
+          /usr/bin/time -v -o "$log.time" lmp -in "$INPUT" -screen none -log "$log.$r.log" -var stage timed \
+            -var skin "$skin" -var nstyle "$style" "${common[@]}" >/dev/null ||
+            { echo "run_bench.sh: LAMMPS failed, see $log.$r.log" >&2; exit 1; }
+          $PY "$UTIL" lammps "$log.$r.log" >> "$log.kv"
+        done
+        res=$($PY "$UTIL" best "$log.kv" psps)
         ps=$(kv "$res" psps); rss=$(kv "$($PY "$UTIL" rss "$log.time")" rss_mb)
         note="skin $skin: $(kv "$res" builds) list builds, pair $(kv "$res" pct_pair)%, neigh $(kv "$res" pct_neigh)%, comm $(kv "$res" pct_comm)%, modify $(kv "$res" pct_modify)%"
         # One row per setting; the table keeps the fastest of each neighbour style.

@@ -156,7 +156,8 @@ LeastSquaresResult solve_least_squares(const LeastSquaresProblem& problem, std::
         status = st;
         break;
       }
-      if (problem.hopeless) {
+      // Give early, wild trust-region steps 50 iterations to come back.
+      if (problem.hopeless && it >= 50) {
         const gsl_vector* xc = gsl_multifit_nlinear_position(w.get());
         if (problem.hopeless(copy_params(xc, data))) {
           hopeless = true;
@@ -171,9 +172,11 @@ LeastSquaresResult solve_least_squares(const LeastSquaresProblem& problem, std::
   const gsl_vector* x = gsl_multifit_nlinear_position(w.get());
   res.iterations = gsl_multifit_nlinear_niter(w.get());
   for (std::size_t j = 0; j < np; ++j) res.params[j] = gsl_vector_get(x, j);
-  const char* gsl_reason = hopeless                ? "gave up: parameters ran somewhere hopeless"
-                           : status == GSL_SUCCESS ? (info == 1 ? "small step" : "small gradient")
-                                                   : gsl_strerror(status);
+  const char* gsl_reason = hopeless                  ? "gave up: parameters ran somewhere hopeless"
+                           : status == GSL_SUCCESS   ? (info == 1 ? "small step" : "small gradient")
+                           : status == GSL_ENOPROG   ? "no step lowers chi^2 further"
+                           : status == GSL_EMAXITER  ? "iteration limit"
+                                                     : gsl_strerror(status);
   const bool stopped_cleanly = status == GSL_SUCCESS || status == GSL_ENOPROG || status == GSL_EMAXITER;
 
   // Residuals and Jacobian at a point, through the same guards as the GSL callbacks.
@@ -458,12 +461,13 @@ PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p
   prob.n_params = np;
   prob.residuals = [&](std::span<const double> q, std::span<double> r) { model.residuals(q, r); };
   prob.jacobian = [&](std::span<const double> q, std::span<double> J) { model.jacobian(q, J); };
-  // Far outside anything physical: |a| beyond 20 a_max, P0 beyond e^+-300 of the data scale,
-  // or phi_J more than e^30 spans below the data.
-  prob.hopeless = [&](std::span<const double> q) {
+  // Far outside the sane region, where the verdict would be did-not-converge anyway: |a|
+  // beyond 5 a_max, P0 beyond e^+-300 of the data scale, or phi_J more than 1 below
+  // phi_j_lower (power laws creeping towards an exponential take hundreds of iterations).
+  const double u_far = std::log(pts.x_min - options.phi_j_lower + 1.0);
+  prob.hopeless = [&, u_far](std::span<const double> q) {
     const double a = model.a(q.data()), v = model.v(q.data());
-    return std::abs(a) > 20.0 * options.a_max || std::abs(v) > 300.0 ||
-           (!options.phi_j_fixed && q[0] > std::log(pts.span) + 30.0);
+    return std::abs(a) > 5.0 * options.a_max || std::abs(v) > 300.0 || (!options.phi_j_fixed && q[0] > u_far);
   };
   LeastSquaresOptions sopt = options.solver;
   double ynorm = 0;
@@ -473,7 +477,11 @@ PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p
   // Rank the outcomes: converged < ill-conditioned < did-not-converge, then by chi^2.
   auto rank = [](FitStatus s) { return s == FitStatus::converged ? 0 : s == FitStatus::ill_conditioned ? 1 : 2; };
   std::optional<LeastSquaresResult> best;
-  for (const auto& s : starts) {
+  const std::size_t tried_always = (guess ? 1 : 0) + 1;  // the guess and the best seed
+  for (std::size_t k = 0; k < starts.size(); ++k) {
+    // The runner-up seed only when nothing has converged yet.
+    if (k >= tried_always && best && best->status == FitStatus::converged) break;
+    const auto& s = starts[k];
     auto r = solve_least_squares(prob, s, sopt);
     if (!best || rank(r.status) < rank(best->status) ||
         (rank(r.status) == rank(best->status) && r.chi2 < best->chi2))

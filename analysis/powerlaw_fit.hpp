@@ -36,7 +36,8 @@ struct LeastSquaresProblem {
   /// J[i * n_params + j] = d r_i / d p_j (row-major).
   std::function<void(std::span<const double> p, std::span<double> jac)> jacobian;
   /// Optional: true when the iterate has run somewhere hopeless (e.g. an exponent of 1e3);
-  /// the solver then stops at once with did-not-converge instead of using all iterations.
+  /// checked from the 50th iteration on, the solver then stops with did-not-converge instead
+  /// of using all iterations.
   std::function<bool(std::span<const double> p)> hopeless;
 };
 

@@ -32,11 +32,16 @@ double estimate_noise(std::span<const double> x, std::span<const double> y, doub
     // For white noise of variance s^2 the residual has variance s^2 (1 + a^2 + b^2).
     r.push_back(std::abs(y[i] - (b * y[i - 1] + a * y[i + 1])) / std::sqrt(1.0 + a * a + b * b));
   }
+  // Trimmed RMS: the largest 10 % of |r| (jumps, kinks) are left out and the RMS of the rest
+  // is scaled to a Gaussian sigma (E[r^2 | |r| < 1.645 s] = 0.6231 s^2). Unlike the median
+  // of |r| it does not vanish for quantised n (n = N~/N), where most residuals are 0.
   double s = 0.0;
   if (!r.empty()) {
-    const auto mid = r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2);
-    std::nth_element(r.begin(), mid, r.end());
-    s = 1.4826 * *mid;  // MAD -> standard deviation for Gaussian noise
+    std::sort(r.begin(), r.end());
+    const std::size_t keep = std::max<std::size_t>(1, (r.size() * 9 + 9) / 10);
+    double ss = 0.0;
+    for (std::size_t i = 0; i < keep; ++i) ss += r[i] * r[i];
+    s = std::sqrt(ss / static_cast<double>(keep) / 0.6231);
   }
   return std::max(s, floor);
 }

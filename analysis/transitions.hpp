@@ -105,8 +105,10 @@ struct TransitionResult {
 /// phi or in a present n column, mismatched lengths, or no species at all.
 TransitionResult find_transitions(const TransitionInput& in, const TransitionOptions& options = {});
 
-/// Robust noise of y on a grid x: 1.4826 x median |y_i - linear interpolation of its
-/// neighbours| / sqrt(1 + a^2 + b^2), insensitive to a few jumps; never below `floor`.
+/// Robust noise of y on a grid x from the residuals r_i = (y_i - linear interpolation of its
+/// neighbours) / sqrt(1 + a^2 + b^2): the RMS of the smallest 90 % of |r|, scaled to a
+/// Gaussian standard deviation; insensitive to a few jumps, non-zero for quantised data;
+/// never below `floor`.
 double estimate_noise(std::span<const double> x, std::span<const double> y, double floor);
 
 /// The value of y at phi_j from the jammed side (see TransitionOptions::jammed_side_window):

@@ -101,10 +101,10 @@ std::function<int()> setup(CLI::App& sub) {
   auto* r = sub.add_subcommand("restitution", "restitution e_ij and contact duration t_c^ij against delta (Fig. 13)");
   r->add_option("--gamma-n", a->material.gamma_n, "normal damping (dimensionless)")
       ->default_val(0.0136)
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0.0, 1e6));
   r->add_option("--kappa-n", a->material.kappa_n, "normal stiffness (dimensionless)")
       ->default_val(1.0)
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1e-12, 1e12));
   r->add_option("--delta-min", a->delta_min, "smallest size ratio")->default_val(0.05)->check(CLI::Range(1e-9, 1.0));
   r->add_option("--delta-max", a->delta_max, "largest size ratio")->default_val(1.0)->check(CLI::Range(1e-9, 1.0));
   r->add_option("--points", a->points_restitution, "rows, delta evenly spaced")->default_val(20)->check(CLI::Range(1, 100000));

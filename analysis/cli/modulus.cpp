@@ -46,7 +46,7 @@ std::optional<double> sum_of(const analysis::ModulusReport& r, const std::vector
 }
 
 int run(const Args& a) {
-  const auto branch = load_series_branch(a.input, "modulus", 5);
+  const auto branch = load_series_branch(a.input, "modulus", 10);
   const auto phi = branch.finite_column("phi");
   std::vector<std::pair<std::string, std::vector<double>>> parts;
   branch.table.require(kParts);
@@ -164,7 +164,7 @@ std::function<int()> setup(CLI::App& sub) {
       ->check(CLI::IsMember({"first", "second", "both"}))
       ->default_val("both");
   sub.add_option("--phi-j", a->phi_j, "use this phi_J instead of the transitions");
-  sub.add_option("--offset", a->offset, "K is read at phi_J + offset")->default_val(0.01)->check(CLI::PositiveNumber);
+  sub.add_option("--offset", a->offset, "K is read at phi_J + offset")->default_val(0.01)->check(CLI::Range(1e-9, 1.0));
   sub.add_flag("--relative", a->relative, "fit with relative residuals (model - P)/P");
   sub.add_flag("--curve", a->curve, "also K(phi) per frame from the fits and the five-point derivative (Figs. 9, 12)");
   sub.add_flag("--json", a->json, "JSON instead of text");

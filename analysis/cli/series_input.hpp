@@ -158,9 +158,11 @@ inline SeriesBranch load_series_branch(const SeriesInputFlags& f, const char* co
     if (!tmp.empty()) std::remove(tmp.c_str());
     b.table.path = f.file;
   }
+  b.table.require(f.phase == "all" ? std::vector<std::string>{"phi"} : std::vector<std::string>{"phase", "phi"});
   std::map<std::string, std::size_t> seen;
   for (std::size_t r = 0; r < b.table.size(); ++r) {
-    const std::string ph = b.table.phase.empty() ? std::string("unknown") : b.table.phase[r];
+    std::string ph = r < b.table.phase.size() ? b.table.phase[r] : std::string();
+    if (ph.empty()) ph = "unknown";
     ++seen[ph];
     if (f.phase == "all" || ph == f.phase) b.rows.push_back(r);
   }

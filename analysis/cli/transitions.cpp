@@ -63,7 +63,8 @@ void print_peak(const char* what, const analysis::DerivativePeak& p) {
 }
 
 int run(const Args& a) {
-  const auto branch = load_series_branch(a.input, "transitions", 5);
+  // Five points make one derivative; a peak with a base on either side needs more.
+  const auto branch = load_series_branch(a.input, "transitions", 10);
   auto opt = a.opt;
   const auto in = transition_input(branch, opt);
   const auto r = analysis::find_transitions(in, opt);
@@ -117,7 +118,7 @@ int run(const Args& a) {
   fmt::print("jamlines transitions: {} ({} branch: {} frames, phi {:.5f} .. {:.5f}{})\n", branch.path(), branch.phase,
              r.phi.size(), r.phi.front(), r.phi.back(),
              r.duplicates_dropped ? fmt::format(", {} repeated frames dropped", r.duplicates_dropped) : "");
-  fmt::print("noise of n (robust, floored at 1/(N sqrt 12)): n_L {}, n_S {}\n",
+  fmt::print("noise of n (trimmed RMS of residuals, floored at 1/(N sqrt 12)): n_L {}, n_S {}\n",
              r.dn_l.empty() ? "NA" : fmt::format("{:.3g}", r.noise_n_l),
              r.dn_s.empty() ? "NA" : fmt::format("{:.3g}", r.noise_n_s));
   fmt::print("peaks of the five-point derivative (global maxima):\n");
@@ -132,6 +133,9 @@ int run(const Args& a) {
                  "mid-jump\n",
                  num(t.peak.right_half, "{:.4f}"));
   };
+  if (r.first.peak.at_edge)
+    fmt::print("warning: the n_{} peak lies at the edge of the branch: the transition may lie outside the data\n",
+               r.first.species);
   print_transition("first transition", r.first);
   if (r.second) print_transition("second transition", *r.second);
   fmt::print("{}\n", r.second_verdict);
@@ -170,11 +174,11 @@ std::function<int()> setup(CLI::App& sub) {
   sub.add_option("--window", a->opt.jammed_side_window,
                  "jammed-side window: quantities from frames with phi_J < phi <= phi_J + window")
       ->default_val(0.005)
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1e-9, 1.0));
   sub.add_option("--significance", a->opt.significance,
                  "second transition: n_S peak prominence in standard deviations of its noise")
       ->default_val(5.0)
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(0.1, 1000.0));
   return [a] { return run(*a); };
 }
 

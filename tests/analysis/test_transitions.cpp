@@ -2,6 +2,7 @@
 // shapes of Fig. 4(a)-(d), and the jammed-side values (SPEC.md 5).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -149,6 +150,27 @@ TEST(Transitions, NoiseEstimateIgnoresJumps) {
   }
   const std::vector<double> x{0, 1, 2, 3, 4}, flat(5, 0.3);
   EXPECT_EQ(estimate_noise(x, flat, 1e-6), 1e-6);  // the floor
+}
+
+TEST(Transitions, QuantisedFractionsKeepTheirNoise) {
+  // n = N~/N with N = 177 large particles: most residuals are exactly 0, but the noise is
+  // not (a median-based estimate would return 0 and make every blip "significant").
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    TransitionInput in;
+    in.phi = unloading_grid(0.70, 0.95, 1e-3, 0.0, seed);
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> g(0.0, 0.003);
+    for (double p : in.phi) {
+      const double nl = 0.95 * logistic(p, 0.72, 5e-4) + 0.03 * std::max(0.0, p - 0.72) / 0.1 + g(rng);
+      in.n_l.push_back(std::clamp(std::round(nl * 177) / 177, 0.0, 1.0));
+      in.n_s.push_back(in.n_l.back());  // both species together, as in Fig. 4(b)-(d)
+    }
+    TransitionOptions opt;
+    opt.noise_floor_s = 1.0 / (5823 * std::sqrt(12.0));  // a floor far below the real noise
+    const auto r = find_transitions(in, opt);
+    EXPECT_GT(r.noise_n_s, 0.002) << seed;
+    EXPECT_FALSE(r.second) << seed << ": " << r.second_verdict;
+  }
 }
 
 // A branch of pure noise (no transition at all besides the n_L jump) never yields a

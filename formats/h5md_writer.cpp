@@ -14,9 +14,21 @@
 //     partly filled chunk rewrites it in place with the same old bytes, instead of
 //     moving a compressed chunk and freeing file space that a later write could reuse
 //     while the on-disk index still points to it.
+//
+// Speed: the [1][N][3] chunks of position and velocity are shuffled and deflated here and
+// stored with H5Dwrite_chunk, under the same shuffle+deflate filter declaration that any
+// HDF5 reader decodes. HDF5's own deflate filter takes ~6 ms for a 6000-particle frame
+// (a fresh zlib state per chunk, and LZ77 match search over mantissa bytes that never
+// match). Here one zlib state serves every chunk, and only the byte planes that compress
+// (exponent and leading mantissa bytes) are entropy-coded (ChunkDeflater), for the same
+// ratio (~0.88 for positions, whose low mantissa bytes are random) at a fraction of the cost.
 #include "formats/h5md_writer.hpp"
 
+#include <zlib.h>
+
 #include <algorithm>
+#include <array>
+#include <cstring>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -43,6 +55,79 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 const char* const kPosition = "/particles/all/position";
 const char* const kTrace = "/jamlines/trace";
+
+/// Compresses chunks as HDF5's shuffle filter (byte planes of 8-byte elements) followed
+/// by its deflate filter (one zlib stream) would, keeping one zlib state for all chunks.
+/// Each byte plane is entropy-coded (Z_RLE) only when its byte histogram says it pays:
+/// the planes of the low mantissa bytes of positions are noise and go into stored
+/// blocks, which costs a copy instead of ~10 ns per byte of Huffman coding.
+class ChunkDeflater {
+ public:
+  explicit ChunkDeflater(int level) : level_(level) {
+    ok_ = deflateInit2(&z_, level, Z_DEFLATED, 15, 8, Z_RLE) == Z_OK;
+    current_ = level;
+  }
+  ~ChunkDeflater() {
+    if (ok_) deflateEnd(&z_);
+  }
+  ChunkDeflater(const ChunkDeflater&) = delete;
+  ChunkDeflater& operator=(const ChunkDeflater&) = delete;
+
+  /// The stored bytes of a chunk of `count` doubles; empty when compression failed or did
+  /// not pay (the caller then stores the chunk unfiltered).
+  const std::vector<unsigned char>& compress(const double* data, std::size_t count) {
+    out_.clear();
+    if (!ok_) return out_;
+    const std::size_t bytes = count * sizeof(double);
+    shuffled_.resize(bytes);
+    const auto* in = reinterpret_cast<const unsigned char*>(data);
+    for (std::size_t b = 0; b < sizeof(double); ++b) {
+      unsigned char* plane = shuffled_.data() + b * count;
+      for (std::size_t i = 0; i < count; ++i) plane[i] = in[i * sizeof(double) + b];
+    }
+    // Room for the worst case: stored blocks (5 bytes per 16 KiB) plus block switches.
+    out_.resize(compressBound(static_cast<uLong>(bytes)) + 64 * sizeof(double) + bytes / 1024 + 64);
+    if (deflateReset(&z_) != Z_OK) return clear();
+    z_.next_out = out_.data();
+    z_.avail_out = static_cast<uInt>(out_.size());
+    for (std::size_t b = 0; b < sizeof(double); ++b) {
+      unsigned char* plane = shuffled_.data() + b * count;
+      const int level = worth_coding(plane, count) ? level_ : 0;
+      if (level != current_) {
+        if (deflateParams(&z_, level, Z_RLE) != Z_OK) return clear();
+        current_ = level;
+      }
+      z_.next_in = plane;
+      z_.avail_in = static_cast<uInt>(count);
+      if (deflate(&z_, Z_NO_FLUSH) != Z_OK || z_.avail_in != 0) return clear();
+    }
+    if (deflate(&z_, Z_FINISH) != Z_STREAM_END || z_.total_out >= bytes) return clear();
+    out_.resize(z_.total_out);
+    return out_;
+  }
+
+ private:
+  /// Shannon entropy of the plane's bytes below 7.2 bits: coding saves >= ~10 %.
+  static bool worth_coding(const unsigned char* p, std::size_t n) {
+    std::array<std::uint32_t, 256> hist{};
+    for (std::size_t i = 0; i < n; ++i) ++hist[p[i]];
+    double h = 0.0;
+    for (const std::uint32_t c : hist)
+      if (c > 0) {
+        const double q = static_cast<double>(c) / static_cast<double>(n);
+        h -= q * std::log2(q);
+      }
+    return h < 7.2;
+  }
+  const std::vector<unsigned char>& clear() {
+    out_.clear();
+    return out_;
+  }
+  z_stream z_{};
+  bool ok_ = false;
+  int level_ = 0, current_ = 0;
+  std::vector<unsigned char> shuffled_, out_;
+};
 
 /// One appendable dataset whose first dimension counts rows (frames or trace samples).
 struct Column {
@@ -133,13 +218,42 @@ void write_rows(Column& c, hsize_t at, hsize_t count, hid_t mem_type, const void
     fail(path, "cannot write " + what);
 }
 
-/// Shrinks (never grows) a column to `rows` rows.
-void truncate_rows(Column& c, hsize_t rows, const std::string& path, const std::string& what) {
-  if (c.rows <= rows) return;
-  std::vector<hsize_t> dims{rows};
+/// True when the dataset's filters are exactly shuffle then deflate, the pipeline that
+/// ChunkDeflater reproduces (so that its chunks may be stored directly).
+bool shuffle_deflate(hid_t ds) {
+  const PropList dcpl(H5Dget_create_plist(ds));
+  if (!dcpl || H5Pget_nfilters(dcpl.get()) != 2) return false;
+  unsigned flags = 0, cd[8];
+  std::size_t ncd = 8;
+  unsigned config = 0;
+  const H5Z_filter_t first = H5Pget_filter2(dcpl.get(), 0, &flags, &ncd, cd, 0, nullptr, &config);
+  ncd = 8;
+  const H5Z_filter_t second = H5Pget_filter2(dcpl.get(), 1, &flags, &ncd, cd, 0, nullptr, &config);
+  return first == H5Z_FILTER_SHUFFLE && second == H5Z_FILTER_DEFLATE;
+}
+
+/// Appends one frame [N][3] of doubles as a whole chunk at row `at`: compressed by
+/// `deflater` and stored with H5Dwrite_chunk when the dataset is shuffle+deflate, else
+/// through the usual write.
+void write_frame_chunk(Column& c, hsize_t at, const std::vector<Vec3>& rows, ChunkDeflater* deflater,
+                       const std::string& path, const std::string& what) {
+  if (deflater == nullptr) {
+    write_rows(c, at, 1, H5T_NATIVE_DOUBLE, rows.data(), path, what);
+    return;
+  }
+  std::vector<hsize_t> dims{at + 1};
   dims.insert(dims.end(), c.tail.begin(), c.tail.end());
-  if (H5Dset_extent(c.ds.get(), dims.data()) < 0) fail(path, "cannot truncate " + what);
-  c.rows = rows;
+  if (H5Dset_extent(c.ds.get(), dims.data()) < 0) fail(path, "cannot extend " + what);
+  c.rows = at + 1;
+  const hsize_t offset[3] = {at, 0, 0};
+  const auto* data = reinterpret_cast<const double*>(rows.data());
+  const std::size_t count = 3 * rows.size();
+  const auto& packed = deflater->compress(data, count);
+  // Filter mask bit i set = filter i skipped: an incompressible chunk is stored as is.
+  const herr_t st = packed.empty()
+                        ? H5Dwrite_chunk(c.ds.get(), H5P_DEFAULT, 0x3u, offset, count * sizeof(double), data)
+                        : H5Dwrite_chunk(c.ds.get(), H5P_DEFAULT, 0u, offset, packed.size(), packed.data());
+  if (st < 0) fail(path, "cannot write " + what);
 }
 
 /// Writes `values` at row `at` of a 1-D double column, first filling rows the column
@@ -193,6 +307,7 @@ struct H5mdWriter::Impl {
   std::size_t n = 0;
   File file;
   Column position, velocity, edges, phase, step, time;
+  std::unique_ptr<ChunkDeflater> deflater;  ///< for position and velocity (null: no compression)
   Group observables;
   std::map<std::string, Column> observable;  ///< /observables/<name>/value
   Group trace;                               ///< /jamlines/trace, once a sample exists
@@ -364,6 +479,8 @@ H5mdWriter::H5mdWriter(const std::string& path, const RunInfo& info, const H5mdW
     hard_link(f, std::string(kPosition) + "/time", edges.get(), "time", path);
   }
 
+  if (options.deflate_level > 0) w.deflater = std::make_unique<ChunkDeflater>(options.deflate_level);
+
   // /observables: phase now, the named observables when a frame first carries them.
   w.observables = create_group(f, "observables", path);
   {
@@ -395,21 +512,100 @@ H5mdWriter::~H5mdWriter() {
   }
 }
 
+namespace {
+
+/// What a rewrite must carry over from an existing jamlines file besides its frames.
+struct FileTraits {
+  H5mdWriterOptions options;
+};
+
+FileTraits traits_of(const std::string& path) {
+  File file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  if (!file) {
+    hdf5::last_error();
+    file = File(H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT));
+  }
+  if (!file) fail(path, "cannot open");
+  FileTraits t;
+  H5F_info2_t info;
+  t.options.swmr = H5Fget_info2(file.get(), &info) >= 0 && info.super.version >= 3;
+  const Dataset pos(H5Dopen2(file.get(), "/particles/all/position/value", H5P_DEFAULT));
+  if (!pos) fail(path, "cannot open position");
+  t.options.deflate_level = deflate_level_of(pos.get());
+  t.options.write_velocities = hdf5::exists(file.get(), "/particles/all/velocity/value");
+  if (hdf5::exists(file.get(), "/h5md/author"))
+    if (const auto name = hdf5::read_string_attribute(Group(H5Gopen2(file.get(), "/h5md/author", H5P_DEFAULT)).get(),
+                                                      "name");
+        name && name->size() == 1)
+      t.options.author = name->front();
+  t.options.overwrite = true;
+  return t;
+}
+
+/// Writes frames [0, keep) and trace samples [0, cut) of `reader` into a new file and
+/// renames it over `path`. Shrinking datasets in place is what a kill must not
+/// interrupt (HDF5 writes fill values into the dropped rows of a partial chunk before
+/// the smaller extent reaches the disk, and those rows are still frames then); the
+/// rename is atomic, so a kill leaves either the old file or the complete new one.
+void rewrite_prefix(const std::string& path, std::size_t keep, const std::map<std::string, std::vector<double>>& trace,
+                    std::size_t cut) {
+  const std::string tmp = path + ".resume-tmp";
+  const FileTraits traits = traits_of(path);
+  {
+    H5mdReader reader(path);
+    H5mdWriter w(tmp, reader.info(), traits.options);
+    std::size_t j = 0;
+    auto add_trace_until = [&](double step) {
+      for (; j < cut && trace.at("step")[j] <= step; ++j) {
+        std::map<std::string, double> values;
+        for (const auto& [name, column] : trace)
+          if (name != "step" && name != "time") values[name] = column[j];
+        w.append_trace(static_cast<std::int64_t>(trace.at("step")[j]), trace.at("time")[j], values);
+      }
+    };
+    for (std::size_t k = 0; k < keep; ++k) {
+      Frame f = reader.read_frame(k);
+      add_trace_until(static_cast<double>(f.step));
+      w.append(f);
+    }
+    add_trace_until(std::numeric_limits<double>::infinity());
+    w.flush();
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw FormatError(path, "cannot replace the file by its truncated copy: " + ec.message());
+}
+
+}  // namespace
+
 std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, std::size_t keep_frames) {
   hdf5::silence_errors();
-  std::int64_t last_step = 0;
+  std::map<std::string, std::vector<double>> trace;
+  std::size_t cut = 0;
+  bool rewrite = false;
   {
     // The reader validates the file and knows which frames are complete (a killed writer
     // may have left a partial one).
     H5mdReader reader(path);
     if (reader.schema_version() < 1 || reader.particle_group() != "all")
       throw FormatError(path, "not a jamlines H5MD file: cannot append to it");
-    if (keep_frames > reader.frame_count())
+    const std::size_t frames = reader.frame_count();
+    if (keep_frames > frames)
       throw FormatError(path, "cannot keep " + std::to_string(keep_frames) + " frames: the file has " +
-                                  std::to_string(reader.frame_count()) + " complete frames");
-    if (keep_frames > 0) last_step = reader.read_frame(keep_frames - 1).step;
+                                  std::to_string(frames) + " complete frames");
+    // The trace keeps the samples up to the last kept frame's step (none without frames).
+    trace = reader.read_trace();
+    const std::size_t samples = trace.count("step") ? trace.at("step").size() : 0;
+    if (keep_frames > 0) {
+      const auto last_step = static_cast<double>(reader.read_frame(keep_frames - 1).step);
+      while (cut < samples && trace.at("step")[cut] <= last_step) ++cut;
+    }
+    rewrite = keep_frames < frames || cut < samples;
   }
+  if (rewrite) rewrite_prefix(path, keep_frames, trace, cut);
 
+  // Now the file holds exactly the frames to keep (plus, after a kill, maybe rows of an
+  // unpublished frame, which the next append overwrites): append in place.
   auto impl = std::make_unique<Impl>();
   Impl& w = *impl;
   w.path = path;
@@ -430,6 +626,11 @@ std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, std::siz
   }
   if (!w.file) fail(path, "cannot open for appending");
   const hid_t f = w.file.get();
+  // A SWMR writer killed after a flush leaves data beyond the end-of-allocation address
+  // stored in the superblock (its readers use the file's end instead). New allocations
+  // would start at that stale address and overwrite the last frames, so move it to the
+  // end of the file first (what h5clear --increment does).
+  if (H5Fincrement_filesize(f, 0) < 0) fail(path, "cannot set the end of allocated space");
 
   w.position = open_column(f, std::string(kPosition) + "/value", path);
   w.step = open_column(f, std::string(kPosition) + "/step", path);
@@ -440,47 +641,28 @@ std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, std::siz
   w.options.deflate_level = deflate_level_of(w.position.ds.get());
   w.options.write_velocities = hdf5::exists(f, "/particles/all/velocity/value");
   if (w.options.write_velocities) w.velocity = open_column(f, "/particles/all/velocity/value", path);
+  const bool direct = shuffle_deflate(w.position.ds.get()) &&
+                      (!w.options.write_velocities || shuffle_deflate(w.velocity.ds.get()));
+  if (direct && w.options.deflate_level > 0) w.deflater = std::make_unique<ChunkDeflater>(w.options.deflate_level);
+  if (w.position.tail != std::vector<hsize_t>{w.position.tail.at(0), 3} ||
+      (w.velocity.ds && w.velocity.tail != w.position.tail))
+    throw FormatError(path, "position/velocity are not [T][N][3]: cannot append");
   w.observables = open_group(f, "/observables", path);
+  for (const auto& name : hdf5::child_names(w.observables.get()))
+    if (name != "phase") w.observable[name] = open_column(w.observables.get(), name + "/value", path);
+  w.frames = keep_frames;
 
-  const hsize_t keep = keep_frames;
-  for (Column* c : {&w.position, &w.velocity, &w.edges, &w.phase, &w.step, &w.time})
-    if (c->ds) truncate_rows(*c, keep, path, "frames");
-  for (const auto& name : hdf5::child_names(w.observables.get())) {
-    if (name == "phase") continue;
-    Column c = open_column(w.observables.get(), name + "/value", path);
-    truncate_rows(c, keep, path, "observable " + name);
-    w.observable[name] = std::move(c);
-  }
-
-  // The trace keeps the samples up to the last kept frame's step (none when no frame is kept).
   if (hdf5::exists(f, kTrace)) {
     w.trace = open_group(f, kTrace, path);
     const auto names = hdf5::child_names(w.trace.get());
-    hsize_t rows = std::numeric_limits<hsize_t>::max();
-    for (const auto& name : names) {
-      Column c = open_column(w.trace.get(), name + "/value", path);
-      rows = std::min(rows, c.rows);
-      w.trace_value[name] = std::move(c);
-    }
+    for (const auto& name : names) w.trace_value[name] = open_column(w.trace.get(), name + "/value", path);
     if (!names.empty()) {
       w.trace_axis = std::string(kTrace) + "/" + names.front();
       w.trace_step = open_column(f, w.trace_axis + "/step", path);
       w.trace_time = open_column(f, w.trace_axis + "/time", path);
-      rows = std::min({rows, w.trace_step.rows, w.trace_time.rows});
-      std::vector<std::int64_t> all_steps(w.trace_step.rows);
-      if (!all_steps.empty() &&
-          H5Dread(w.trace_step.ds.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, all_steps.data()) < 0)
-        fail(path, "cannot read trace step");
-      hsize_t cut = 0;
-      if (keep > 0)
-        while (cut < rows && all_steps[cut] <= last_step) ++cut;
-      for (auto& [name, c] : w.trace_value) truncate_rows(c, cut, path, "trace " + name);
-      truncate_rows(w.trace_step, cut, path, "trace step");
-      truncate_rows(w.trace_time, cut, path, "trace time");
-      w.trace_rows = cut;
+      w.trace_rows = std::min(w.trace_step.rows, w.trace_time.rows);  // the published samples
     }
   }
-  w.frames = keep;
   w.flush_file();
   return std::unique_ptr<H5mdWriter>(new H5mdWriter(std::move(impl)));
 }
@@ -512,9 +694,8 @@ void H5mdWriter::append(const Frame& frame) {
   const hsize_t at = w.frames;
   // Phase 1: every value of the frame, flushed. A kill here leaves step/time one row
   // shorter than the values: readers do not count the frame.
-  write_rows(w.position, at, 1, H5T_NATIVE_DOUBLE, frame.position.data(), w.path, "position");
-  if (w.options.write_velocities)
-    write_rows(w.velocity, at, 1, H5T_NATIVE_DOUBLE, frame.velocity.data(), w.path, "velocity");
+  write_frame_chunk(w.position, at, frame.position, w.deflater.get(), w.path, "position");
+  if (w.options.write_velocities) write_frame_chunk(w.velocity, at, frame.velocity, w.deflater.get(), w.path, "velocity");
   const Vec3& e = frame.box.edges();
   const double matrix[9] = {e[0], 0.0, 0.0, 0.0, e[1], 0.0, 0.0, 0.0, e[2]};
   write_rows(w.edges, at, 1, H5T_NATIVE_DOUBLE, matrix, w.path, "box");

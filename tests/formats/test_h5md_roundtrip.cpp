@@ -211,7 +211,7 @@ TEST(H5mdWriter, ReopenToZeroFramesAndItsErrors) {
   H5mdReader r(path);
   ASSERT_EQ(r.frame_count(), 1u);
   expect_same_frame(r.read_frame(0), make_frame(9, 3), 0);
-  EXPECT_EQ(r.read_trace().at("step").size(), 0u);
+  EXPECT_TRUE(r.read_trace().empty());  // no sample is at or before a kept frame
 }
 
 // ---- The layout on disk (SCHEMA.md), checked with the HDF5 C API ----

@@ -41,7 +41,7 @@ inline Frame make_frame(std::size_t k, std::size_t n, bool with_velocity = true)
   f.step = static_cast<std::int64_t>(100 * k);
   f.time = 0.1 * static_cast<double>(k) + 1e-3 * u(rng);
   f.phase = static_cast<Phase>(static_cast<int>(k % 5));
-  const double edge = 10.0 - 0.01 * static_cast<double>(k);
+  const double edge = 10.0 - 0.01 * static_cast<double>(k % 200);
   f.box = Box({edge * (1.0 + 0.1 * u(rng)), edge, edge * (1.0 - 0.1 * u(rng))});
   for (std::size_t i = 0; i < n; ++i) {
     f.position.push_back({u(rng) * f.box.edge(0), u(rng) * f.box.edge(1), u(rng) * f.box.edge(2)});

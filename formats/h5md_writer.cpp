@@ -48,8 +48,8 @@ using hdf5::File;
 using hdf5::Group;
 using hdf5::PropList;
 
-constexpr hsize_t kSeriesChunk = 1024;  ///< rows per chunk of per-frame 1-D series
-constexpr hsize_t kTraceChunk = 4096;   ///< rows per chunk of the fine time series
+constexpr hsize_t kSeriesChunk = 256;   ///< rows per chunk of per-frame 1-D series (stored uncompressed)
+constexpr hsize_t kTraceChunk = 1024;  ///< rows per chunk of the fine time series (stored uncompressed)
 constexpr hsize_t kBoxChunk = 64;       ///< frames per chunk of box/edges/value
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -148,8 +148,16 @@ struct Column {
   throw FormatError(path, h5.empty() ? what : what + " (HDF5: " + h5 + ")", frame);
 }
 
+/// Creation properties without object timestamps (HDF5 stores them by default), so that
+/// writing the same run twice gives the same bytes.
+PropList untimed(hid_t cls) {
+  PropList p(H5Pcreate(cls));
+  H5Pset_obj_track_times(p.get(), 0);
+  return p;
+}
+
 Group create_group(hid_t loc, const std::string& name, const std::string& path) {
-  Group g(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  Group g(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, untimed(H5P_GROUP_CREATE).get(), H5P_DEFAULT));
   if (!g) fail(path, "cannot create group " + name);
   return g;
 }
@@ -173,7 +181,7 @@ Column create_column(hid_t loc, const std::string& name, hid_t file_type, std::v
     chunk.push_back(d);
   }
   const Dataspace space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxdims.data()));
-  const PropList dcpl(H5Pcreate(H5P_DATASET_CREATE));
+  const PropList dcpl = untimed(H5P_DATASET_CREATE);
   if (!space || !dcpl || H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()) < 0)
     fail(path, "cannot prepare dataset " + name);
   if (deflate > 0 && (H5Pset_shuffle(dcpl.get()) < 0 || H5Pset_deflate(dcpl.get(), static_cast<unsigned>(deflate)) < 0))
@@ -448,8 +456,9 @@ H5mdWriter::H5mdWriter(const std::string& path, const RunInfo& info, const H5mdW
     const Dataspace space(H5Screate_simple(1, &n, nullptr));
     std::vector<std::int32_t> species(w.n);
     for (std::size_t i = 0; i < w.n; ++i) species[i] = static_cast<std::int32_t>(info.species[i]);
-    const Dataset sp(H5Dcreate2(all.get(), "species", H5T_STD_I32LE, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
-    const Dataset rad(H5Dcreate2(all.get(), "radius", H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    const PropList dcpl = untimed(H5P_DATASET_CREATE);
+    const Dataset sp(H5Dcreate2(all.get(), "species", H5T_STD_I32LE, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT));
+    const Dataset rad(H5Dcreate2(all.get(), "radius", H5T_IEEE_F64LE, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT));
     if (!sp || !rad || H5Dwrite(sp.get(), H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, species.data()) < 0 ||
         H5Dwrite(rad.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, info.radius.data()) < 0)
       fail(path, "cannot write species and radius");

@@ -29,6 +29,7 @@ import matplotlib  # noqa: E402
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402,F401
 import numpy as np  # noqa: E402
 
 from jamlines_py.runs import Missing, Run  # noqa: E402
@@ -119,6 +120,15 @@ def delta_styles(deltas):
     return {d: (cmap(i % 10), markers[i % len(markers)]) for i, d in enumerate(sorted(deltas))}
 
 
+def log_minor_labels(ax):
+    """Label minor ticks too on a log axis spanning about a decade (else it shows one label)."""
+    lo, hi = ax.get_ylim()
+    if lo > 0 and hi / lo < 300:
+        ax.yaxis.set_minor_formatter(matplotlib.ticker.LogFormatterSciNotation(labelOnlyBase=False,
+                                                                               minor_thresholds=(3, 1)))
+        ax.tick_params(axis="y", which="minor", labelsize=6.5)
+
+
 TRANSITION_KEYS = [(plt.Line2D([], [], ls="", marker="o", mfc="white", mec="0.3"), "first transition (open)"),
                    (plt.Line2D([], [], ls="", marker="o", mfc="0.3", mec="0.3"), "second transition (solid)")]
 
@@ -139,8 +149,8 @@ class Figures:
         png = os.path.join(self.out, stem + ".png")
         tsv = os.path.join(self.out, stem + ".tsv")
         # The table first: a figure whose table cannot be written is not saved either.
-        write_table(tsv, f"{stem}: {title}", columns, rows, notes=list(notes))
-        fig.savefig(png, bbox_inches="tight")
+        write_table(tsv, f"{stem}: {title}", columns, rows, notes=list(notes), digits=self.args.digits)
+        fig.savefig(png, bbox_inches="tight", dpi=self.args.dpi)
         plt.close(fig)
         return png
 
@@ -317,7 +327,7 @@ class Figures:
         cmap = plt.get_cmap("tab10")
         maxp = self.args.max_trace_points
         phase_names = {0: "initial", 1: "compression", 2: "relaxation", 3: "loading", 4: "unloading"}
-        strides = []
+        strides, phases = [], []
         for k, r in enumerate(runs):
             t = r.trace
             time, phi = t["time"], t["volume_fraction"]
@@ -331,18 +341,10 @@ class Figures:
             a2.plot(time[sel], ratio[sel], color=col, lw=0.8)
             for i in sel:
                 rows.append([r.key(), "trace", time[i], phi[i], ek[i], ep[i], ratio[i]])
-            if k == 0 and t.has("phase"):
-                # Phase boundaries of the first run; labels where a phase is wide enough.
+            if t.has("phase"):
                 ph = t["phase"]
                 cuts = [0] + list(np.nonzero(np.diff(ph) != 0)[0] + 1) + [ph.size - 1]
-                span = time[-1] - time[0]
-                for i0, i1 in zip(cuts[:-1], cuts[1:]):
-                    if i0 > 0:
-                        a1.axvline(time[i0], color="0.6", lw=0.6, ls=":")
-                    if time[i1] - time[i0] > 0.02 * span:
-                        a1.text(time[i0] + 0.004 * span, 0.97, phase_names.get(int(ph[i0]), "?"), rotation=90,
-                                transform=a1.get_xaxis_transform(), fontsize=6.5, color="0.35", ha="left",
-                                va="top")
+                phases.append([(float(time[i]), int(ph[i])) for i in cuts])
             try:
                 tr = r.transitions
             except Missing as e:
@@ -359,6 +361,20 @@ class Figures:
                     # A triangle just above the curve, pointing down at it (the paper's arrows).
                     a2.plot([tt], [y * 3.0], ls="", marker="v", ms=8, mfc=face, mec=col, mew=1.2, zorder=5)
                 rows.append([r.key(), f"{which}_transition", tt, x.get("phi_J"), math.nan, math.nan, y])
+        # Phase boundaries, when every run has the same ones (same protocol and time scale).
+        if phases and len(phases) == len(runs) and all(
+                len(p) == len(phases[0]) and all(abs(a[0] - b[0]) <= 1e-6 * (1 + abs(b[0])) and a[1] == b[1]
+                                                 for a, b in zip(p, phases[0])) for p in phases):
+            p = phases[0]
+            span = p[-1][0] - p[0][0]
+            for (t0, code), (t1, _) in zip(p[:-1], p[1:]):
+                if t0 > p[0][0]:
+                    a1.axvline(t0, color="0.6", lw=0.6, ls=":")
+                if t1 - t0 > 0.02 * span:
+                    a1.text(t0 + 0.004 * span, 0.97, phase_names.get(code, "?"), rotation=90,
+                            transform=a1.get_xaxis_transform(), fontsize=6.5, color="0.35", ha="left", va="top")
+        elif phases:
+            self.note(stem, "note", "runs with different protocol times: phase boundaries not drawn")
         a2.set_yscale("log")
         a1.set_ylabel(r"$\phi$")
         a2.set_ylabel(r"$E_{\rm kin}/E_{\rm pot}$")
@@ -482,7 +498,8 @@ class Figures:
         errq = [e for e in (err or {}).values() if e]
         groups = self.sweep_groups(qs + errq)
         styles = delta_styles({g["delta"] for g in groups})
-        fig, axes = grid(len(panels), w=3.3, h=2.7, max_cols=3)
+        fig, axes = grid(len(panels), w=3.3 if len(panels) > 1 else 4.6, h=2.7 if len(panels) > 1 else 3.3,
+                         max_cols=3)
         fl = None
         if furnas is not None:
             fl = self.furnas(furnas)
@@ -497,8 +514,12 @@ class Figures:
                 ax.set_yscale("log")
             self._x_axis(ax)
             ax.set_ylabel(ylabel)
-            panel_letter(ax, k, meaning)
-        figure_legend(fig, axes, extra=TRANSITION_KEYS, ncol=min(4, len(groups) + 2 + len(refs) + (fl is not None)))
+            if logy:
+                log_minor_labels(ax)
+            if len(panels) > 1:
+                panel_letter(ax, k, ylabel.split(" [")[0] + (" (log scale)" if logy else ""))
+        nleg = len({g["delta"] for g in groups}) + 2 + len(refs) + (fl is not None)
+        figure_legend(fig, axes, extra=TRANSITION_KEYS, ncol=min(4 if len(panels) > 1 else 3, nleg))
         cols = []
         for q1, q2, ylabel, unit, meaning in panels:
             for q, w in ((q1, "first"), (q2, "second")):
@@ -718,7 +739,7 @@ class Figures:
                 c = qcol[q]
                 p = t[q][idx]
                 a_p.plot(phi, p, ".", ms=2.2, color=c, label=qtex[q] + " (data)")
-                rows += [[r.key(), q, "data", phi[i], p[i]] + [math.nan] * 9 for i in range(idx.size)]
+                rows += [[r.key(), q, "data", phi[i], p[i]] + [math.nan] * 10 for i in range(idx.size)]
                 ch = f.get("chosen")
                 if ch and finite(ch["fit"].get("phi_J")):
                     ff = ch["fit"]
@@ -729,7 +750,7 @@ class Figures:
                     a_p.plot(xx[inside], yy[inside], "-", color=c, lw=1.0)
                     a_p.plot(xx[~inside], yy[~inside], "--", color=c, lw=0.8)
                     rows += [[r.key(), q, "fit" if inside[i] else "fit_extrapolated", xx[i], yy[i]] +
-                             [math.nan] * 9 for i in range(xx.size)]
+                             [math.nan] * 10 for i in range(xx.size)]
                 sc = f.get("scan", [])
                 nn = np.array([s["n"] for s in sc])
                 pm = nan_if_none([s["phi_max"] for s in sc])
@@ -737,9 +758,15 @@ class Figures:
                 aa = nan_if_none([s["fit"].get("a") for s in sc])
                 p0 = nan_if_none([s["fit"].get("P0") for s in sc])
                 err = [s["fit"].get("errors") or {} for s in sc]
+                st = np.array([s["fit"].get("status") for s in sc], dtype=object)
+                # Only converged fits are drawn (ill-conditioned ones as crosses); the others
+                # stopped away from a minimum and their parameters mean nothing (all are in the table).
+                conv, ill = st == "converged", st == "ill-conditioned"
                 for ax, v in ((a_j, pj), (a_a, aa), (a_0, p0)):
-                    ax.plot(pm, v, "o", ms=2.6, mfc="white", mec=c, mew=0.7, label=qtex[q] + " (scan)")
-                    scale[ax].append(v[(nn >= SCAN_SCALE_FROM) & np.isfinite(v)])
+                    ax.plot(pm[conv], v[conv], "o", ms=2.6, mfc="white", mec=c, mew=0.7, label=qtex[q] + " (scan)")
+                    if ill.any():
+                        ax.plot(pm[ill], v[ill], "x", ms=3, color=c, mew=0.6, label="ill-conditioned fit")
+                    scale[ax].append(v[conv & (nn >= SCAN_SCALE_FROM) & np.isfinite(v)])
                 if ch:
                     for ax, key in ((a_j, "phi_J"), (a_a, "a"), (a_0, "P0")):
                         if finite(ch["fit"].get(key)):
@@ -748,7 +775,7 @@ class Figures:
                             scale[ax].append(np.array([ch["fit"][key]]))
                 for i, s in enumerate(sc):
                     rows.append([r.key(), q, "scan", math.nan, math.nan, s["n"], pm[i], pj[i], err[i].get("phi_J"),
-                                 aa[i], err[i].get("a"), p0[i], err[i].get("P0"),
+                                 aa[i], err[i].get("a"), p0[i], err[i].get("P0"), st[i],
                                  1 if ch and s["n"] == ch["n"] else 0])
             pj1 = r.phi_j("first")
             if finite(pj1):
@@ -790,6 +817,7 @@ class Figures:
                 ("phi_J", D, "scan: fitted phi_J"), ("phi_J_err", D, "its standard error"),
                 ("a", D, "scan: fitted exponent"), ("a_err", D, "its standard error"),
                 ("P0", PU, "scan: fitted prefactor"), ("P0_err", PU, "its standard error"),
+                ("status", "-", "scan: fit status (only converged fits are drawn; ill-conditioned as crosses)"),
                 ("chosen", "-", "1 for the fit chosen by the plateau rule")]
         self.save(fig, stem, title, cols, rows, notes=[
             "jamlines fit --quantity P|P_L|P_S --json: the first n points above the first transition's phi_J, "
@@ -922,6 +950,8 @@ def main(argv=None):
     ap.add_argument("--max-trace-points", type=int, default=1500,
                     help="Fig. 2: at most this many trace samples per run (every k-th), 0 = all")
     ap.add_argument("--full-xs", action="store_true", help="sweep figures: X_S axis from 0 to 1")
+    ap.add_argument("--digits", type=int, default=7, help="significant digits in the TSV tables (default 7)")
+    ap.add_argument("--dpi", type=int, default=130, help="PNG resolution, dots per inch (default 130)")
     ap.add_argument("--threads", type=int, default=1, help="threads for jamlines series when a run lacks series.tsv")
     ap.add_argument("--debug", action="store_true", help="print a traceback when a figure fails")
     args = ap.parse_args(argv)
@@ -932,6 +962,12 @@ def main(argv=None):
         return 2
     if any(not 1 <= x <= 17 for x in only):
         print(f"{PROG}: error: --only: figures are numbered 1..17", file=sys.stderr)
+        return 2
+    if not 3 <= args.digits <= 17:
+        print(f"{PROG}: error: --digits must be in [3, 17]", file=sys.stderr)
+        return 2
+    if not 20 <= args.dpi <= 1200:
+        print(f"{PROG}: error: --dpi must be in [20, 1200]", file=sys.stderr)
         return 2
     if args.scene_n < 2:
         print(f"{PROG}: error: --scene-n must be >= 2", file=sys.stderr)

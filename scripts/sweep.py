@@ -35,6 +35,10 @@ class UsageError(Exception):
     pass
 
 
+class Refused(Exception):
+    """The point's directory belongs to other parameters: left untouched."""
+
+
 def float_list(text, flag, lo, hi, lo_open=False):
     out = []
     for part in text.split(","):
@@ -119,7 +123,7 @@ def run_point(tools, args, out_dir, delta, xs, seed):
             diff = [k for k in want if have.get(k) != want[k]]
             if diff:
                 k = diff[0]
-                raise pipeline.StageError(
+                raise Refused(
                     f"point: {pj} was made with {k} = {have.get(k)!r}, this sweep asks {want[k]!r}: "
                     "use another --out or delete that directory")
         else:
@@ -147,6 +151,8 @@ def run_point(tools, args, out_dir, delta, xs, seed):
         if args.drop_h5 and os.path.exists(files.h5):
             os.remove(files.h5)
         status, error = "ok", None
+    except Refused as e:
+        return name, "refused", str(e), 0, time.monotonic() - t0
     except pipeline.StageError as e:
         status, error = "failed", str(e)
     except OSError as e:
@@ -160,8 +166,10 @@ def run_point(tools, args, out_dir, delta, xs, seed):
     return name, status, error, ran, seconds
 
 
-def collect(out_dir, names=None):
-    """Writes OUT/sweep.tsv from the point directories (all of them when names is None)."""
+def collect(out_dir, names=None, refused=None):
+    """Writes OUT/sweep.tsv from the point directories (all of them when names is None); points
+    in `refused` (name -> error) are listed as failed with that error."""
+    refused = refused or {}
     if names is None:
         names = sorted(n for n in os.listdir(out_dir) if os.path.exists(os.path.join(out_dir, n, "point.json")))
     rows = []
@@ -179,6 +187,8 @@ def collect(out_dir, names=None):
             except ToolError as e:
                 st = {"status": "failed", "error": str(e)}
         info = dict(info, **st)
+        if n in refused:
+            info.update(status="failed", error=refused[n])
         files = pipeline.RunFiles(d, h5=os.path.join(d, "run.h5"))
         try:
             r = sweeprow.row(d, files, info)
@@ -262,7 +272,7 @@ def main(argv=None):
     grid = [(d, x, s) for d in deltas for x in xss for s in seeds]
     total = len(grid)
     if not args.quiet:
-        print(f"{PROG}: {total} points ({len(deltas)} delta x {len(xss)} X_S x {len(seeds)} seeds), N = {args.n}, "
+        print(f"{PROG}: {total} point{'s' if total != 1 else ''} ({len(deltas)} delta x {len(xss)} X_S x {len(seeds)} seeds), N = {args.n}, "
               f"time scale {args.time_scale:g}, {args.jobs} jobs x {args.threads} threads, into {args.out}",
               file=sys.stderr)
     t0 = time.monotonic()
@@ -275,7 +285,7 @@ def main(argv=None):
         try:
             for fut in cf.as_completed(futs):
                 name, status, error, ran, seconds = fut.result()
-                results[name] = status
+                results[name] = (status, error)
                 done += 1
                 failed += status != "ok"
                 if ran:
@@ -297,7 +307,8 @@ def main(argv=None):
             for f in futs:
                 f.cancel()
             RUNNING.interrupt_all()
-    path, rows = collect(args.out, [point_name(*g) for g in grid])
+    refused = {n: e for n, (st, e) in results.items() if st == "refused"}
+    path, rows = collect(args.out, [point_name(*g) for g in grid], refused)
     if not args.quiet:
         print(f"{PROG}: wrote {path}: {len(rows)} points, {failed} failed, {fmt_duration(time.monotonic() - t0)}",
               file=sys.stderr)

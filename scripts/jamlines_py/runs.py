@@ -63,15 +63,18 @@ class Run:
         base = os.path.basename(os.path.normpath(src_dir if os.path.isdir(self.src) else self.src))
         self.cache = os.path.join(cache_root, f"{re.sub(r'[^A-Za-z0-9_.-]', '_', base)}-{tag}")
         files = pipeline.RunFiles(self.cache, h5=h5, series=series or os.path.join(self.cache, "series.tsv"))
-        # Prefer what the input directory already holds (a sweep point has everything).
-        for attr, name in (("trace", "trace.tsv"), ("transitions", "transitions.json"), ("modulus", "modulus.json")):
-            p = os.path.join(src_dir, name)
-            if os.path.exists(p):
-                setattr(files, attr, p)
-        for q in pipeline.FIT_QUANTITIES:
-            p = os.path.join(src_dir, f"fit_{q}.json")
-            if os.path.exists(p):
-                files.fit_paths[q] = p
+        # Prefer what an input directory already holds (a sweep point has everything); a file
+        # given by itself is analysed afresh, whatever lies next to it.
+        if os.path.isdir(self.src):
+            for attr, name in (("trace", "trace.tsv"), ("transitions", "transitions.json"),
+                               ("modulus", "modulus.json")):
+                p = os.path.join(src_dir, name)
+                if os.path.exists(p):
+                    setattr(files, attr, p)
+            for q in pipeline.FIT_QUANTITIES:
+                p = os.path.join(src_dir, f"fit_{q}.json")
+                if os.path.exists(p):
+                    files.fit_paths[q] = p
         self.files = files
         self.threads = threads
         self._cache = {}

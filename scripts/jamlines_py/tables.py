@@ -95,8 +95,8 @@ def read_table(path):
     return Table(path, comments, names, columns)
 
 
-def fmt_value(v):
-    """A cell: NA for None / nan / inf, integers as such, floats with 10 significant digits."""
+def fmt_value(v, digits=10):
+    """A cell: NA for None / nan / inf, integers as such, floats with `digits` significant digits."""
     if v is None:
         return "NA"
     if isinstance(v, (bool, np.bool_)):
@@ -104,24 +104,24 @@ def fmt_value(v):
     if isinstance(v, (int, np.integer)):
         return str(int(v))
     if isinstance(v, (float, np.floating)):
-        return f"{float(v):.10g}" if math.isfinite(v) else "NA"
+        return f"{float(v):.{digits}g}" if math.isfinite(v) else "NA"
     s = str(v)
     return s.replace("\t", " ").replace("\n", " ") if s else "NA"
 
 
-def write_table(path, title, columns, rows, notes=()):
+def write_table(path, title, columns, rows, notes=(), digits=10):
     """Writes a commented TSV atomically: '# title', '# note' lines, '# name: meaning [unit]'
     per column, then the header row and the rows. columns: (name, unit, meaning) triples."""
     tmp = f"{path}.tmp{os.getpid()}"
     try:
-        _write_rows(tmp, path, title, columns, rows, notes)
+        _write_rows(tmp, path, title, columns, rows, notes, digits)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)
 
 
-def _write_rows(tmp, path, title, columns, rows, notes):
+def _write_rows(tmp, path, title, columns, rows, notes, digits):
     with open(tmp, "w", encoding="utf-8") as f:
         f.write(f"# {title}\n")
         for n in notes:
@@ -133,4 +133,4 @@ def _write_rows(tmp, path, title, columns, rows, notes):
         for r in rows:
             if len(r) != len(columns):
                 raise ValueError(f"{path}: row of {len(r)} values for {len(columns)} columns")
-            f.write("\t".join(fmt_value(v) for v in r) + "\n")
+            f.write("\t".join(fmt_value(v, digits) for v in r) + "\n")

@@ -6,8 +6,8 @@
 
 namespace jamlines::producer {
 
-void CellGrid::build(const double* x, const double* y, const double* z, std::size_t first, std::size_t last,
-                     const Box& box, double min_cell) {
+void CellGrid::build(const double* x, const double* y, const double* z, const double* r, std::size_t first,
+                     std::size_t last, const Box& box, double min_cell) {
   const std::size_t count = last > first ? last - first : 0;
   // Cap the cell count near 4 per particle (plus a floor) by enlarging the cells.
   const double max_cells = 4.0 * static_cast<double>(count) + 64.0;
@@ -42,6 +42,11 @@ void CellGrid::build(const double* x, const double* y, const double* z, std::siz
   // start_[c] now holds the end of cell c: shift back by one cell.
   for (std::size_t c = total; c > 0; --c) start_[c] = start_[c - 1];
   start_[0] = 0;
+  pos_.resize(4 * count);
+  for (std::size_t k = 0; k < count; ++k) {
+    const std::uint32_t i = items_[k];
+    pos_[4 * k] = x[i], pos_[4 * k + 1] = y[i], pos_[4 * k + 2] = z[i], pos_[4 * k + 3] = r[i];
+  }
 }
 
 int CellGrid::reach(int axis, double cutoff) const {

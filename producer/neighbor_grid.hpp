@@ -17,8 +17,8 @@ namespace jamlines::producer {
 /// Positions must lie in [0, L] on every axis.
 class CellGrid {
  public:
-  void build(const double* x, const double* y, const double* z, std::size_t first, std::size_t last, const Box& box,
-             double min_cell);
+  void build(const double* x, const double* y, const double* z, const double* r, std::size_t first, std::size_t last,
+             const Box& box, double min_cell);
 
   int cells(int axis) const { return n_[static_cast<std::size_t>(axis)]; }
   double cell_edge(int axis) const { return edge_[static_cast<std::size_t>(axis)]; }
@@ -35,9 +35,16 @@ class CellGrid {
   int axis_stencil(int axis, int c, int reach, int* out) const;
   /// Reach along `axis` for a search of radius `cutoff`.
   int reach(int axis, double cutoff) const;
-  /// The particle indices of cell (cx, cy, cz), ascending.
-  const std::uint32_t* begin(int cx, int cy, int cz) const { return items_.data() + start_[flat(cx, cy, cz)]; }
-  const std::uint32_t* end(int cx, int cy, int cz) const { return items_.data() + start_[flat(cx, cy, cz) + 1]; }
+  /// Slots [first_slot, end_slot) of cell (cx, cy, cz): particle indices ascending.
+  std::uint32_t first_slot(int cx, int cy, int cz) const { return start_[flat(cx, cy, cz)]; }
+  std::uint32_t end_slot(int cx, int cy, int cz) const { return start_[flat(cx, cy, cz) + 1]; }
+  /// Particle index and (x, y, z, r) of a slot: positions in cell order, so that a cell's
+  /// candidates are read contiguously.
+  std::uint32_t index(std::uint32_t slot) const { return items_[slot]; }
+  const double* packed(std::uint32_t slot) const { return pos_.data() + 4 * static_cast<std::size_t>(slot); }
+  /// Number of cells and particles per cell (for the search-cost estimate).
+  std::size_t cell_count() const { return start_.size() - 1; }
+  double cell_volume() const { return edge_[0] * edge_[1] * edge_[2]; }
 
  private:
   std::size_t flat(int cx, int cy, int cz) const {
@@ -49,6 +56,7 @@ class CellGrid {
   std::array<double, 3> edge_{1.0, 1.0, 1.0}, inv_edge_{1.0, 1.0, 1.0};
   std::vector<std::uint32_t> start_;  // cell -> first item, size cells + 1
   std::vector<std::uint32_t> items_;  // particle indices grouped by cell
+  std::vector<double> pos_;           // (x, y, z, r) per slot
   std::vector<std::uint32_t> cell_of_;  // scratch: cell of each binned particle
 };
 

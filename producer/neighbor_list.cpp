@@ -2,6 +2,7 @@
 #include "producer/neighbor_list.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <fmt/core.h>
 #include <omp.h>
@@ -30,8 +31,26 @@ void NeighborList::build(const Particles& p, const Box& box) {
           "box edge {:.4g} is below twice the contact cutoff {:.4g} (2 r_max + skin): too few particles "
           "(--n) for the minimum-image convention",
           box.edge(a), 2.0 * rm + skin_));
-  if (has_[0]) grid_[0].build(p.x.data(), p.y.data(), p.z.data(), 0, nl, box, 2.0 * rmax_[0] + skin_);
-  if (has_[1]) grid_[1].build(p.x.data(), p.y.data(), p.z.data(), nl, n, box, 2.0 * rmax_[1] + skin_);
+  const double* r = p.radius.data();
+  if (has_[0]) grid_[0].build(p.x.data(), p.y.data(), p.z.data(), r, 0, nl, box, 2.0 * rmax_[0] + skin_);
+  if (has_[1]) grid_[1].build(p.x.data(), p.y.data(), p.z.data(), r, nl, n, box, 2.0 * rmax_[1] + skin_);
+  // Large-small pairs: search from the side with fewer candidates. From each small
+  // particle, the 27 large cells around it; from each large particle, the small cells
+  // within r_L + r_S + skin (many, but few large particles when delta is small).
+  ls_from_large_ = false;
+  if (has_[0] && has_[1]) {
+    const double cut = rmax_[0] + rmax_[1] + skin_;
+    auto cells = [](const CellGrid& g, double c) {
+      double m = 1.0;
+      for (int a = 0; a < 3; ++a) m *= std::min(2 * g.reach(a, c) + 1, g.cells(a));
+      return m;
+    };
+    const double per_large = static_cast<double>(n - nl) / static_cast<double>(grid_[1].cell_count());
+    const double per_small = static_cast<double>(nl) / static_cast<double>(grid_[0].cell_count());
+    const double c_large = static_cast<double>(nl) * cells(grid_[1], cut) * (1.0 + per_large);
+    const double c_small = static_cast<double>(n - nl) * cells(grid_[0], cut) * (1.0 + per_small);
+    ls_from_large_ = c_large < c_small;
+  }
   count_.resize(n);
   if (nb_.size() < n * stride_) nb_.resize(n * stride_);
   for (;;) {
@@ -49,6 +68,51 @@ void NeighborList::build(const Particles& p, const Box& box) {
   ++builds_;
 }
 
+namespace {
+
+/// Appends to out[c..] every particle j of grid g in the cells within reach of (xi, yi,
+/// zi) with |x_ij| < r_i + r_j + skin; with `below`, only j < i (ascending slots: stop at
+/// the first j >= i of a cell). Returns the new count (which may exceed `stride`: the
+/// caller grows the lists and tries again).
+std::size_t search(const CellGrid& g, const MinimumImage& mi, std::size_t i, double xi, double yi, double zi,
+                   double ri, double reach_cut, double skin, bool below, std::uint32_t* out, std::size_t c,
+                   std::size_t stride) {
+  constexpr int kMaxReach = 8;
+  int sx[2 * kMaxReach + 1], sy[2 * kMaxReach + 1], sz[2 * kMaxReach + 1];
+  const int mx = g.axis_stencil(0, g.coord(0, xi), std::min(kMaxReach, g.reach(0, reach_cut)), sx);
+  const int my = g.axis_stencil(1, g.coord(1, yi), std::min(kMaxReach, g.reach(1, reach_cut)), sy);
+  const int mz = g.axis_stencil(2, g.coord(2, zi), std::min(kMaxReach, g.reach(2, reach_cut)), sz);
+  for (int a = 0; a < mz; ++a)
+    for (int b = 0; b < my; ++b)
+      for (int d = 0; d < mx; ++d) {
+        const std::uint32_t e = g.end_slot(sx[d], sy[b], sz[a]);
+        for (std::uint32_t q = g.first_slot(sx[d], sy[b], sz[a]); q < e; ++q) {
+          const std::uint32_t j = g.index(q);
+          if (below && j >= i) break;
+          const double* pj = g.packed(q);
+          const double dx = mi.x(xi - pj[0]), dy = mi.y(yi - pj[1]), dz = mi.z(zi - pj[2]);
+          const double rc = ri + pj[3] + skin;
+          if (dx * dx + dy * dy + dz * dz < rc * rc) {
+            if (c < stride) out[c] = j;
+            ++c;
+          }
+        }
+      }
+  return c;
+}
+
+/// Insertion sort: lists are short (tens) and often nearly sorted.
+void sort_short(std::uint32_t* a, std::size_t n) {
+  for (std::size_t k = 1; k < n; ++k) {
+    const std::uint32_t v = a[k];
+    std::size_t m = k;
+    for (; m > 0 && a[m - 1] > v; --m) a[m] = a[m - 1];
+    a[m] = v;
+  }
+}
+
+}  // namespace
+
 std::size_t NeighborList::fill(const Particles& p, const Box& box) {
   const std::size_t n = p.size();
   const std::size_t nl = p.n_large;
@@ -58,48 +122,59 @@ std::size_t NeighborList::fill(const Particles& p, const Box& box) {
   const double* __restrict rad = p.radius.data();
   const MinimumImage mi(box);
   const double skin = skin_;
-  std::size_t need = 0;
   std::uint32_t* __restrict nb = nb_.data();
   std::uint32_t* __restrict cnt = count_.data();
   const std::size_t stride = stride_;
+  std::size_t need = 0;
+  const bool from_large = ls_from_large_;
+  for (std::size_t i = 0; i < n; ++i) cnt[i] = 0;
+
+  if (from_large) {
+    // Each large i writes itself into the lists of its small partners; the slot order is
+    // arbitrary (atomic), the sort below makes the lists deterministic.
+    const CellGrid& g = grid_[1];
+    const double reach_cut = rmax_[0] + rmax_[1] + skin;
+#pragma omp parallel for num_threads(threads_) schedule(dynamic, 4)
+    for (std::size_t i = 0; i < nl; ++i) {
+      const double xi = x[i], yi = y[i], zi = z[i], ri = rad[i];
+      constexpr int kMaxReach = 8;
+      int sx[2 * kMaxReach + 1], sy[2 * kMaxReach + 1], sz[2 * kMaxReach + 1];
+      const int mx = g.axis_stencil(0, g.coord(0, xi), std::min(kMaxReach, g.reach(0, reach_cut)), sx);
+      const int my = g.axis_stencil(1, g.coord(1, yi), std::min(kMaxReach, g.reach(1, reach_cut)), sy);
+      const int mz = g.axis_stencil(2, g.coord(2, zi), std::min(kMaxReach, g.reach(2, reach_cut)), sz);
+      for (int a = 0; a < mz; ++a)
+        for (int b = 0; b < my; ++b)
+          for (int d = 0; d < mx; ++d) {
+            const std::uint32_t e = g.end_slot(sx[d], sy[b], sz[a]);
+            for (std::uint32_t q = g.first_slot(sx[d], sy[b], sz[a]); q < e; ++q) {
+              const double* pj = g.packed(q);
+              const double dx = mi.x(xi - pj[0]), dy = mi.y(yi - pj[1]), dz = mi.z(zi - pj[2]);
+              const double rc = ri + pj[3] + skin;
+              if (dx * dx + dy * dy + dz * dz < rc * rc) {
+                const std::uint32_t j = g.index(q);
+                const std::uint32_t slot = std::atomic_ref<std::uint32_t>(cnt[j]).fetch_add(1, std::memory_order_relaxed);
+                if (slot < stride) nb[j * stride + slot] = static_cast<std::uint32_t>(i);
+              }
+            }
+          }
+    }
+  }
 
 #pragma omp parallel for num_threads(threads_) schedule(dynamic, 64) reduction(max : need)
   for (std::size_t i = 0; i < n; ++i) {
     const bool small = i >= nl;
     const double xi = x[i], yi = y[i], zi = z[i], ri = rad[i];
     std::uint32_t* out = nb + i * stride;
-    std::size_t c = 0;
-    // Search the grid of species s for partners j < i.
-    auto search = [&](int s) {
-      const CellGrid& g = grid_[s];
-      const double cut = ri + rmax_[s] + skin;
-      constexpr int kMaxReach = 8;
-      int sx[2 * kMaxReach + 1], sy[2 * kMaxReach + 1], sz[2 * kMaxReach + 1];
-      const int rx = std::min(kMaxReach, g.reach(0, cut)), ry = std::min(kMaxReach, g.reach(1, cut)),
-                rz = std::min(kMaxReach, g.reach(2, cut));
-      const int mx = g.axis_stencil(0, g.coord(0, xi), rx, sx);
-      const int my = g.axis_stencil(1, g.coord(1, yi), ry, sy);
-      const int mz = g.axis_stencil(2, g.coord(2, zi), rz, sz);
-      for (int a = 0; a < mz; ++a)
-        for (int b = 0; b < my; ++b)
-          for (int d = 0; d < mx; ++d) {
-            const std::uint32_t* e = g.end(sx[d], sy[b], sz[a]);
-            for (const std::uint32_t* q = g.begin(sx[d], sy[b], sz[a]); q != e; ++q) {
-              const std::uint32_t j = *q;
-              if (j >= i) break;  // ascending within a cell: the rest are >= i
-              const double dx = mi.x(xi - x[j]), dy = mi.y(yi - y[j]), dz = mi.z(zi - z[j]);
-              const double rc = ri + rad[j] + skin;
-              if (dx * dx + dy * dy + dz * dz < rc * rc) {
-                if (c < stride) out[c] = j;
-                ++c;
-              }
-            }
-          }
-    };
-    if (has_[0]) search(0);          // LL for a large i, LS for a small i (all large j < i)
-    if (small && has_[1]) search(1);  // SS
+    std::size_t c = cnt[i];  // large partners already placed by the large-side pass
+    if (!small)
+      c = search(grid_[0], mi, i, xi, yi, zi, ri, ri + rmax_[0] + skin, skin, true, out, c, stride);  // LL
+    else {
+      if (has_[0] && !from_large)
+        c = search(grid_[0], mi, i, xi, yi, zi, ri, ri + rmax_[0] + skin, skin, false, out, c, stride);  // LS
+      c = search(grid_[1], mi, i, xi, yi, zi, ri, ri + rmax_[1] + skin, skin, true, out, c, stride);     // SS
+    }
     cnt[i] = static_cast<std::uint32_t>(std::min(c, stride));
-    if (c <= stride) std::sort(out, out + c);  // sorted by j: force sums independent of the build
+    if (c <= stride) sort_short(out, c);  // sorted by j: force sums independent of the build
     need = std::max(need, c);
   }
   return need;

@@ -19,11 +19,13 @@ namespace jamlines::producer {
 /// a particle depends only on which pairs touch, never on when the list was built (this
 /// keeps a resumed run bit-identical to an uninterrupted one).
 ///
-/// Search: every species has its own grid with cells at least its own cutoff 2 r + skin;
-/// pair (i, j) is looked up in the grid of j's species with a stencil reaching
-/// r_i + r_j + skin (LAMMPS "neighbor multi"). At delta = 0.15 the small grid has cells
-/// of ~0.2 and the large grid cells of ~1: a small particle visits 27 small cells and 27
-/// large cells, a large particle 27 large cells.
+/// Search: every species has its own grid with cells at least its own cutoff 2 r + skin,
+/// each cell's positions stored contiguously; like pairs search the 27 cells around a
+/// particle in its own grid. Large-small pairs are searched from the side with fewer
+/// candidates: from a small particle, 27 cells of the large grid (delta near 1); from a
+/// large particle, the small cells within r_L + r_S + skin (delta = 0.15: 9^3 cells of
+/// ~0.2 around each of ~80 large particles, instead of ~35 large candidates around each
+/// of ~5900 small ones), writing into the small particles' lists (LAMMPS "neighbor multi").
 class NeighborList {
  public:
   /// skin: extra distance beyond contact (units of 2 r_L); threads: OpenMP threads.
@@ -61,6 +63,7 @@ class NeighborList {
   std::size_t pairs_ = 0;
   std::int64_t builds_ = 0;
   double rmax_[2] = {0.0, 0.0};
+  bool ls_from_large_ = false;  // large-small pairs searched from the large side
   bool has_[2] = {false, false};
   CellGrid grid_[2];
   std::vector<std::uint32_t> count_;

@@ -21,13 +21,16 @@ struct Observables {
   std::size_t contacts = 0;       ///< pairs with alpha > 0
 };
 
-/// Evaluates the observables of the given (wrapped, as written) positions with
-/// Box::minimum_image and |l| = sqrt(l_x^2 + l_y^2 + l_z^2), the same arithmetic the
-/// analysis uses on the snapshot, so that both pressures agree to round-off of the sum.
+/// Evaluates the observables of the given (wrapped, as written) positions: l = x_i - x_j
+/// shifted once by an edge where |l_a| > L_a / 2 (what Box::minimum_image gives for wrapped
+/// positions) and |l| = sqrt(l_x^2 + l_y^2 + l_z^2), the same arithmetic the analysis uses
+/// on the snapshot, so that both pressures agree to round-off of the sum. The sums run in
+/// `chunks` fixed index ranges added in order (OpenMP): reproducible for a thread count.
 /// `list` supplies candidate pairs (it must be complete for these positions: the
 /// integrator's list is). d(alpha)/dt = -(v_i - v_j + rate l) . n, as in the force loop.
 Observables compute_observables(const Box& box, const std::vector<Vec3>& position, const std::vector<Vec3>& velocity,
                                 const std::vector<double>& radius, const std::vector<double>& mass,
-                                const NeighborList& list, const ContactModel::Params& model, double strain_rate);
+                                const NeighborList& list, const ContactModel::Params& model, double strain_rate,
+                                int chunks = 1);
 
 }  // namespace jamlines::producer

@@ -24,25 +24,46 @@ inline v4d load(const Packed4& p) {
 }
 inline void store(Packed4& p, v4d a) { std::memcpy(p.v, &a, sizeof a); }
 
+/// The touching pairs of one particle (at most the list stride).
+struct TouchBuffer {
+  explicit TouchBuffer(std::size_t cap) : storage(cap), r2v(cap), jv(cap), d(storage.data()), r2(r2v.data()), j(jv.data()) {}
+  std::vector<v4d> storage;
+  std::vector<double> r2v;
+  std::vector<std::uint32_t> jv;
+  v4d* d;
+  double* r2;
+  std::uint32_t* j;
+};
+
 /// Forces of the listed pairs (i, j < i) on i, accumulated in registers and added to
 /// out[i]; each is subtracted from out[j]. Periodic = false skips the minimum image: valid
 /// when i lies at least r_i + r_max from every face, because then every partner j that can
 /// touch i is its own nearest image (a pair that needed a shift is far apart and
 /// contributes nothing), and the touching pairs get bit-identical separations either way.
+///
+/// Two passes: the first computes every listed separation and appends the touching pairs
+/// to a small buffer without a branch; the second evaluates only those. A branch on
+/// "touching" inside one loop is mispredicted for a third to half of the pairs and each
+/// miss also stalls the long sqrt/div chain of the next pair: the split is ~1.5x faster.
+/// The touching pairs keep their list order (ascending j), so the sums do not change.
 template <class Model, bool Periodic>
 inline void pair_range(const PairForceInput& in, const typename Model::Params& prm, v4d L, v4d H, std::size_t i,
-                       const std::uint32_t* __restrict nb, std::uint32_t cnt, Packed4* __restrict out) {
+                       const std::uint32_t* __restrict nb, std::uint32_t cnt, Packed4* __restrict out,
+                       TouchBuffer& buf) {
   const Packed4* __restrict P = in.position;
   const Packed4* __restrict V = in.velocity;
   const double rate = in.strain_rate;
   const double margin = in.touch_margin;
   const v4d pi = load(P[i]), vi = load(V[i]);
   const v4l xyz = {-1, -1, -1, 0};
-  v4d fi = {0.0, 0.0, 0.0, 0.0};
+  v4d* __restrict bd = buf.d;
+  double* __restrict br2 = buf.r2;
+  std::uint32_t* __restrict bj = buf.j;
+  std::uint32_t m = 0;
   for (std::uint32_t k = 0; k < cnt; ++k) {
     const std::uint32_t j = nb[k];
     const v4d pj = load(P[j]);
-    v4d d = pi - pj;  // lanes: x_ij (3), r_i - r_j (unused)
+    v4d d = pi - pj;  // lanes: x_ij (3), r_i - r_j (replaced by r_i + r_j below)
     if constexpr (Periodic) {
       d = d - (v4d)((v4l)(d > H) & (v4l)L);
       d = d + (v4d)((v4l)(d < -H) & (v4l)L);
@@ -51,7 +72,15 @@ inline void pair_range(const PairForceInput& in, const typename Model::Params& p
     const double r2 = (sq[0] + sq[1]) + sq[2];
     const double rsum = pi[3] + pj[3];
     const double cut = rsum + margin;
-    if (r2 >= cut * cut) continue;  // not touching during this step
+    d[3] = rsum;
+    bd[m] = d, br2[m] = r2, bj[m] = j;
+    m += r2 < cut * cut ? 1u : 0u;  // touching during this step: keep
+  }
+  v4d fi = {0.0, 0.0, 0.0, 0.0};
+  for (std::uint32_t q = 0; q < m; ++q) {
+    const std::uint32_t j = bj[q];
+    const v4d d = bd[q];
+    const double r2 = br2[q], rsum = d[3];
     v4d f;
     if (r2 == 0.0) {  // coincident centres (random start): a fixed, antisymmetric direction
       const v4d w = vi - load(V[j]);
@@ -75,6 +104,7 @@ inline void pair_range(const PairForceInput& in, const typename Model::Params& p
 template <class Model>
 void pair_loop(const PairForceInput& in, const NeighborList& list, const typename Model::Params& prm,
                std::size_t begin, std::size_t end, Packed4* __restrict out) {
+  TouchBuffer buf(list.stride());
   const Vec3& e = in.box.edges();
   const v4d L = {e[0], e[1], e[2], 0.0};
   const v4d H = {0.5 * e[0], 0.5 * e[1], 0.5 * e[2], 1e300};
@@ -86,9 +116,9 @@ void pair_loop(const PairForceInput& in, const NeighborList& list, const typenam
     const bool interior = x[0] >= c && x[0] <= e[0] - c && x[1] >= c && x[1] <= e[1] - c && x[2] >= c &&
                           x[2] <= e[2] - c;
     if (interior)
-      pair_range<Model, false>(in, prm, L, H, i, list.neighbors(i), list.count(i), out);
+      pair_range<Model, false>(in, prm, L, H, i, list.neighbors(i), list.count(i), out, buf);
     else
-      pair_range<Model, true>(in, prm, L, H, i, list.neighbors(i), list.count(i), out);
+      pair_range<Model, true>(in, prm, L, H, i, list.neighbors(i), list.count(i), out, buf);
   }
 }
 

@@ -289,7 +289,7 @@ void run(const RunOptions& o) {
   auto observe = [&]() {
     snap.fill(dyn->particles(), dyn->box());
     return compute_observables(dyn->box(), snap.position, snap.velocity, info.radius, dyn->particles().mass,
-                               dyn->list(), s.contact, dyn->rate());
+                               dyn->list(), s.contact, dyn->rate(), o.threads);
   };
   auto write_checkpoint = [&](std::int64_t k) {
     writer->flush();
@@ -355,6 +355,9 @@ void run(const RunOptions& o) {
       f.position = snap.position;
       f.velocity = snap.velocity;
       f.observables = values;
+      // L'/L at this step: the analysis adds the affine part rate * l to d(alpha)/dt of
+      // the dashpot pressure, as the force loop does (velocities are peculiar).
+      f.observables["strain_rate"] = dyn->rate();
       writer->append(f);
       last_frame_step = k;
       trace_since_frame.clear();  // the writer keeps samples up to the last frame on reopen

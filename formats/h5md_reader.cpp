@@ -465,12 +465,23 @@ void H5mdReader::Impl::read_particles() {
 void H5mdReader::Impl::read_observables() {
   phase.assign(frames, Phase::Unknown);
   const hid_t f = file.get();
-  trace = hdf5::object_type(f, kTrace) == H5O_TYPE_GROUP;
+  if (hdf5::object_type(f, kTrace) == H5O_TYPE_GROUP) {
+    const Group t(H5Gopen2(f, kTrace, H5P_DEFAULT));
+    trace = t && !hdf5::child_names(t.get()).empty();
+  }
   if (hdf5::object_type(f, "/observables") != H5O_TYPE_GROUP) return;
   const Group g(H5Gopen2(f, "/observables", H5P_DEFAULT));
   if (!g) fail(path, "cannot open /observables");
   for (const auto& name : hdf5::child_names(g.get())) {
-    auto e = open_element(g.get(), name, path);
+    // An observable a writer was killed while creating may lack its step or time: the
+    // frames stay readable without it.
+    std::optional<Element> e;
+    try {
+      e = open_element(g.get(), name, path);
+    } catch (const FormatError& err) {
+      warnings.push_back("/observables/" + name + " ignored: " + err.problem());
+      continue;
+    }
     if (!e) {
       warnings.push_back("/observables/" + name + " is not a time-dependent element: ignored");
       continue;
@@ -590,7 +601,13 @@ std::map<std::string, std::vector<double>> H5mdReader::read_trace() {
   std::size_t length = std::numeric_limits<std::size_t>::max();
   std::map<std::string, Element> columns;
   for (const auto& name : hdf5::child_names(g.get())) {
-    auto e = open_element(g.get(), name, r.path);
+    std::optional<Element> e;
+    try {
+      e = open_element(g.get(), name, r.path);
+    } catch (const FormatError& err) {
+      r.warnings.push_back(std::string(kTrace) + "/" + name + " ignored: " + err.problem());
+      continue;
+    }
     if (!e || e->dims.size() != 1 || name == "step" || name == "time") {
       r.warnings.push_back(std::string(kTrace) + "/" + name + " is not a scalar time series: ignored");
       continue;

@@ -656,20 +656,43 @@ std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, std::siz
   if (w.position.tail != std::vector<hsize_t>{w.position.tail.at(0), 3} ||
       (w.velocity.ds && w.velocity.tail != w.position.tail))
     throw FormatError(path, "position/velocity are not [T][N][3]: cannot append");
+  // Observables and trace columns are created group, value, step link, time link; a
+  // writer killed in between leaves the rest to be completed here.
   w.observables = open_group(f, "/observables", path);
-  for (const auto& name : hdf5::child_names(w.observables.get()))
-    if (name != "phase") w.observable[name] = open_column(w.observables.get(), name + "/value", path);
+  for (const auto& name : hdf5::child_names(w.observables.get())) {
+    if (name == "phase") continue;
+    Group g = open_group(w.observables.get(), name, path);
+    w.observable[name] = hdf5::exists(g.get(), "value")
+                             ? open_column(g.get(), "value", path)
+                             : create_column(g.get(), "value", H5T_IEEE_F64LE, {}, kSeriesChunk, 0, path, &kNaN);
+    for (const char* axis : {"step", "time"})
+      if (!hdf5::exists(g.get(), axis)) hard_link(f, std::string(kPosition) + "/" + axis, g.get(), axis, path);
+  }
   w.frames = keep_frames;
 
   if (hdf5::exists(f, kTrace)) {
     w.trace = open_group(f, kTrace, path);
     const auto names = hdf5::child_names(w.trace.get());
-    for (const auto& name : names) w.trace_value[name] = open_column(w.trace.get(), name + "/value", path);
-    if (!names.empty()) {
-      w.trace_axis = std::string(kTrace) + "/" + names.front();
-      w.trace_step = open_column(f, w.trace_axis + "/step", path);
-      w.trace_time = open_column(f, w.trace_axis + "/time", path);
-      w.trace_rows = std::min(w.trace_step.rows, w.trace_time.rows);  // the published samples
+    for (const auto& name : names)  // the axis: the first column that has both
+      if (hdf5::exists(w.trace.get(), name + "/step") && hdf5::exists(w.trace.get(), name + "/time")) {
+        w.trace_axis = std::string(kTrace) + "/" + name;
+        w.trace_step = open_column(f, w.trace_axis + "/step", path);
+        w.trace_time = open_column(f, w.trace_axis + "/time", path);
+        w.trace_rows = std::min(w.trace_step.rows, w.trace_time.rows);  // the published samples
+        break;
+      }
+    for (const auto& name : names) {
+      Group g = open_group(w.trace.get(), name, path);
+      if (w.trace_axis.empty()) {
+        // Killed before the first column had its axis: start the trace afresh.
+        if (H5Ldelete(w.trace.get(), name.c_str(), H5P_DEFAULT) < 0) fail(path, "cannot remove trace " + name);
+        continue;
+      }
+      w.trace_value[name] = hdf5::exists(g.get(), "value")
+                                ? open_column(g.get(), "value", path)
+                                : create_column(g.get(), "value", H5T_IEEE_F64LE, {}, kTraceChunk, 0, path, &kNaN);
+      for (const char* axis : {"step", "time"})
+        if (!hdf5::exists(g.get(), axis)) hard_link(f, w.trace_axis + "/" + axis, g.get(), axis, path);
     }
   }
   w.flush_file();

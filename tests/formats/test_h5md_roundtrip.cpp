@@ -214,6 +214,46 @@ TEST(H5mdWriter, ReopenToZeroFramesAndItsErrors) {
   EXPECT_TRUE(r.read_trace().empty());  // no sample is at or before a kept frame
 }
 
+TEST(H5mdWriter, ReopenCompletesWhatAKilledWriterHalfCreated) {
+  // A writer killed while creating an observable or a trace column leaves a group
+  // without its value or its step/time links: the reader skips it, reopen completes it.
+  TempDir tmp;
+  const std::string path = tmp.file("run.h5");
+  const RunInfo info = make_run(3, 2);
+  const auto written = write_run(path, info, 2);
+  {
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    EXPECT_GE(H5Ldelete(f, "/observables/pressure/step", H5P_DEFAULT), 0);
+    EXPECT_GE(H5Ldelete(f, "/observables/kinetic_energy/value", H5P_DEFAULT), 0);
+    EXPECT_GE(H5Ldelete(f, "/jamlines/trace/phi/time", H5P_DEFAULT), 0);  // E_kin owns the axis
+    H5Fclose(f);
+  }
+  {
+    H5mdReader r(path);
+    EXPECT_EQ(r.warnings().size(), 2u);  // pressure, kinetic_energy
+    ASSERT_EQ(r.frame_count(), 2u);
+    EXPECT_EQ(r.read_frame(1).position, written[1].position);
+    EXPECT_EQ(r.read_frame(1).observables.count("pressure"), 0u);
+    EXPECT_EQ(r.read_trace().count("phi"), 0u);
+  }
+  {
+    auto w = H5mdWriter::reopen(path, 2);
+    w->append_trace(200, 1.0, {{"phi", 0.5}, {"E_kin", 0.25}});
+    w->append(make_frame(2, 5));
+  }
+  H5mdReader r(path);
+  EXPECT_TRUE(r.warnings().empty()) << r.warnings().front();
+  ASSERT_EQ(r.frame_count(), 3u);
+  EXPECT_EQ(r.read_frame(0).observables.at("pressure"), written[0].observables.at("pressure"));
+  EXPECT_EQ(r.read_frame(1).observables.count("kinetic_energy"), 0u);  // its values were lost
+  expect_same_frame(r.read_frame(2), make_frame(2, 5), 2);
+  const auto trace = r.read_trace();
+  ASSERT_EQ(trace.at("phi").size(), 5u);
+  EXPECT_EQ(trace.at("phi")[4], 0.5);
+  EXPECT_EQ(trace.at("phi")[0], 0.3 - 50e-4);
+}
+
 // ---- The layout on disk (SCHEMA.md), checked with the HDF5 C API ----
 
 hid_t open_ds(hid_t f, const char* p) { return H5Dopen2(f, p, H5P_DEFAULT); }

@@ -128,7 +128,7 @@ std::optional<Element> open_element(hid_t loc, const std::string& where, const s
 /// For each frame, the index of the element's sample that belongs to it (or -1). An
 /// element sampled with the frames (jamlines links step/time to position's) maps by
 /// index; otherwise a frame takes the sample with its step, or with `latest_before`
-/// the last sample at or before its step (a box that holds until it changes).
+/// the last sample at or before its step (a box that holds until it changes; steps sorted).
 std::vector<std::ptrdiff_t> map_to_frames(const Element& e, const std::vector<std::int64_t>& frame_steps,
                                           bool latest_before) {
   std::vector<std::ptrdiff_t> idx(frame_steps.size(), -1);
@@ -137,14 +137,16 @@ std::vector<std::ptrdiff_t> map_to_frames(const Element& e, const std::vector<st
     for (std::size_t k = 0; k < common; ++k) idx[k] = static_cast<std::ptrdiff_t>(k);
     if (!latest_before || common == e.length) return idx;
   }
+  const bool sorted = std::is_sorted(e.step.begin(), e.step.begin() + static_cast<std::ptrdiff_t>(e.length));
   std::unordered_map<std::int64_t, std::ptrdiff_t> first;
   for (std::size_t j = e.length; j-- > 0;) first[e.step[j]] = static_cast<std::ptrdiff_t>(j);
   for (std::size_t k = 0; k < frame_steps.size(); ++k) {
     if (idx[k] >= 0) continue;
     if (const auto it = first.find(frame_steps[k]); it != first.end()) {
       idx[k] = it->second;
-    } else if (latest_before) {
-      for (std::size_t j = 0; j < e.length && e.step[j] <= frame_steps[k]; ++j) idx[k] = static_cast<std::ptrdiff_t>(j);
+    } else if (latest_before && sorted) {
+      const auto end = e.step.begin() + static_cast<std::ptrdiff_t>(e.length);
+      idx[k] = std::upper_bound(e.step.begin(), end, frame_steps[k]) - e.step.begin() - 1;  // -1: none before
     }
   }
   return idx;

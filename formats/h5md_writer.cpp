@@ -1,19 +1,22 @@
 // h5md_writer: writes the H5MD 1.1 layout of formats/SCHEMA.md frame by frame, crash-consistently.
 //
-// Crash consistency (SCHEMA.md, "Crash consistency") rests on three choices:
+// Crash consistency (SCHEMA.md, "Crash consistency") rests on these choices:
 //  1. SWMR write mode (HDF5 >= 1.10 file format): the library orders its metadata writes
 //     so that the file on disk is consistent after every completed write call, which is
 //     what a reader sees after a SIGKILL of the writer at any moment.
 //  2. Every append() publishes the frame count last: first all per-frame values
 //     (positions, velocities, box, phase, observables, trace values) are written and
 //     flushed, then the step and time datasets are extended and flushed. A reader takes
-//     the number of frames as the shortest of position/value, step and time (and
-//     velocity, box), so a frame whose data did not all reach the file is never reported.
+//     the number of frames as the shortest of position/value, step and time, so a
+//     frame whose data did not all reach the file is never reported.
 //  3. Only the large per-frame datasets (one chunk per frame, written once) are
 //     compressed. The small 1-D series are stored uncompressed, so that appending to a
 //     partly filled chunk rewrites it in place with the same old bytes, instead of
 //     moving a compressed chunk and freeing file space that a later write could reuse
 //     while the on-disk index still points to it.
+//  4. reopen() after a kill moves the stored end of allocated space to the end of the
+//     file, and drops frames by writing a truncated copy and renaming it (never by
+//     shrinking datasets in place).
 //
 // Speed: the [1][N][3] chunks of position and velocity are shuffled and deflated here and
 // stored with H5Dwrite_chunk, under the same shuffle+deflate filter declaration that any

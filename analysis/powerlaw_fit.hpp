@@ -114,8 +114,10 @@ struct PowerLawFit {
 
 /// Fits the points (phi_i, P_i) (any order). Robust by construction: with phi_J free,
 /// phi_J = phi_min - exp(u) stays below the smallest fitted phi and P0 = exp(v) > 0, so no
-/// residual can be NaN; the start comes from `guess` and/or the seed scan (the best chi^2
-/// among the starts wins), and the result is checked (finite, a sane, covariance finite).
+/// residual can be NaN; the starts are `guess` and the best seed of the scan (the runner-up
+/// seed too when neither converges), the best outcome wins (converged before
+/// ill-conditioned before did-not-converge, then lowest chi^2), and the result is checked
+/// (finite, a sane, covariance finite).
 /// Points with P <= 0 (unjammed) or phi <= a fixed phi_J are dropped and counted.
 /// Throws std::invalid_argument for mismatched sizes or non-finite input.
 PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p, const PowerLawFitOptions& options = {},

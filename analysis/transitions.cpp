@@ -25,25 +25,35 @@ void TransitionOptions::validate() const {
   if (!(duplicate_tol >= 0.0)) throw std::invalid_argument("duplicate_tol must be >= 0");
 }
 
-double estimate_noise(std::span<const double> x, std::span<const double> y, double floor) {
+namespace {
+
+// r_i = (y_i - linear interpolation of its neighbours) / sqrt(1 + a^2 + b^2) for the interior
+// points (index i - 1): for white noise of variance s^2 each has variance s^2.
+std::vector<double> normalised_residuals(std::span<const double> x, std::span<const double> y) {
   std::vector<double> r;
   for (std::size_t i = 1; i + 1 < x.size(); ++i) {
     const double a = (x[i] - x[i - 1]) / (x[i + 1] - x[i - 1]), b = 1.0 - a;
-    // For white noise of variance s^2 the residual has variance s^2 (1 + a^2 + b^2).
     r.push_back(std::abs(y[i] - (b * y[i - 1] + a * y[i + 1])) / std::sqrt(1.0 + a * a + b * b));
   }
-  // Trimmed RMS: the largest 10 % of |r| (jumps, kinks) are left out and the RMS of the rest
-  // is scaled to a Gaussian sigma (E[r^2 | |r| < 1.645 s] = 0.6231 s^2). Unlike the median
-  // of |r| it does not vanish for quantised n (n = N~/N), where most residuals are 0.
-  double s = 0.0;
-  if (!r.empty()) {
-    std::sort(r.begin(), r.end());
-    const std::size_t keep = std::max<std::size_t>(1, (r.size() * 9 + 9) / 10);
-    double ss = 0.0;
-    for (std::size_t i = 0; i < keep; ++i) ss += r[i] * r[i];
-    s = std::sqrt(ss / static_cast<double>(keep) / 0.6231);
-  }
-  return std::max(s, floor);
+  return r;
+}
+
+// Trimmed RMS: the largest 10 % of |r| (jumps, kinks) are left out and the RMS of the rest
+// is scaled to a Gaussian sigma (E[r^2 | |r| < 1.645 s] = 0.6231 s^2). Unlike the median
+// of |r| it does not vanish for quantised n (n = N~/N), where most residuals are 0.
+double trimmed_sigma(std::vector<double> r) {
+  if (r.empty()) return 0.0;
+  std::sort(r.begin(), r.end());
+  const std::size_t keep = std::max<std::size_t>(1, (r.size() * 9 + 9) / 10);
+  double ss = 0.0;
+  for (std::size_t i = 0; i < keep; ++i) ss += r[i] * r[i];
+  return std::sqrt(ss / static_cast<double>(keep) / 0.6231);
+}
+
+}  // namespace
+
+double estimate_noise(std::span<const double> x, std::span<const double> y, double floor) {
+  return std::max(trimmed_sigma(normalised_residuals(x, y)), floor);
 }
 
 std::optional<JammedSideValue> jammed_side_value(std::span<const double> phi, std::span<const double> y, double phi_j,
@@ -78,11 +88,26 @@ struct Curve {
   const std::vector<double>* phi;
   const std::vector<FivePointStencil>* stencils;
   std::vector<double> d, noise;
-  double noise_n = 0.0;  // standard deviation of the white noise of n
+  double noise_n = 0.0;          // standard deviation of the white noise of n (whole branch)
+  std::vector<double> residual;  // normalised residuals of n, index i - 1 for point i
 };
 
+// Noise of n near point i: the trimmed RMS of the residuals within +-window in phi, the
+// peak's own core (+-max(half-widths, 3 points)) left out; never below the branch's value.
+// Fluctuations are not uniform along a branch (rearrangements cluster just above jamming),
+// so a peak must stand out from the noise around it.
+double local_noise(const Curve& c, std::size_t i, double window, double core) {
+  const auto& x = *c.phi;
+  std::vector<double> r;
+  for (std::size_t j = 1; j + 1 < x.size(); ++j) {
+    const double dx = std::abs(x[j] - x[i]);
+    if (dx <= window && dx > core) r.push_back(c.residual[j - 1]);
+  }
+  return r.size() >= 8 ? std::max(c.noise_n, trimmed_sigma(std::move(r))) : c.noise_n;
+}
+
 // Standard deviation of d_i - d_b for white noise of n: the two stencils may overlap.
-double difference_noise(const Curve& c, std::size_t i, std::size_t b) {
+double difference_noise(const Curve& c, std::size_t i, std::size_t b, double noise_n) {
   const auto& si = (*c.stencils)[i];
   const auto& sb = (*c.stencils)[b];
   std::vector<std::pair<std::size_t, double>> w;
@@ -97,7 +122,7 @@ double difference_noise(const Curve& c, std::size_t i, std::size_t b) {
   }
   double s = 0.0;
   for (const auto& e : w) s += e.second * e.second;
-  return c.noise_n * std::sqrt(s);
+  return noise_n * std::sqrt(s);
 }
 
 DerivativePeak describe_peak(const Curve& c, std::size_t i, double window) {
@@ -158,7 +183,10 @@ DerivativePeak describe_peak(const Curve& c, std::size_t i, double window) {
   // The noise of the prominence d_i - d_base, exact for white noise of n (the stencils of
   // peak and base may share nodes; the five-point derivative of noise is anti-correlated at
   // lag 2, so this is ~1.7 x the noise of d_i alone for a nearby base).
-  p.noise = base ? difference_noise(c, i, *base) : c.noise[i];
+  const double spacing3 = 3.0 * (x[std::min(i + 1, n - 1)] - x[i > 0 ? i - 1 : 0]) / 2.0;
+  const double core = std::max({p.left_half.value_or(0.0), p.right_half.value_or(0.0), spacing3});
+  p.noise_n = local_noise(c, i, window, core);
+  p.noise = base ? difference_noise(c, i, *base, p.noise_n) : c.noise[i] * p.noise_n / c.noise_n;
   p.significance = p.noise > 0.0 ? p.prominence / p.noise : 0.0;
   return p;
 }
@@ -236,7 +264,7 @@ TransitionResult find_transitions(const TransitionInput& in, const TransitionOpt
     noise_n = estimate_noise(res.phi, y, floor);
     nd.resize(d.size());
     for (std::size_t i = 0; i < d.size(); ++i) nd[i] = noise_n * norm_w[i];
-    return Curve{&res.phi, &stencils, d, nd, noise_n};
+    return Curve{&res.phi, &stencils, d, nd, noise_n, normalised_residuals(res.phi, y)};
   };
   std::optional<Curve> cl, cs;
   if (has_l) cl = make_curve(in.n_l, options.noise_floor_l, res.noise_n_l, res.dn_l, res.noise_dn_l);
@@ -324,9 +352,9 @@ TransitionResult find_transitions(const TransitionInput& in, const TransitionOpt
     }
   }
   const std::string rule = fmt::format(
-      "criterion: an n_S derivative peak above phi_J1 with prominence >= {} sigma of the derivative noise "
-      "(bases within +-{} in phi), separated from the n_L peak by >= {} x (its right + the n_S peak's left "
-      "half-width at half prominence) and >= {} grid points",
+      "criterion: an n_S derivative peak above phi_J1 with prominence >= {} sigma of its noise (from the noise "
+      "of n_S within +-{} in phi of the peak, bases searched as far), separated from the n_L peak by >= {} x "
+      "(its right + the n_S peak's left half-width at half prominence) and >= {} grid points",
       options.significance, options.prominence_window, options.separation, options.min_separation_points);
   if (best) {
     res.second = make_transition("S", *best);

@@ -20,9 +20,10 @@ struct TransitionOptions {
   double jammed_side_window = 0.005;
   /// A derivative peak is significant when its prominence is at least this many standard
   /// deviations of the prominence's own noise (d_peak - d_base, exact for white noise of n of
-  /// the estimated level). In pure-noise branches of 250 jittered frames the largest noise
-  /// peak reached 4.25 of these (400 trials; median 3.2), so 5 is a false-alarm rate well
-  /// below 1 in 400 branches.
+  /// the level found around the peak: within the prominence window, the peak's core left
+  /// out, never below the whole branch's level). In pure-noise branches of 250 jittered
+  /// frames the largest noise peak reached 4.25 of these (400 trials; median 3.2), so 5 is
+  /// a false-alarm rate well below 1 in 400 branches.
   double significance = 5.0;
   /// The bases of a peak (for its prominence) are searched within +- this in phi, so that a
   /// broad smooth rise or far-away noise does not count as part of the peak.
@@ -61,7 +62,8 @@ struct DerivativePeak {
   double prominence = 0.0;      ///< height above the higher of its two bases (within the window)
   std::optional<double> fwhm;   ///< full width at half prominence (absent if a side never falls)
   std::optional<double> left_half, right_half;  ///< the two half-widths
-  double noise = 0.0;           ///< standard deviation of the prominence from the noise of n
+  double noise_n = 0.0;         ///< noise of n around the peak (local, never below the branch's)
+  double noise = 0.0;           ///< standard deviation of the prominence from that noise of n
   double significance = 0.0;    ///< prominence / noise
   bool at_edge = false;         ///< within two points of an end of the branch
 };

@@ -137,7 +137,14 @@ inline SeriesBranch load_series_branch(const SeriesInputFlags& f, const char* co
     auto reader = open_any(f.file, f.read.options());
     for (const auto& w : reader->warnings()) fmt::print(stderr, "jamlines {}: warning: {}\n", command, w);
     analysis::SeriesOptions o;
+    const bool tty = ::isatty(STDERR_FILENO) == 1;
+    if (tty)  // a progress line only on a terminal, so that errors stay one line in logs
+      o.progress = [command](std::size_t done, std::size_t total) {
+        fmt::print(stderr, "\rjamlines {}: series {}/{} frames", command, done, total);
+        std::fflush(stderr);
+      };
     const auto rows = analysis::compute_series(*reader, o);
+    if (tty) fmt::print(stderr, "\r\033[K");
     const RunInfo& info = reader->info();
     const std::vector<std::string> notes = {
         fmt::format("source: {} ({}), computed by `jamlines {}` with the default series options", info.path, info.format,

@@ -29,7 +29,8 @@ void json_peak(JsonWriter& j, const analysis::DerivativePeak& p) {
   j.begin_object();
   j.field("phi", p.phi).field("phi_grid", p.phi_grid).field("height", p.height).field("prominence", p.prominence);
   j.field("fwhm", p.fwhm).field("left_half_width", p.left_half).field("right_half_width", p.right_half);
-  j.field("noise", p.noise).field("significance", p.significance).field("at_edge", p.at_edge);
+  j.field("noise_n", p.noise_n).field("noise", p.noise).field("significance", p.significance);
+  j.field("at_edge", p.at_edge);
   j.end();
 }
 

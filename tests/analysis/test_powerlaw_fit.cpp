@@ -387,6 +387,30 @@ TEST(RangeScan, ForcedRange) {
   EXPECT_NE(scan.choice.find("below"), std::string::npos);
 }
 
+TEST(RangeScan, LowerEdgeSkipsFramesBelowJamming) {
+  // Two frames above the transition's phi_J carry only rattler pressure (1e-9, above the
+  // pressure floor here), then the power law starts: they are skipped, and the first fit
+  // of the scan is the first 3 jammed points.
+  auto x = grid(0.6440, 0.7000, 1e-3);
+  auto p = pressures(x, kTrue);  // zero at 0.644 and 0.645 (phi_J = 0.645)
+  p[0] = 2e-9;
+  p[1] = 1e-9;
+  RangeScanOptions opt;
+  opt.phi_start = 0.6435;
+  opt.p_floor = 1e-12;
+  const auto scan = scan_fit_range(x, p, opt);
+  ASSERT_EQ(scan.skipped.size(), 2u) << scan.choice;
+  EXPECT_NEAR(scan.phi_first, 0.646, 1e-9);
+  EXPECT_NE(scan.choice.find("skipped as below jamming"), std::string::npos);
+  ASSERT_TRUE(scan.chosen);
+  EXPECT_NEAR(scan.rows[*scan.chosen].fit.params->phi_j, kTrue.phi_j, 1e-8);
+  // With the default floor (1e-6 of the largest P) the same frames count as unjammed.
+  opt.p_floor = 1e-6;
+  const auto floored = scan_fit_range(x, p, opt);
+  EXPECT_TRUE(floored.skipped.empty());
+  EXPECT_NEAR(floored.phi_first, 0.646, 1e-9);
+}
+
 TEST(RangeScan, PlateauPrefersTheRangeWhereParametersAreStable) {
   // A pure power law (a = 1.25) near phi_J that stiffens far above it (a crossover at
   // phi - phi_J ~ 0.03), with noise: small ranges are noisy, long ranges are biased;

@@ -130,25 +130,13 @@ void ContactNetwork::build_grid(Grid& g, const Box& box, std::span<const double>
   }
 }
 
-void ContactNetwork::add(std::uint32_t a, std::uint32_t b, double ra, double rb, const Vec3& d, double d2,
-                         std::span<const Species> species) {
-  if (d2 == 0.0) throw CoincidentParticlesError(std::min(a, b), std::max(a, b));
-  const double dist = std::sqrt(d2);
-  Contact c;
-  // Orient so that i < j and n_ij = (x_i - x_j) / |x_i - x_j| points from j to i.
-  const double s = a < b ? 1.0 / dist : -1.0 / dist;
-  c.i = std::min(a, b);
-  c.j = std::max(a, b);
-  c.type = pair_type(species[a], species[b]);
-  c.overlap = ra + rb - dist;
-  c.distance = dist;
-  c.normal = {d[0] * s, d[1] * s, d[2] * s};
-  found_.push_back(c);
+void ContactNetwork::reserve_found(std::size_t extra) {
+  if (found_count_ + extra > found_.size()) found_.resize(std::max<std::size_t>(2 * (found_count_ + extra), 1024));
 }
 
-void ContactNetwork::like_pairs(const Grid& g, const Box& box, std::span<const Species> species) {
+void ContactNetwork::like_pairs(const Grid& g, const Box& box) {
   if (g.n[0] < 3 || g.n[1] < 3 || g.n[2] < 3) {
-    like_pairs_small_grid(g, box, species);
+    like_pairs_small_grid(g, box);
     return;
   }
   // Half stencil: the own cell (pairs q > p) and 13 of the 26 neighbours, each unordered
@@ -171,15 +159,6 @@ void ContactNetwork::like_pairs(const Grid& g, const Box& box, std::span<const S
     }
     return c;
   };
-  if (pending_.size() < 4096) pending_.resize(4096);
-  std::size_t pending = 0;
-  auto flush = [&] {
-    for (std::size_t k = 0; k < pending; ++k) {
-      const Pending& e = pending_[k];
-      add(g.member[e.p], g.member[e.q], g.xr[e.p][3], g.xr[e.q][3], e.d, e.d2, species);
-    }
-    pending = 0;
-  };
   for (int cx = 0; cx < nx; ++cx)
     for (int cy = 0; cy < ny; ++cy)
       for (int cz = 0; cz < nz; ++cz) {
@@ -188,12 +167,10 @@ void ContactNetwork::like_pairs(const Grid& g, const Box& box, std::span<const S
         if (a0 == a1) continue;
         for (std::uint32_t p = a0; p < a1; ++p) {
           const auto& xp = g.xr[p];
+          reserve_found(a1 - p);
           for (std::uint32_t q = p + 1; q < a1; ++q) {
             const auto& xq = g.xr[q];
-            const Vec3 d{xp[0] - xq[0], xp[1] - xq[1], xp[2] - xq[2]};
-            const double d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            const double rr = xp[3] + xq[3];
-            if (d2 < rr * rr) add(g.member[p], g.member[q], xp[3], xq[3], d, d2, species);
+            record(g.member[p], g.member[q], {xp[0] - xq[0], xp[1] - xq[1], xp[2] - xq[2]}, xp[3] + xq[3]);
           }
         }
         for (const auto& o : kHalf) {
@@ -206,28 +183,21 @@ void ContactNetwork::like_pairs(const Grid& g, const Box& box, std::span<const S
           if (b0 == b1) continue;
           for (std::uint32_t p = a0; p < a1; ++p) {
             const auto& xp = g.xr[p];
-            if (pending + (b1 - b0) > pending_.size()) flush();
+            reserve_found(b1 - b0);
             for (std::uint32_t q = b0; q < b1; ++q) {
               const auto& xq = g.xr[q];
               // The neighbour's image sits at x_q + shift.
-              Pending& e = pending_[pending];
-              e.p = p;
-              e.q = q;
-              e.d = {(xp[0] - xq[0]) - sx, (xp[1] - xq[1]) - sy, (xp[2] - xq[2]) - sz};
-              e.d2 = e.d[0] * e.d[0] + e.d[1] * e.d[1] + e.d[2] * e.d[2];
-              const double rr = xp[3] + xq[3];
-              // Written always, kept when in contact: no branch to mispredict (~85 % are not).
-              pending += static_cast<std::size_t>(e.d2 < rr * rr);
+              record(g.member[p], g.member[q], {(xp[0] - xq[0]) - sx, (xp[1] - xq[1]) - sy, (xp[2] - xq[2]) - sz},
+                     xp[3] + xq[3]);
             }
           }
         }
       }
-  flush();
 }
 
 // Grids with fewer than 3 cells along an axis: the 27 neighbours are not distinct there, so
 // visit each distinct neighbour cell once, keep pairs with j > i, and take minimum images.
-void ContactNetwork::like_pairs_small_grid(const Grid& g, const Box& box, std::span<const Species> species) {
+void ContactNetwork::like_pairs_small_grid(const Grid& g, const Box& box) {
   const Vec3 L = box.edges();
   const Vec3 half{0.5 * L[0], 0.5 * L[1], 0.5 * L[2]};
   const int nx = g.n[0], ny = g.n[1], nz = g.n[2];
@@ -263,15 +233,14 @@ void ContactNetwork::like_pairs_small_grid(const Grid& g, const Box& box, std::s
               for (std::uint32_t p = a0; p < a1; ++p) {
                 const std::uint32_t ip = g.member[p];
                 const auto& xi = g.xr[p];
-                const double ri = xi[3];
+                reserve_found(b1 - b0);
                 for (std::uint32_t q = b0; q < b1; ++q) {
                   if (g.member[q] <= ip) continue;  // each pair once, from its lower index
                   const auto& xq = g.xr[q];
-                  const Vec3 d{min_image(xi[0] - xq[0], L[0], half[0]), min_image(xi[1] - xq[1], L[1], half[1]),
-                               min_image(xi[2] - xq[2], L[2], half[2])};
-                  const double d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                  const double rr = ri + xq[3];
-                  if (d2 < rr * rr) add(ip, g.member[q], ri, xq[3], d, d2, species);
+                  record(ip, g.member[q],
+                         {min_image(xi[0] - xq[0], L[0], half[0]), min_image(xi[1] - xq[1], L[1], half[1]),
+                          min_image(xi[2] - xq[2], L[2], half[2])},
+                         xi[3] + xq[3]);
                 }
               }
             }
@@ -280,7 +249,7 @@ void ContactNetwork::like_pairs_small_grid(const Grid& g, const Box& box, std::s
   }
 }
 
-void ContactNetwork::mixed_pairs(const Grid& from, const Grid& to, const Box& box, std::span<const Species> species) {
+void ContactNetwork::mixed_pairs(const Grid& from, const Grid& to, const Box& box) {
   const Vec3 L = box.edges();
   const Vec3 half{0.5 * L[0], 0.5 * L[1], 0.5 * L[2]};
   AxisCells ax, ay, az;
@@ -306,6 +275,7 @@ void ContactNetwork::mixed_pairs(const Grid& from, const Grid& to, const Box& bo
           if (gxy + az.gap[uz] * az.gap[uz] >= reach2) continue;
           const std::size_t c = (static_cast<std::size_t>(ax.cell[ux]) * to.n[1] + ay.cell[uy]) * to.n[2] + az.cell[uz];
           const double sx = ax.shift[ux], sy = ay.shift[uy], sz = az.shift[uz];
+          reserve_found(to.start[c + 1] - to.start[c]);
           for (std::uint32_t q = to.start[c]; q < to.start[c + 1]; ++q) {
             const auto& xq = to.xr[q];
             Vec3 d{(xp[0] - xq[0]) - sx, (xp[1] - xq[1]) - sy, (xp[2] - xq[2]) - sz};
@@ -314,9 +284,7 @@ void ContactNetwork::mixed_pairs(const Grid& from, const Grid& to, const Box& bo
               if (ay.whole_axis) d[1] = min_image(d[1], L[1], half[1]);
               if (az.whole_axis) d[2] = min_image(d[2], L[2], half[2]);
             }
-            const double d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-            const double rr = ri + xq[3];
-            if (d2 < rr * rr) add(from.member[p], to.member[q], ri, xq[3], d, d2, species);
+            record(from.member[p], to.member[q], d, ri + xq[3]);
           }
         }
       }
@@ -324,17 +292,29 @@ void ContactNetwork::mixed_pairs(const Grid& from, const Grid& to, const Box& bo
   }
 }
 
-void ContactNetwork::sort_contacts(std::size_t n) {
+void ContactNetwork::build_contacts(std::span<const double> radius, std::span<const Species> species) {
   // Counting sort by i, then a sort by j within each (mostly short) run: the order is
   // (i, j) whatever the cell layout, so results do not depend on where the cells fall.
+  const std::size_t n = radius.size();
   offset_.assign(n + 1, 0);
-  for (const auto& c : found_) ++offset_[c.i + 1];
+  for (std::size_t k = 0; k < found_count_; ++k) ++offset_[std::min(found_[k].a, found_[k].b) + 1];
   for (std::size_t k = 0; k < n; ++k) offset_[k + 1] += offset_[k];
-  contacts_.resize(found_.size());
-  degree_.assign(n, 0);
-  {
-    std::vector<std::uint32_t>& fill = degree_;  // reuse as the fill cursor, reset below
-    for (const auto& c : found_) contacts_[offset_[c.i] + fill[c.i]++] = c;
+  contacts_.resize(found_count_);
+  degree_.assign(n, 0);  // the fill cursor of each run first, the contact number below
+  for (std::size_t k = 0; k < found_count_; ++k) {
+    const Found& e = found_[k];
+    if (e.d2 == 0.0) throw CoincidentParticlesError(std::min(e.a, e.b), std::max(e.a, e.b));
+    const double dist = std::sqrt(e.d2);
+    // Orient so that i < j and n_ij = (x_i - x_j) / |x_i - x_j| points from j to i.
+    const double s = e.a < e.b ? 1.0 / dist : -1.0 / dist;
+    Contact c;
+    c.i = std::min(e.a, e.b);
+    c.j = std::max(e.a, e.b);
+    c.type = pair_type(species[e.a], species[e.b]);
+    c.overlap = radius[e.a] + radius[e.b] - dist;
+    c.distance = dist;
+    c.normal = {e.d[0] * s, e.d[1] * s, e.d[2] * s};
+    contacts_[offset_[c.i] + degree_[c.i]++] = c;
   }
   for (std::size_t k = 0; k < n; ++k) {
     auto* b = contacts_.data() + offset_[k];
@@ -393,21 +373,21 @@ void ContactNetwork::compute(const Box& box, std::span<const Vec3> position, std
     if (4.0 * r_max > box.edge(a))
       throw std::invalid_argument("box edge " + std::to_string(box.edge(a)) + " is shorter than 4 r_max = " +
                                   std::to_string(4.0 * r_max) + ": the minimum image of a contact would be ambiguous");
-  found_.clear();
+  found_count_ = 0;
   for (int s = 0; s < 2; ++s) {
     if (ids_[static_cast<std::size_t>(s)].empty()) continue;
     build_grid(grid_[static_cast<std::size_t>(s)], box, radius, ids_[static_cast<std::size_t>(s)]);
-    like_pairs(grid_[static_cast<std::size_t>(s)], box, species);
+    like_pairs(grid_[static_cast<std::size_t>(s)], box);
   }
   if (!ids_[0].empty() && !ids_[1].empty()) {
     // Mixed pairs from the side of the larger particles: their reach spans few of their
     // own cells, while a small particle would have to scan up to r_L around itself.
     if (grid_[0].r_max >= grid_[1].r_max)
-      mixed_pairs(grid_[0], grid_[1], box, species);
+      mixed_pairs(grid_[0], grid_[1], box);
     else
-      mixed_pairs(grid_[1], grid_[0], box, species);
+      mixed_pairs(grid_[1], grid_[0], box);
   }
-  sort_contacts(n);
+  build_contacts(radius, species);
   computed_ = true;
 }
 

@@ -82,26 +82,37 @@ class ContactNetwork {
     double r_max = 0.0;
     std::size_t cells() const { return static_cast<std::size_t>(n[0]) * n[1] * n[2]; }
   };
+  /// A pair in contact as the search meets it: particle indices and x_a - x_b (image).
+  struct Found {
+    std::uint32_t a, b;
+    Vec3 d;
+    double d2;
+  };
   void build_grid(Grid& g, const Box& box, std::span<const double> radius, const std::vector<std::uint32_t>& ids);
-  void like_pairs(const Grid& g, const Box& box, std::span<const Species> species);
-  void like_pairs_small_grid(const Grid& g, const Box& box, std::span<const Species> species);
-  void mixed_pairs(const Grid& from, const Grid& to, const Box& box, std::span<const Species> species);
-  void add(std::uint32_t a, std::uint32_t b, double ra, double rb, const Vec3& d, double d2,
-           std::span<const Species> species);
-  void sort_contacts(std::size_t n);
+  void like_pairs(const Grid& g, const Box& box);
+  void like_pairs_small_grid(const Grid& g, const Box& box);
+  void mixed_pairs(const Grid& from, const Grid& to, const Box& box);
+  void reserve_found(std::size_t extra);
+  /// Writes every candidate and keeps it when in contact: no branch to mispredict (most
+  /// candidates are not in contact). Needs reserve_found() room.
+  void record(std::uint32_t a, std::uint32_t b, const Vec3& d, double reach) {
+    Found& e = found_[found_count_];
+    e.a = a;
+    e.b = b;
+    e.d = d;
+    e.d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    found_count_ += static_cast<std::size_t>(e.d2 < reach * reach);
+  }
+  void build_contacts(std::span<const double> radius, std::span<const Species> species);
 
   bool computed_ = false;
   std::vector<Vec3> wrapped_;
   std::array<std::vector<std::uint32_t>, 2> ids_;  // particle indices per species
   std::array<Grid, 2> grid_;
   std::vector<std::uint32_t> cell_of_, fill_;  // scratch for grid building
-  struct Pending {  // a candidate pair of grid slots, kept when in contact
-    std::uint32_t p, q;
-    Vec3 d;
-    double d2;
-  };
-  std::vector<Pending> pending_;
-  std::vector<Contact> found_, contacts_;
+  std::vector<Found> found_;
+  std::size_t found_count_ = 0;
+  std::vector<Contact> contacts_;
   std::vector<std::uint32_t> degree_, offset_;
   std::array<std::size_t, 3> by_type_{0, 0, 0};
 };

@@ -27,35 +27,47 @@ std::size_t Rattlers::non_rattler_count() const {
   return kept_;
 }
 
+namespace {
+template <class Edges, class Ends>
+void arcs_by_source(std::size_t n, const Edges& edges, Ends ends, std::vector<std::uint32_t>& offset,
+                    std::vector<std::pair<std::uint32_t, std::uint32_t>>& arcs) {
+  // Both arcs of every contact (see the class comment), grouped by source with a counting
+  // sort, so that the CSR graph is built from sorted input.
+  offset.assign(n + 1, 0);
+  for (const auto& e : edges) {
+    const auto [a, b] = ends(e);
+    if (a >= n || b >= n) throw std::invalid_argument("rattlers: contact index out of range");
+    if (a == b) throw std::invalid_argument("rattlers: self-loop at vertex " + std::to_string(a));
+    ++offset[a + 1];
+    ++offset[b + 1];
+  }
+  for (std::size_t v = 0; v < n; ++v) offset[v + 1] += offset[v];
+  arcs.resize(offset[n]);
+  for (const auto& e : edges) {
+    const auto [a, b] = ends(e);
+    arcs[offset[a]++] = {a, b};
+    arcs[offset[b]++] = {b, a};
+  }
+}
+}  // namespace
+
 void Rattlers::compute(std::size_t n, std::span<const Contact> contacts) {
   computed_ = false;
-  arcs_.clear();
-  arcs_.reserve(2 * contacts.size());
-  for (const auto& c : contacts) {
-    if (c.i >= n || c.j >= n) throw std::invalid_argument("rattlers: contact index out of range");
-    arcs_.emplace_back(c.i, c.j);  // both arcs of every contact (see class comment)
-    arcs_.emplace_back(c.j, c.i);
-  }
+  arcs_by_source(n, contacts, [](const Contact& c) { return std::pair<std::uint32_t, std::uint32_t>(c.i, c.j); },
+                 offset_, arcs_);
   run(n);
 }
 
 void Rattlers::compute(std::size_t n, std::span<const std::pair<std::uint32_t, std::uint32_t>> edges) {
   computed_ = false;
-  arcs_.clear();
-  arcs_.reserve(2 * edges.size());
-  for (const auto& [a, b] : edges) {
-    if (a >= n || b >= n) throw std::invalid_argument("rattlers: edge index out of range");
-    if (a == b) throw std::invalid_argument("rattlers: self-loop at vertex " + std::to_string(a));
-    arcs_.emplace_back(a, b);
-    arcs_.emplace_back(b, a);
-  }
+  arcs_by_source(n, edges, [](const std::pair<std::uint32_t, std::uint32_t>& e) { return e; }, offset_, arcs_);
   run(n);
 }
 
 void Rattlers::run(std::size_t n) {
   using Graph = boost::compressed_sparse_row_graph<boost::directedS, boost::no_property, boost::no_property,
                                                    boost::no_property, std::uint32_t, std::uint32_t>;
-  const Graph g(boost::edges_are_unsorted_multi_pass, arcs_.begin(), arcs_.end(), n);
+  const Graph g(boost::edges_are_sorted, arcs_.begin(), arcs_.end(), n);
   core_.assign(n, 0);
   boost::core_numbers(g, boost::make_iterator_property_map(core_.begin(), boost::get(boost::vertex_index, g)));
   keep_.assign(n, 0);

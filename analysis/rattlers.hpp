@@ -47,6 +47,7 @@ class Rattlers {
   RattlerOptions options_;
   bool computed_ = false;
   std::vector<std::pair<std::uint32_t, std::uint32_t>> arcs_;
+  std::vector<std::uint32_t> offset_;
   std::vector<int> core_;
   std::vector<std::uint8_t> keep_;
   std::size_t kept_ = 0;

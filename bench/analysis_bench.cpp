@@ -12,6 +12,8 @@
 // delta = 0.15: 0.70 .. 0.88 (X_S = 0.3 both).
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
+#include <sys/resource.h>
+#include <time.h>
 
 #include <algorithm>
 #include <chrono>
@@ -21,6 +23,7 @@
 #include <fstream>
 #include <numbers>
 #include <random>
+#include <thread>
 
 #include "analysis/contact_network.hpp"
 #include "analysis/partials.hpp"
@@ -41,6 +44,21 @@ namespace {
 
 double now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+/// CPU time of this thread: the kernel timings do not depend on other load on the machine.
+double thread_cpu() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+/// CPU time (user + system) of every child process waited for so far.
+double children_cpu() {
+  rusage u{};
+  getrusage(RUSAGE_CHILDREN, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
 struct Run {
@@ -148,13 +166,13 @@ KernelTimes time_kernels(const Run& run, std::size_t frames) {
   std::size_t done = 0;
   for (std::size_t k = 0; k < run.frames.size() && done < m; k += stride, ++done) {
     const Frame& f = run.frames[k];
-    const double t0 = now();
+    const double t0 = thread_cpu();
     net.compute(run.info, f);
-    const double t1 = now();
+    const double t1 = thread_cpu();
     rat.compute(net);
-    const double t2 = now();
+    const double t2 = thread_cpu();
     par.compute(run.info, f, net, rat);
-    const double t3 = now();
+    const double t3 = thread_cpu();
     t.contacts += t1 - t0;
     t.kcore += t2 - t1;
     t.partials += t3 - t2;
@@ -170,12 +188,23 @@ KernelTimes time_kernels(const Run& run, std::size_t frames) {
   return t;
 }
 
-double run_command(const std::string& cmd) {
-  const double t0 = now();
+struct Timing {
+  double wall = 0, cpu = 0;  ///< seconds
+};
+
+Timing run_command(const std::string& cmd) {
+  const double c0 = children_cpu(), t0 = now();
   const int rc = std::system(cmd.c_str());
-  const double t = now() - t0;
+  Timing t{now() - t0, children_cpu() - c0};
   if (rc != 0) throw std::runtime_error("command failed (" + std::to_string(rc) + "): " + cmd);
   return t;
+}
+
+/// Load average over the last minute: other work on the machine inflates wall times.
+double load_average() {
+  double l = 0;
+  std::ifstream("/proc/loadavg") >> l;
+  return l;
 }
 
 /// Largest relative difference over the columns both tables have, for the first `rows` rows;
@@ -258,22 +287,28 @@ int main(int argc, char** argv) {
 
     const std::string out1 = workdir + "/series_" + tag + "_t1.tsv", out2 = workdir + "/series_" + tag + ".tsv";
     const std::string outd = workdir + "/series_" + tag + "_dump.tsv";
-    const double t_s1 = run_command(fmt::format("{} series {} -o {} --damping --threads 1 -q", jamlines, h5, out1));
-    const double t_s2 =
+    const double load = load_average();
+    const Timing s1 = run_command(fmt::format("{} series {} -o {} --damping --threads 1 -q", jamlines, h5, out1));
+    const Timing s2 =
         run_command(fmt::format("{} series {} -o {} --damping --threads {} -q", jamlines, h5, out2, threads));
-    const double t_d = run_command(fmt::format("{} series {} -o {} --damping --gamma-n 0.0136 --threads {} -q",
-                                               jamlines, dump, outd, threads));
-    fmt::print("jamlines series, H5MD, {} frames: 1 thread {:.2f} s ({:.0f} frames/s); {} threads {:.2f} s ({:.0f} "
-               "frames/s)\n",
-               frames, t_s1, static_cast<double>(frames) / t_s1, threads, t_s2, static_cast<double>(frames) / t_s2);
-    fmt::print("jamlines series, LAMMPS dump, {} frames, {} threads: {:.2f} s ({:.0f} frames/s)\n", dump_frames,
-               threads, t_d, static_cast<double>(dump_frames) / t_d);
+    const Timing sd = run_command(fmt::format("{} series {} -o {} --damping --gamma-n 0.0136 --dt 0.001 --threads {} -q",
+                                              jamlines, dump, outd, threads));
+    const auto nf = static_cast<double>(frames), nd = static_cast<double>(dump_frames);
+    fmt::print("jamlines series, H5MD, {} frames (load average {:.1f} on {} cores):\n", frames, load,
+               std::thread::hardware_concurrency());
+    fmt::print("  1 thread:  {:.2f} s wall ({:.0f} frames/s), {:.2f} ms CPU/frame\n", s1.wall, nf / s1.wall,
+               1e3 * s1.cpu / nf);
+    fmt::print("  {} threads: {:.2f} s wall ({:.0f} frames/s), {:.2f} ms CPU/frame\n", threads, s2.wall, nf / s2.wall,
+               1e3 * s2.cpu / nf);
+    fmt::print("jamlines series, LAMMPS dump, {} frames, {} threads: {:.2f} s wall ({:.0f} frames/s), {:.2f} ms "
+               "CPU/frame\n",
+               dump_frames, threads, sd.wall, nd / sd.wall, 1e3 * sd.cpu / nd);
 
     const std::string pyout = workdir + "/python_" + tag + ".tsv", pytime = workdir + "/python_" + tag + ".time";
     run_command(fmt::format("{} {} {} -o {} --frames 0:{} --damping --timing {}", python, script, h5, pyout,
                             python_frames, pytime));
-    double py_per_frame = 0;
-    std::ifstream(pytime) >> py_per_frame;
+    double py_wall = 0, py_cpu = 0;
+    std::ifstream(pytime) >> py_wall >> py_cpu;
 
     const auto tj = ja::read_series_tsv(out2), t1 = ja::read_series_tsv(out1), tp = ja::read_series_tsv(pyout);
     const auto td = ja::read_series_tsv(outd);
@@ -281,7 +316,7 @@ int main(int argc, char** argv) {
     const double diff_py = max_rel_diff(tj, tp, std::min(python_frames, tp.size()), &worst);
     std::string worst_t, worst_d;
     const double diff_threads = max_rel_diff(tj, t1, tj.size(), &worst_t);
-    // The dump holds the same doubles (17 digits): identical apart from step/time/phase.
+    // The dump holds the same doubles (17 digits): identical apart from time and phase.
     double diff_dump = 0.0;
     for (const auto& c : td.columns)
       if (c != "time" && c != "phase")
@@ -294,27 +329,29 @@ int main(int argc, char** argv) {
         }
     const bool agree = diff_py <= 1e-12 && diff_threads == 0.0 && diff_dump == 0.0;
     all_agree = all_agree && agree;
-    const double j1 = t_s1 / static_cast<double>(frames), j2 = t_s2 / static_cast<double>(frames);
-    fmt::print("python baseline (cKDTree + numpy), {} frames: {:.1f} ms/frame\n", python_frames, 1e3 * py_per_frame);
+    const double j1_cpu = s1.cpu / nf, j1_wall = s1.wall / nf, j2_wall = s2.wall / nf;
+    fmt::print("python baseline (cKDTree + numpy), {} frames: {:.1f} ms/frame wall, {:.1f} ms/frame CPU\n",
+               python_frames, 1e3 * py_wall, 1e3 * py_cpu);
     fmt::print("agreement: python vs jamlines max rel. diff {:.2e}{} (limit 1e-12); 1 vs {} threads {}; dump vs "
                "H5MD {}\n",
                diff_py, worst.empty() ? "" : " at " + worst, threads, diff_threads == 0 ? "identical" : worst_t,
                diff_dump == 0 ? "identical" : "DIFFER at " + worst_d);
-    fmt::print("ratio python / jamlines per frame: {:.0f}x (1 thread), {:.0f}x ({} threads)\n\n", py_per_frame / j1,
-               py_per_frame / j2, threads);
+    fmt::print("ratio python / jamlines per frame: {:.0f}x CPU (1 thread each), {:.0f}x wall 1 thread, {:.0f}x wall "
+               "{} threads\n\n",
+               py_cpu / j1_cpu, py_wall / j1_wall, py_wall / j2_wall, threads);
     report.push_back(fmt::format(
-        "| {:5} | {:6.0f} | {:6.2f} | {:6.3f} | {:6.2f} | {:7.2f} | {:5.2f} | {:6.0f} | {:6.0f} | {:7.1f} | {:5.0f}x | "
-        "{:8.1e} |",
-        delta, kt.contacts_per_frame, 1e3 * kt.contacts, 1e3 * kt.kcore, 1e3 * kt.partials, t_s1, t_s2,
-        static_cast<double>(frames) / t_s2, static_cast<double>(dump_frames) / t_d, 1e3 * py_per_frame,
-        py_per_frame / j1, diff_py));
+        "| {:5} | {:6.0f} | {:6.2f} | {:6.3f} | {:6.3f} | {:6.2f} | {:5.2f} | {:5.2f} | {:6.0f} | {:6.0f} | {:6.1f} | "
+        "{:4.0f}x | {:4.0f}x | {:8.1e} |",
+        delta, kt.contacts_per_frame, 1e3 * kt.contacts, 1e3 * kt.kcore, 1e3 * kt.partials, 1e3 * j1_cpu, s1.wall,
+        s2.wall, nf / s2.wall, nd / sd.wall, 1e3 * py_cpu, py_cpu / j1_cpu, py_wall / j2_wall, diff_py));
     if (!keep)
       for (const auto& p : {h5, dump, out1, out2, outd, pyout, pytime}) fs::remove(p);
   }
-  fmt::print("N = {}, {} frames, series on {} threads (1-thread column: --threads 1)\n", n, frames, threads);
-  fmt::print("| delta | contacts | search ms | k-core ms | partials ms | series 1t s | {}t s | frames/s H5MD | "
-             "frames/s dump | python ms/frame | py/jl (1t) | max rel diff |\n",
-             threads);
+  fmt::print("N = {}, {} frames; kernel times are CPU ms per frame, 1 thread; load average now {:.1f}\n", n, frames,
+             load_average());
+  fmt::print("| delta | contacts | search ms | k-core ms | partials ms | series CPU ms/frame | series 1t s | series {}t s | "
+             "frames/s H5MD {}t | frames/s dump {}t | python CPU ms/frame | py/jl CPU | py/jl wall {}t | max rel diff |\n",
+             threads, threads, threads, threads);
   for (const auto& r : report) fmt::print("{}\n", r);
   fmt::print("{}\n", all_agree ? "all results agree" : "RESULTS DISAGREE");
   return all_agree ? 0 : 1;

@@ -6,7 +6,7 @@ contacts and an iterative numpy rattler removal.
 
 Run with /usr/bin/python3 (Debian's numpy, scipy and h5py).
   series_baseline.py RUN.h5 -o out.tsv [--frames A:B] [--k 4] [--damping] [--timing t.txt]
---timing writes the seconds spent per frame (reading included, start-up excluded).
+--timing writes the seconds spent per frame, wall and CPU (reading included, start-up excluded).
 """
 import argparse
 import sys
@@ -154,7 +154,7 @@ def main():
         frames = range(int(start or 0), min(int(stop or T), T), int(stride or 1))
         has_vel = "velocity" in part
         has_phase = "observables/phase/value" in f
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         rows = []
         for k in frames:
             pos = part["position/value"][k].astype(float)
@@ -165,7 +165,7 @@ def main():
             rows.append(frame_row(k, int(part["position/step"][k]), float(part["position/time"][k]),
                                   int(f["observables/phase/value"][k]) if has_phase else -1,
                                   pos, vel, L, radius, large, kappa, gamma, a.k, a.damping))
-        elapsed = time.perf_counter() - t0
+        elapsed, cpu = time.perf_counter() - t0, time.process_time() - c0
     cols = COLUMNS + (["P_damp"] if a.damping else [])
     with open(a.output, "w") as out:
         out.write("# series_baseline.py (scipy cKDTree + numpy): same columns as jamlines series\n")
@@ -174,8 +174,9 @@ def main():
             out.write("\t".join(fmt(r[c]) for c in cols) + "\n")
     if a.timing:
         with open(a.timing, "w") as t:
-            t.write(f"{elapsed / max(len(rows), 1):.9g}\n")
-    print(f"series_baseline: {len(rows)} frames, {elapsed / max(len(rows), 1) * 1e3:.1f} ms/frame", file=sys.stderr)
+            t.write(f"{elapsed / max(len(rows), 1):.9g} {cpu / max(len(rows), 1):.9g}\n")
+    print(f"series_baseline: {len(rows)} frames, {elapsed / max(len(rows), 1) * 1e3:.1f} ms/frame wall, "
+          f"{cpu / max(len(rows), 1) * 1e3:.1f} ms/frame CPU", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -173,6 +173,39 @@ TEST(Transitions, QuantisedFractionsKeepTheirNoise) {
   }
 }
 
+TEST(Transitions, RearrangementsJustAboveJammingAreNoSecondTransition) {
+  // n_S of a real run just above its (joint) jump: jamlines-produce --n 800 --delta 0.41
+  // --xs 0.3 --time-scale 0.2 --seed 3, unloading frames phi = 0.700 .. 0.725. The staircase
+  // of rearrangements (0.81 -> 0.86 at 0.713) is far above the noise of the flat part of the
+  // branch, but not above the noise around it: no second transition (Fig. 4(c)-(d)).
+  const std::vector<double> ns_real = {0.3353, 0.4920, 0.5660, 0.6270, 0.6749, 0.7663, 0.7750, 0.7968, 0.7852,
+                                       0.7808, 0.7939, 0.8041, 0.8099, 0.8418, 0.8607, 0.8650, 0.8563, 0.8520,
+                                       0.8505, 0.8897, 0.8868, 0.9057, 0.9173, 0.9144, 0.9115, 0.9245};
+  TransitionInput in;
+  std::mt19937 rng(4);
+  std::normal_distribution<double> g(0.0, 0.0015);
+  for (int k = 0; k <= 220; ++k) {
+    const double phi = 0.600 + 1e-3 * k;
+    in.phi.push_back(phi);
+    const int j = k - 100;  // index into ns_real (phi = 0.700 at k = 100)
+    in.n_l.push_back(j < 0 ? 0.0 : j == 0 ? 0.964 : j < 3 ? 0.991 : 1.0);
+    in.n_s.push_back(j < 0 ? 0.0 : j < 26 ? ns_real[j] : std::min(1.0, 0.9245 + 0.0005 * (j - 25) + g(rng)));
+  }
+  TransitionOptions opt;
+  opt.noise_floor_l = 1.0 / (111 * std::sqrt(12.0));
+  opt.noise_floor_s = 1.0 / (689 * std::sqrt(12.0));
+  const auto r = find_transitions(in, opt);
+  EXPECT_NEAR(r.first.phi_j, 0.6995, 1e-3);
+  EXPECT_FALSE(r.second) << r.second_verdict;
+  // With a real later jump of n_S (0.35 at 0.79, Fig. 4(a)-like), that one is found.
+  TransitionInput jump = in;
+  for (std::size_t i = 0; i < jump.phi.size(); ++i)
+    jump.n_s[i] = 0.6 * jump.n_s[i] + 0.35 * logistic(jump.phi[i], 0.79, 7e-4);
+  const auto rj = find_transitions(jump, opt);
+  ASSERT_TRUE(rj.second) << rj.second_verdict;
+  EXPECT_NEAR(rj.second->phi_j, 0.79, 1e-3);
+}
+
 // A branch of pure noise (no transition at all besides the n_L jump) never yields a
 // second transition.
 TEST(Transitions, PureNoiseGivesNoSecondTransition) {

@@ -162,19 +162,22 @@ class Figures:
     # --- inputs ---------------------------------------------------------------------------
     def load_inputs(self):
         cache = os.path.join(self.out, "derived")
+        self.bad_inputs = 0
         for src in self.args.run:
             try:
                 r = Run(src, self.tools, cache, threads=self.args.threads)
                 r.series  # fail early on an unreadable run
                 self.runs.append(r)
             except Missing as e:
-                self.run_notes.append(f"--run {src} ignored: {e}")
+                self.bad_inputs += 1
+                self.run_notes.append(f"error: --run {src}: {e} (left out)")
         if self.args.sweep:
             path = self.args.sweep
             if os.path.isdir(path):
                 path = os.path.join(path, "sweep.tsv")
             try:
                 self.sweep = read_table(path)
+                self.sweep_path = path
                 self.sweep_dir = os.path.dirname(os.path.abspath(path))
             except TableError as e:
                 raise SystemExit(f"{PROG}: error: --sweep: {e}")
@@ -362,8 +365,10 @@ class Figures:
                     a2.plot([tt], [y * 3.0], ls="", marker="v", ms=8, mfc=face, mec=col, mew=1.2, zorder=5)
                 rows.append([r.key(), f"{which}_transition", tt, x.get("phi_J"), math.nan, math.nan, y])
         # Phase boundaries, when every run has the same ones (same protocol and time scale).
+        # (within half a percent of the run time: trace samples fall on different steps when dt differs)
+        tol = 0.005 * max((p[-1][0] - p[0][0] for p in phases), default=0.0)
         if phases and len(phases) == len(runs) and all(
-                len(p) == len(phases[0]) and all(abs(a[0] - b[0]) <= 1e-6 * (1 + abs(b[0])) and a[1] == b[1]
+                len(p) == len(phases[0]) and all(abs(a[0] - b[0]) <= tol and a[1] == b[1]
                                                  for a, b in zip(p, phases[0])) for p in phases):
             p = phases[0]
             span = p[-1][0] - p[0][0]
@@ -488,7 +493,7 @@ class Figures:
                 sum(([g[q], g[q + "_sd"], g[q + "_count"]] for q in qs), []) for g in groups]
 
     def _sweep_notes(self):
-        return [f"from {os.path.join(self.sweep_dir, 'sweep.tsv')}; open symbols: first transition, solid: second",
+        return [f"from {self.sweep_path}; open symbols: first transition, solid: second",
                 "error bars: standard deviation over seeds when a group has several, else none (or the fit error "
                 "where stated)"]
 
@@ -744,7 +749,7 @@ class Figures:
                 if ch and finite(ch["fit"].get("phi_J")):
                     ff = ch["fit"]
                     # Solid over the fitted range, dashed where the chosen fit is extrapolated.
-                    xx = np.linspace(ff["phi_J"], phi.max(), 240)
+                    xx = np.linspace(ff["phi_J"], phi.max(), 150)
                     yy = ff["P0"] * np.clip(xx - ff["phi_J"], 0, None) ** ff["a"]
                     inside = xx <= ch["phi_max"]
                     a_p.plot(xx[inside], yy[inside], "-", color=c, lw=1.0)
@@ -994,11 +999,19 @@ def main(argv=None):
     except OSError as e:
         print(f"{PROG}: error: --out {args.out}: {e.strerror}", file=sys.stderr)
         return 2
+    for src in args.run:
+        if not os.path.exists(src):
+            print(f"{PROG}: error: --run {src}: no such file or directory", file=sys.stderr)
+            return 2
     f = Figures(args, tools)
     f.load_inputs()
-    failed = f.make_all(only)
+    failed = f.make_all(only) + f.bad_inputs
+    try:
+        os.rmdir(os.path.join(args.out, "derived"))  # when no input needed derived files
+    except OSError:
+        pass
     made = sum(1 for _, s, _ in f.log if s == "made")
-    print(f"{PROG}: {made} figures made in {args.out} ({failed} failed); see {os.path.join(args.out, 'figures.txt')}",
+    print(f"{PROG}: {made} figures made in {args.out} ({failed} failed or unreadable inputs); see {os.path.join(args.out, 'figures.txt')}",
           file=sys.stderr)
     return 1 if failed else 0
 

@@ -19,6 +19,7 @@ import argparse
 import concurrent.futures as cf
 import math
 import os
+import signal
 import sys
 import time
 
@@ -158,7 +159,7 @@ def run_point(tools, args, out_dir, delta, xs, seed):
     except OSError as e:
         status, error = "failed", f"{e.filename or d}: {e.strerror}"
     seconds = time.monotonic() - t0
-    wall = (prev.get("wall_s") or 0.0) + (seconds if ran else 0.0)
+    wall = (prev.get("wall_s") or 0.0) + (seconds if ran or status != "ok" else 0.0)
     try:
         write_json(status_path, {"status": status, "error": error, "wall_s": wall})
     except OSError:
@@ -269,6 +270,11 @@ def main(argv=None):
         print(f"{PROG}: error: {args.out}: {e.strerror}", file=sys.stderr)
         return 2
 
+    # SIGTERM (a batch system, kill PID) stops the sweep the way Ctrl-C does.
+    def on_term(signum, frame):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, on_term)
     grid = [(d, x, s) for d in deltas for x in xss for s in seeds]
     total = len(grid)
     if not args.quiet:
@@ -309,8 +315,9 @@ def main(argv=None):
             RUNNING.interrupt_all()
     refused = {n: e for n, (st, e) in results.items() if st == "refused"}
     path, rows = collect(args.out, [point_name(*g) for g in grid], refused)
+    failed = sum(1 for r in rows if r[1] != "ok")
     if not args.quiet:
-        print(f"{PROG}: wrote {path}: {len(rows)} points, {failed} failed, {fmt_duration(time.monotonic() - t0)}",
+        print(f"{PROG}: wrote {path}: {len(rows)} point{'s' if len(rows) != 1 else ''}, {failed} failed, {fmt_duration(time.monotonic() - t0)}",
               file=sys.stderr)
     if interrupted:
         return 130

@@ -59,13 +59,12 @@ def extract_trace(h5_path, out_path):
                 raise StageError(f"trace: {h5_path}: /jamlines/trace/{names[0]} lacks step/time")
             step = np.asarray(first["step"][()], dtype=np.int64)
             time = np.asarray(first["time"][()], dtype=float)
-            values = {}
-            for k in names:
-                v = np.asarray(g[k]["value"][()], dtype=float)
-                if v.shape != step.shape:
-                    raise StageError(f"trace: {h5_path}: /jamlines/trace/{k}/value has {v.shape[0]} samples, "
-                                     f"step has {step.shape[0]} (truncated file?)")
-                values[k] = v
+            values = {k: np.asarray(g[k]["value"][()], dtype=float) for k in names}
+            # formats/SCHEMA.md: a sample counts once its value, step and time all exist (step
+            # and time are written last), so the shortest of them is the trace's length.
+            n = min([step.shape[0], time.shape[0]] + [v.shape[0] for v in values.values()])
+            step, time = step[:n], time[:n]
+            values = {k: v[:n] for k, v in values.items()}
     except OSError as e:
         raise StageError(f"trace: {h5_path}: cannot read as HDF5 ({e})") from None
     cols = [("step", "-", "simulation step"), ("time", "t_u", "simulation time")]

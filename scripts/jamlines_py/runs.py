@@ -108,6 +108,10 @@ class Run:
             v = fn()
         except (pipeline.StageError, ToolError, TableError, OSError, ValueError, KeyError) as e:
             v = Missing(f"{self.name}: {e}")
+        try:
+            os.rmdir(self.cache)  # only if nothing had to be derived (a complete sweep point)
+        except OSError:
+            pass
         self._cache[what] = v
         if isinstance(v, Missing):
             raise v

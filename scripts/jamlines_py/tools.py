@@ -89,6 +89,10 @@ class Tools:
             why = last_line(err) or last_line(out) or f"exit status {p.returncode}"
             if p.returncode < 0:
                 why = f"killed by signal {-p.returncode}" + (f" ({last_line(err)})" if last_line(err) else "")
+            # The tools name themselves ("jamlines: error: ..."); keep the subcommand in view.
+            exe = os.path.basename(args[0])
+            if why.startswith(exe + ":"):
+                why = why[len(exe) + 1:].strip()
             raise ToolError(f"{name}: {why}", p.returncode, out)
         return p.returncode, out
 

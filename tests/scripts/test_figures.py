@@ -19,7 +19,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 SCRIPTS = os.path.join(os.path.dirname(os.path.dirname(HERE)), "scripts")
 
 try:
-    import h5py  # noqa: F401
+    import h5py  # noqa: F401  (the trace stage)
     import matplotlib  # noqa: F401
     import numpy  # noqa: F401
 except ImportError as e:

@@ -24,15 +24,17 @@ std::vector<double> finite_difference_weights(double z, std::span<const double> 
     c4 = x[i] - z;
     for (std::size_t j = 0; j < i; ++j) {
       const double c3 = x[i] - x[j];
-      if (c3 == 0.0) throw std::invalid_argument("finite_difference_weights: nodes " + std::to_string(j) + " and " +
-                                                 std::to_string(i) + " coincide");
+      if (c3 == 0.0)
+        throw std::invalid_argument("finite_difference_weights: nodes " + std::to_string(j) + " and " +
+                                    std::to_string(i) + " coincide");
       c2 *= c3;
       if (j == i - 1) {
         for (std::size_t k = mn; k >= 1; --k)
           c[i][k] = c1 * (static_cast<double>(k) * c[i - 1][k - 1] - c5 * c[i - 1][k]) / c2;
         c[i][0] = -c1 * c5 * c[i - 1][0] / c2;
       }
-      for (std::size_t k = mn; k >= 1; --k) c[j][k] = (c4 * c[j][k] - static_cast<double>(k) * c[j][k - 1]) / c3;
+      for (std::size_t k = mn; k >= 1; --k)
+        c[j][k] = (c4 * c[j][k] - static_cast<double>(k) * c[j][k - 1]) / c3;
       c[j][0] = c4 * c[j][0] / c3;
     }
     c1 = c2;
@@ -44,12 +46,14 @@ std::vector<double> finite_difference_weights(double z, std::span<const double> 
 
 std::vector<FivePointStencil> five_point_stencils(std::span<const double> x) {
   const std::size_t n = x.size();
-  if (n < 5) throw std::invalid_argument("five-point derivative: need at least 5 points, got " + std::to_string(n));
+  if (n < 5)
+    throw std::invalid_argument("five-point derivative: need at least 5 points, got " + std::to_string(n));
   for (std::size_t i = 0; i < n; ++i) {
-    if (!std::isfinite(x[i])) throw std::invalid_argument("five-point derivative: x[" + std::to_string(i) + "] is not finite");
+    if (!std::isfinite(x[i]))
+      throw std::invalid_argument("five-point derivative: x[" + std::to_string(i) + "] is not finite");
     if (i > 0 && !(x[i] > x[i - 1]))
-      throw std::invalid_argument("five-point derivative: x must be strictly increasing (x[" + std::to_string(i) +
-                                  "] <= x[" + std::to_string(i - 1) + "])");
+      throw std::invalid_argument("five-point derivative: x must be strictly increasing (x[" +
+                                  std::to_string(i) + "] <= x[" + std::to_string(i - 1) + "])");
   }
   std::vector<FivePointStencil> s(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -65,8 +69,8 @@ std::vector<FivePointStencil> five_point_stencils(std::span<const double> x) {
 
 std::vector<double> apply_stencils(const std::vector<FivePointStencil>& stencils, std::span<const double> y) {
   if (y.size() != stencils.size())
-    throw std::invalid_argument("five-point derivative: " + std::to_string(y.size()) + " values for a grid of " +
-                                std::to_string(stencils.size()) + " points");
+    throw std::invalid_argument("five-point derivative: " + std::to_string(y.size()) +
+                                " values for a grid of " + std::to_string(stencils.size()) + " points");
   std::vector<double> d(y.size());
   for (std::size_t i = 0; i < y.size(); ++i) {
     double sum = 0.0;
@@ -81,7 +85,8 @@ std::vector<double> five_point_derivative(std::span<const double> x, std::span<c
     throw std::invalid_argument("five-point derivative: x has " + std::to_string(x.size()) + " points, y " +
                                 std::to_string(y.size()));
   for (std::size_t i = 0; i < y.size(); ++i)
-    if (!std::isfinite(y[i])) throw std::invalid_argument("five-point derivative: y[" + std::to_string(i) + "] is not finite");
+    if (!std::isfinite(y[i]))
+      throw std::invalid_argument("five-point derivative: y[" + std::to_string(i) + "] is not finite");
   return apply_stencils(five_point_stencils(x), y);
 }
 

@@ -17,8 +17,8 @@ std::vector<double> finite_difference_weights(double z, std::span<const double> 
 
 /// The five nodes x[first .. first+4] and the first-derivative weights at one grid point.
 struct FivePointStencil {
-  std::size_t first = 0;        ///< index of the first node
-  std::array<double, 5> w{};    ///< weights, units of 1/[x]
+  std::size_t first = 0;      ///< index of the first node
+  std::array<double, 5> w{};  ///< weights, units of 1/[x]
 };
 
 /// One stencil per grid point: centred (i-2 .. i+2) inside, one-sided (the first or last

@@ -1,10 +1,11 @@
 // modulus: K from power-law fits with error propagation, and the five-point cross-check.
 #include "analysis/modulus.hpp"
 
+#include <fmt/core.h>
+
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
-#include <fmt/core.h>
 #include <numeric>
 #include <stdexcept>
 #include <string_view>
@@ -14,7 +15,8 @@
 namespace jamlines::analysis {
 
 ModulusValue bulk_modulus(const PowerLawFit& fit, double phi) {
-  if (!fit.params) throw std::invalid_argument("bulk modulus: the fit has no parameters (" + fit.message + ")");
+  if (!fit.params)
+    throw std::invalid_argument("bulk modulus: the fit has no parameters (" + fit.message + ")");
   if (!std::isfinite(phi)) throw std::invalid_argument("bulk modulus: phi is not finite");
   const auto& q = *fit.params;
   ModulusValue v;
@@ -38,16 +40,19 @@ std::vector<double> bulk_modulus_five_point(std::span<const double> phi, std::sp
 }
 
 void ModulusOptions::validate() const {
-  if (!(offset > 0.0) || !std::isfinite(offset)) throw std::invalid_argument(fmt::format("offset must be > 0, got {}", offset));
+  if (!(offset > 0.0) || !std::isfinite(offset))
+    throw std::invalid_argument(fmt::format("offset must be > 0, got {}", offset));
   scan.validate();
 }
 
-ModulusReport compute_moduli(std::span<const double> phi, const std::vector<std::pair<std::string, std::vector<double>>>& parts,
+ModulusReport compute_moduli(std::span<const double> phi,
+                             const std::vector<std::pair<std::string, std::vector<double>>>& parts,
                              double phi_ref, const ModulusOptions& options) {
   options.validate();
   if (!std::isfinite(phi_ref)) throw std::invalid_argument("moduli: phi_ref is not finite");
   for (std::size_t i = 0; i < phi.size(); ++i)
-    if (!std::isfinite(phi[i])) throw std::invalid_argument(fmt::format("moduli: phi is not finite at entry {}", i));
+    if (!std::isfinite(phi[i]))
+      throw std::invalid_argument(fmt::format("moduli: phi is not finite at entry {}", i));
   std::vector<std::size_t> order(phi.size());
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return phi[a] < phi[b]; });
@@ -62,7 +67,8 @@ ModulusReport compute_moduli(std::span<const double> phi, const std::vector<std:
   for (const auto& [name, values] : parts) {
     if (name.empty()) throw std::invalid_argument("moduli: a part without a name");
     if (values.size() != phi.size())
-      throw std::invalid_argument(fmt::format("moduli: {} has {} values for {} frames", name, values.size(), phi.size()));
+      throw std::invalid_argument(
+          fmt::format("moduli: {} has {} values for {} frames", name, values.size(), phi.size()));
     if (std::all_of(values.begin(), values.end(), [](double v) { return std::isnan(v); })) continue;
     std::vector<double> p;
     for (std::size_t k : order) {
@@ -101,7 +107,8 @@ ModulusReport compute_moduli(std::span<const double> phi, const std::vector<std:
     if (rep.phi.size() - lo >= 5) {
       const auto k5 = bulk_modulus_five_point(std::span(rep.phi).subspan(lo), std::span(p).subspan(lo));
       for (std::size_t i = lo; i < rep.phi.size(); ++i) part.k_five_point[i] = k5[i - lo];
-      const auto it = std::upper_bound(rep.phi.begin() + static_cast<std::ptrdiff_t>(lo), rep.phi.end(), rep.phi_eval);
+      const auto it =
+          std::upper_bound(rep.phi.begin() + static_cast<std::ptrdiff_t>(lo), rep.phi.end(), rep.phi_eval);
       const auto j = static_cast<std::size_t>(it - rep.phi.begin());
       if (j > lo && j < rep.phi.size()) {
         const double t = (rep.phi_eval - rep.phi[j - 1]) / (rep.phi[j] - rep.phi[j - 1]);

@@ -16,10 +16,10 @@ namespace jamlines::analysis {
 
 /// K from a power-law fit at one phi; dimensionless (units of kappa_n / (2 r_L), as P).
 struct ModulusValue {
-  double phi = 0.0;               ///< where evaluated
-  double k = 0.0;                 ///< 0 at or below the fit's phi_J (that part is not jammed)
-  std::optional<double> error;    ///< standard error from the covariance of (phi_J, a, P0)
-  bool jammed = false;            ///< phi > phi_J of the fit
+  double phi = 0.0;             ///< where evaluated
+  double k = 0.0;               ///< 0 at or below the fit's phi_J (that part is not jammed)
+  std::optional<double> error;  ///< standard error from the covariance of (phi_J, a, P0)
+  bool jammed = false;          ///< phi > phi_J of the fit
 };
 
 /// K = phi P0 a (phi - phi_J)^(a-1), error^2 = g^T C g with g = dK/d(phi_J, a, P0):
@@ -59,7 +59,8 @@ struct ModulusReport {
 /// Parts whose values are all NaN (absent, e.g. P_SS without small particles) are skipped.
 /// Throws std::invalid_argument for mismatched lengths, NaN in phi or in a present part,
 /// or repeated phi values.
-ModulusReport compute_moduli(std::span<const double> phi, const std::vector<std::pair<std::string, std::vector<double>>>& parts,
+ModulusReport compute_moduli(std::span<const double> phi,
+                             const std::vector<std::pair<std::string, std::vector<double>>>& parts,
                              double phi_ref, const ModulusOptions& options = {});
 
 }  // namespace jamlines::analysis

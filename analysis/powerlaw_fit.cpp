@@ -1,6 +1,7 @@
 // powerlaw_fit: GSL trust-region wrapper, the reparametrised power-law fit and the range scan.
 #include "analysis/powerlaw_fit.hpp"
 
+#include <fmt/core.h>
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_matrix.h>
 #include <gsl/gsl_multifit_nlinear.h>
@@ -9,7 +10,6 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
-#include <fmt/core.h>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -20,10 +20,14 @@ namespace jamlines::analysis {
 
 const char* to_string(FitStatus s) {
   switch (s) {
-    case FitStatus::converged: return "converged";
-    case FitStatus::did_not_converge: return "did-not-converge";
-    case FitStatus::ill_conditioned: return "ill-conditioned";
-    case FitStatus::insufficient_data: return "insufficient-data";
+    case FitStatus::converged:
+      return "converged";
+    case FitStatus::did_not_converge:
+      return "did-not-converge";
+    case FitStatus::ill_conditioned:
+      return "ill-conditioned";
+    case FitStatus::insufficient_data:
+      return "insufficient-data";
   }
   return "?";
 }
@@ -55,7 +59,8 @@ int residual_callback(const gsl_vector* x, void* params, gsl_vector* f) {
     double v = d.r[i];
     // GSL accepts a step whose residual is NaN (its rejection tests are false for NaN):
     // make such steps look terrible instead.
-    if (!std::isfinite(v) || std::abs(v) > kHugeResidual) v = std::isnan(v) ? kHugeResidual : std::copysign(kHugeResidual, v);
+    if (!std::isfinite(v) || std::abs(v) > kHugeResidual)
+      v = std::isnan(v) ? kHugeResidual : std::copysign(kHugeResidual, v);
     gsl_vector_set(f, i, v);
   }
   return GSL_SUCCESS;
@@ -79,11 +84,16 @@ int jacobian_callback(const gsl_vector* x, void* params, gsl_matrix* J) {
 
 const gsl_multifit_nlinear_trs* trs_of(TrustRegion m) {
   switch (m) {
-    case TrustRegion::levenberg_marquardt: return gsl_multifit_nlinear_trs_lm;
-    case TrustRegion::levenberg_marquardt_accel: return gsl_multifit_nlinear_trs_lmaccel;
-    case TrustRegion::dogleg: return gsl_multifit_nlinear_trs_dogleg;
-    case TrustRegion::double_dogleg: return gsl_multifit_nlinear_trs_ddogleg;
-    case TrustRegion::subspace_2d: return gsl_multifit_nlinear_trs_subspace2D;
+    case TrustRegion::levenberg_marquardt:
+      return gsl_multifit_nlinear_trs_lm;
+    case TrustRegion::levenberg_marquardt_accel:
+      return gsl_multifit_nlinear_trs_lmaccel;
+    case TrustRegion::dogleg:
+      return gsl_multifit_nlinear_trs_dogleg;
+    case TrustRegion::double_dogleg:
+      return gsl_multifit_nlinear_trs_ddogleg;
+    case TrustRegion::subspace_2d:
+      return gsl_multifit_nlinear_trs_subspace2D;
   }
   return gsl_multifit_nlinear_trs_lm;
 }
@@ -103,7 +113,8 @@ LeastSquaresResult solve_least_squares(const LeastSquaresProblem& problem, std::
   if (np == 0 || !problem.residuals || !problem.jacobian)
     throw std::invalid_argument("least squares: problem needs parameters, residuals and a Jacobian");
   if (start.size() != np)
-    throw std::invalid_argument(fmt::format("least squares: start has {} values for {} parameters", start.size(), np));
+    throw std::invalid_argument(
+        fmt::format("least squares: start has {} values for {} parameters", start.size(), np));
 
   LeastSquaresResult res;
   res.params.assign(start.begin(), start.end());
@@ -172,11 +183,11 @@ LeastSquaresResult solve_least_squares(const LeastSquaresProblem& problem, std::
   const gsl_vector* x = gsl_multifit_nlinear_position(w.get());
   res.iterations = gsl_multifit_nlinear_niter(w.get());
   for (std::size_t j = 0; j < np; ++j) res.params[j] = gsl_vector_get(x, j);
-  const char* gsl_reason = hopeless                  ? "gave up: parameters ran somewhere hopeless"
-                           : status == GSL_SUCCESS   ? (info == 1 ? "small step" : "small gradient")
-                           : status == GSL_ENOPROG   ? "no step lowers chi^2 further"
-                           : status == GSL_EMAXITER  ? "iteration limit"
-                                                     : gsl_strerror(status);
+  const char* gsl_reason = hopeless                 ? "gave up: parameters ran somewhere hopeless"
+                           : status == GSL_SUCCESS  ? (info == 1 ? "small step" : "small gradient")
+                           : status == GSL_ENOPROG  ? "no step lowers chi^2 further"
+                           : status == GSL_EMAXITER ? "iteration limit"
+                                                    : gsl_strerror(status);
   const bool stopped_cleanly = status == GSL_SUCCESS || status == GSL_ENOPROG || status == GSL_EMAXITER;
 
   // Residuals and Jacobian at a point, through the same guards as the GSL callbacks.
@@ -246,12 +257,15 @@ LeastSquaresResult solve_least_squares(const LeastSquaresProblem& problem, std::
       const double cn = jac.col(j).norm();
       if (cn > 0.0) res.stationarity = std::max(res.stationarity, std::abs(jac.col(j).dot(r)) / (cn * rnorm));
     }
-  const bool finite = finite_params(res.params) && std::isfinite(res.chi2) && r.cwiseAbs().maxCoeff() < kHugeResidual;
+  const bool finite =
+      finite_params(res.params) && std::isfinite(res.chi2) && r.cwiseAbs().maxCoeff() < kHugeResidual;
   if (!finite || res.stationarity > options.stationarity_tol) {
     res.status = FitStatus::did_not_converge;
-    res.message = !finite ? fmt::format("non-finite result (GSL: {})", gsl_reason)
-                          : fmt::format("stopped away from a minimum after {} iterations (GSL: {}; stationarity {:.2e})",
-                                        res.iterations, gsl_reason, res.stationarity);
+    res.message =
+        !finite
+            ? fmt::format("non-finite result (GSL: {})", gsl_reason)
+            : fmt::format("stopped away from a minimum after {} iterations (GSL: {}; stationarity {:.2e})",
+                          res.iterations, gsl_reason, res.stationarity);
     return res;
   }
 
@@ -259,7 +273,8 @@ LeastSquaresResult solve_least_squares(const LeastSquaresProblem& problem, std::
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(jac, Eigen::ComputeFullV);
   const auto& sv = svd.singularValues();
   Eigen::VectorXd inv2(np);
-  for (std::size_t j = 0; j < np; ++j) inv2[j] = sv[j] > 0.0 ? 1.0 / (sv[j] * sv[j]) : std::numeric_limits<double>::infinity();
+  for (std::size_t j = 0; j < np; ++j)
+    inv2[j] = sv[j] > 0.0 ? 1.0 / (sv[j] * sv[j]) : std::numeric_limits<double>::infinity();
   res.covariance = svd.matrixV() * inv2.asDiagonal() * svd.matrixV().transpose();
   const bool cov_ok = res.covariance.allFinite() && res.covariance.diagonal().minCoeff() >= 0.0;
   if (res.rcond < options.rcond_min || !cov_ok) {
@@ -278,7 +293,8 @@ LeastSquaresResult solve_least_squares(const LeastSquaresProblem& problem, std::
 void PowerLawFitOptions::validate() const {
   if (phi_j_fixed && !std::isfinite(*phi_j_fixed)) throw std::invalid_argument("phi_j_fixed must be finite");
   if (!(a_min > 0.0) || !(a_max > a_min) || !std::isfinite(a_max))
-    throw std::invalid_argument(fmt::format("need 0 < a_min < a_max < inf, got a_min = {}, a_max = {}", a_min, a_max));
+    throw std::invalid_argument(
+        fmt::format("need 0 < a_min < a_max < inf, got a_min = {}, a_max = {}", a_min, a_max));
   if (!std::isfinite(phi_j_lower)) throw std::invalid_argument("phi_j_lower must be finite");
   if (seed_scan && seed_scan_points < 2) throw std::invalid_argument("seed_scan_points must be >= 2");
   if (solver.max_iterations == 0) throw std::invalid_argument("max_iterations must be >= 1");
@@ -370,14 +386,16 @@ double cost_of(const Model& m, const std::vector<double>& q) {
 
 }  // namespace
 
-PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p, const PowerLawFitOptions& options,
-                          std::optional<PowerLawParams> guess) {
+PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p,
+                          const PowerLawFitOptions& options, std::optional<PowerLawParams> guess) {
   options.validate();
   if (phi.size() != p.size())
-    throw std::invalid_argument(fmt::format("power-law fit: {} phi values but {} pressures", phi.size(), p.size()));
+    throw std::invalid_argument(
+        fmt::format("power-law fit: {} phi values but {} pressures", phi.size(), p.size()));
   for (std::size_t i = 0; i < phi.size(); ++i)
     if (!std::isfinite(phi[i]) || !std::isfinite(p[i]))
-      throw std::invalid_argument(fmt::format("power-law fit: point {} is not finite (phi = {}, P = {})", i, phi[i], p[i]));
+      throw std::invalid_argument(
+          fmt::format("power-law fit: point {} is not finite (phi = {}, P = {})", i, phi[i], p[i]));
 
   PowerLawFit out;
   out.phi_j_fixed = options.phi_j_fixed.has_value();
@@ -398,8 +416,9 @@ PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p
   for (std::size_t k = 1; k < idx.size(); ++k) distinct += phi[idx[k]] > phi[idx[k - 1]];
   if (idx.size() < np || distinct < np) {
     out.status = FitStatus::insufficient_data;
-    out.message = fmt::format("{} usable points ({} distinct phi) for {} parameters ({} dropped: P <= 0{})", idx.size(),
-                              distinct, np, out.n_dropped, out.phi_j_fixed ? " or phi <= phi_J" : "");
+    out.message =
+        fmt::format("{} usable points ({} distinct phi) for {} parameters ({} dropped: P <= 0{})", idx.size(),
+                    distinct, np, out.n_dropped, out.phi_j_fixed ? " or phi <= phi_J" : "");
     return out;
   }
   out.dof = idx.size() - np;
@@ -450,10 +469,12 @@ PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p
       seeds.emplace_back(cost_of(model, q), q);
     }
     std::sort(seeds.begin(), seeds.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    for (std::size_t s = 0; s < std::min<std::size_t>(2, seeds.size()); ++s) starts.push_back(seeds[s].second);
+    for (std::size_t s = 0; s < std::min<std::size_t>(2, seeds.size()); ++s)
+      starts.push_back(seeds[s].second);
   }
   if (starts.empty()) {  // degenerate data (e.g. every log-log regression singular): a neutral start
-    starts.push_back(out.phi_j_fixed ? std::vector<double>{1.0, 0.0} : std::vector<double>{std::log(pts.span), 1.0, 0.0});
+    starts.push_back(out.phi_j_fixed ? std::vector<double>{1.0, 0.0}
+                                     : std::vector<double>{std::log(pts.span), 1.0, 0.0});
   }
 
   LeastSquaresProblem prob;
@@ -475,7 +496,9 @@ PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p
   sopt.residual_floor = std::max(sopt.residual_floor, 1e-9 * std::sqrt(ynorm));
 
   // Rank the outcomes: converged < ill-conditioned < did-not-converge, then by chi^2.
-  auto rank = [](FitStatus s) { return s == FitStatus::converged ? 0 : s == FitStatus::ill_conditioned ? 1 : 2; };
+  auto rank = [](FitStatus s) {
+    return s == FitStatus::converged ? 0 : s == FitStatus::ill_conditioned ? 1 : 2;
+  };
   std::optional<LeastSquaresResult> best;
   const std::size_t tried_always = (guess ? 1 : 0) + 1;  // the guess and the best seed
   for (std::size_t k = 0; k < starts.size(); ++k) {
@@ -518,7 +541,8 @@ PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p
     else if (!out.phi_j_fixed && par.phi_j < options.phi_j_lower)
       why = fmt::format("phi_J ran away to {:.6g} (below {})", par.phi_j, options.phi_j_lower);
     else if (!out.phi_j_fixed && eu < 1e-9 * std::max(pts.span, 1e-300))
-      why = fmt::format("phi_J pinned to the first fitted point ({:.9g}): the data want phi_J above it", pts.x_min);
+      why = fmt::format("phi_J pinned to the first fitted point ({:.9g}): the data want phi_J above it",
+                        pts.x_min);
     if (!why.empty()) {
       if (out.status == FitStatus::converged) {
         out.status = FitStatus::did_not_converge;
@@ -558,7 +582,8 @@ PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p
   }
   if (out.status == FitStatus::converged && out.errors && out.errors->a > std::abs(par.a)) {
     out.status = FitStatus::ill_conditioned;
-    out.message = fmt::format("a undetermined: standard error {:.3g} exceeds |a| = {:.3g}", out.errors->a, par.a);
+    out.message =
+        fmt::format("a undetermined: standard error {:.3g} exceeds |a| = {:.3g}", out.errors->a, par.a);
   }
   if (out.status == FitStatus::converged && out.dof == 0) out.message += "; dof = 0: no standard errors";
   return out;
@@ -569,15 +594,20 @@ PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p
 void RangeScanOptions::validate() const {
   fit.validate();
   const std::size_t np = fit.phi_j_fixed ? 2 : 3;
-  if (n_min < np) throw std::invalid_argument(fmt::format("n_min must be >= {} (the number of parameters)", np));
+  if (n_min < np)
+    throw std::invalid_argument(fmt::format("n_min must be >= {} (the number of parameters)", np));
   if (n_max != 0 && n_max < n_min) throw std::invalid_argument("n_max must be 0 (all) or >= n_min");
-  if (!(plateau_ratio > 1.0) || !std::isfinite(plateau_ratio)) throw std::invalid_argument("plateau_ratio must be > 1");
+  if (!(plateau_ratio > 1.0) || !std::isfinite(plateau_ratio))
+    throw std::invalid_argument("plateau_ratio must be > 1");
   if (!(p_floor >= 0.0 && p_floor < 1.0)) throw std::invalid_argument("p_floor must lie in [0, 1)");
   if (plateau_min_fits < 2) throw std::invalid_argument("plateau_min_fits must be >= 2");
   if (phi_start && !std::isfinite(*phi_start)) throw std::invalid_argument("phi_start must be finite");
-  if (forced_n && forced_phi_max) throw std::invalid_argument("force either the number of points or phi_max, not both");
-  if (forced_n && *forced_n < np) throw std::invalid_argument(fmt::format("a forced range needs >= {} points", np));
-  if (forced_phi_max && !std::isfinite(*forced_phi_max)) throw std::invalid_argument("forced phi_max must be finite");
+  if (forced_n && forced_phi_max)
+    throw std::invalid_argument("force either the number of points or phi_max, not both");
+  if (forced_n && *forced_n < np)
+    throw std::invalid_argument(fmt::format("a forced range needs >= {} points", np));
+  if (forced_phi_max && !std::isfinite(*forced_phi_max))
+    throw std::invalid_argument("forced phi_max must be finite");
 }
 
 namespace {
@@ -591,25 +621,31 @@ double median(std::vector<double> v) {
 }  // namespace
 
 namespace {
-RangeScan scan_and_choose(std::span<const double> phi, std::span<const double> p, const RangeScanOptions& options);
+RangeScan scan_and_choose(std::span<const double> phi, std::span<const double> p,
+                          const RangeScanOptions& options);
 }
 
-RangeScan scan_fit_range(std::span<const double> phi, std::span<const double> p, const RangeScanOptions& options) {
+RangeScan scan_fit_range(std::span<const double> phi, std::span<const double> p,
+                         const RangeScanOptions& options) {
   RangeScan scan = scan_and_choose(phi, p, options);
   if (!scan.skipped.empty())
-    scan.choice += fmt::format("; {} point(s) at the lower edge skipped as below jamming (phi {:.6g} .. {:.6g})",
-                               scan.skipped.size(), scan.skipped.front(), scan.skipped.back());
+    scan.choice +=
+        fmt::format("; {} point(s) at the lower edge skipped as below jamming (phi {:.6g} .. {:.6g})",
+                    scan.skipped.size(), scan.skipped.front(), scan.skipped.back());
   return scan;
 }
 
 namespace {
-RangeScan scan_and_choose(std::span<const double> phi, std::span<const double> p, const RangeScanOptions& options) {
+RangeScan scan_and_choose(std::span<const double> phi, std::span<const double> p,
+                          const RangeScanOptions& options) {
   options.validate();
   if (phi.size() != p.size())
-    throw std::invalid_argument(fmt::format("range scan: {} phi values but {} pressures", phi.size(), p.size()));
+    throw std::invalid_argument(
+        fmt::format("range scan: {} phi values but {} pressures", phi.size(), p.size()));
   for (std::size_t i = 0; i < phi.size(); ++i)
     if (!std::isfinite(phi[i]) || !std::isfinite(p[i]))
-      throw std::invalid_argument(fmt::format("range scan: point {} is not finite (phi = {}, P = {})", i, phi[i], p[i]));
+      throw std::invalid_argument(
+          fmt::format("range scan: point {} is not finite (phi = {}, P = {})", i, phi[i], p[i]));
 
   std::vector<std::size_t> order(phi.size());
   std::iota(order.begin(), order.end(), 0);
@@ -660,16 +696,18 @@ RangeScan scan_and_choose(std::span<const double> phi, std::span<const double> p
     scan.rows.push_back(std::move(row));
   }
   if (scan.rows.empty()) {
-    scan.choice = fmt::format("no fit: {} points above phi = {:.6g} (need {})", x.size(), lower, options.n_min);
+    scan.choice =
+        fmt::format("no fit: {} points above phi = {:.6g} (need {})", x.size(), lower, options.n_min);
     return scan;
   }
 
-
   if (options.forced_n || options.forced_phi_max) {
     for (std::size_t k = 0; k < scan.rows.size(); ++k) {
-      const bool hit = options.forced_n ? scan.rows[k].n == *options.forced_n
-                                        : (scan.rows[k].phi_max <= *options.forced_phi_max &&
-                                           (k + 1 == scan.rows.size() || scan.rows[k + 1].phi_max > *options.forced_phi_max));
+      const bool hit =
+          options.forced_n
+              ? scan.rows[k].n == *options.forced_n
+              : (scan.rows[k].phi_max <= *options.forced_phi_max &&
+                 (k + 1 == scan.rows.size() || scan.rows[k + 1].phi_max > *options.forced_phi_max));
       if (hit) {
         scan.chosen = k;
         scan.choice = options.forced_n ? fmt::format("forced: n = {}", *options.forced_n)
@@ -677,10 +715,10 @@ RangeScan scan_and_choose(std::span<const double> phi, std::span<const double> p
         return scan;
       }
     }
-    scan.choice = options.forced_n ? fmt::format("forced n = {} not available ({} to {} points)", *options.forced_n,
-                                                 scan.rows.front().n, scan.rows.back().n)
-                                   : fmt::format("forced phi_max = {} below the first fit ({:.6g})", *options.forced_phi_max,
-                                                 scan.rows.front().phi_max);
+    scan.choice = options.forced_n ? fmt::format("forced n = {} not available ({} to {} points)",
+                                                 *options.forced_n, scan.rows.front().n, scan.rows.back().n)
+                                   : fmt::format("forced phi_max = {} below the first fit ({:.6g})",
+                                                 *options.forced_phi_max, scan.rows.front().phi_max);
     return scan;
   }
 
@@ -690,8 +728,9 @@ RangeScan scan_and_choose(std::span<const double> phi, std::span<const double> p
   std::size_t best_k = 0;
   for (std::size_t k = 0; k < scan.rows.size(); ++k) {
     const std::size_t n0 = scan.rows[k].n;
-    const auto n1 = std::max(n0 + options.plateau_min_fits - 1,
-                             static_cast<std::size_t>(std::floor(options.plateau_ratio * static_cast<double>(n0))));
+    const auto n1 =
+        std::max(n0 + options.plateau_min_fits - 1,
+                 static_cast<std::size_t>(std::floor(options.plateau_ratio * static_cast<double>(n0))));
     if (n1 > scan.rows.back().n) break;  // the window must lie inside the scan
     std::vector<double> as, pjs, lps, dist;
     std::size_t in_window = 0;
@@ -720,29 +759,30 @@ RangeScan scan_and_choose(std::span<const double> phi, std::span<const double> p
   }
   if (best_s) {
     const std::size_t n0 = scan.rows[best_k].n;
-    const auto n1 = std::max(n0 + options.plateau_min_fits - 1,
-                             static_cast<std::size_t>(std::floor(options.plateau_ratio * static_cast<double>(n0))));
+    const auto n1 =
+        std::max(n0 + options.plateau_min_fits - 1,
+                 static_cast<std::size_t>(std::floor(options.plateau_ratio * static_cast<double>(n0))));
     const double target = static_cast<double>(n0) * std::sqrt(options.plateau_ratio);
     std::optional<std::size_t> pick;
     for (std::size_t j = best_k; j < scan.rows.size() && scan.rows[j].n <= n1; ++j)
-      if (usable(scan.rows[j]) &&
-          (!pick || std::abs(static_cast<double>(scan.rows[j].n) - target) <
-                        std::abs(static_cast<double>(scan.rows[*pick].n) - target)))
+      if (usable(scan.rows[j]) && (!pick || std::abs(static_cast<double>(scan.rows[j].n) - target) <
+                                                std::abs(static_cast<double>(scan.rows[*pick].n) - target)))
         pick = j;
     scan.chosen = pick;
     scan.choice = fmt::format(
         "plateau: fits n = {}..{} (phi_max {:.6g}..{:.6g}) vary least, S = {:.3g} "
         "(S = range(a)/|a| + range(phi_J)/(phi_max - phi_J) + range(ln P0)); chosen n = {}",
-        n0, n1, scan.rows[best_k].phi_max, scan.rows[std::min(scan.rows.size() - 1, best_k + (n1 - n0))].phi_max, *best_s,
-        scan.rows[*pick].n);
+        n0, n1, scan.rows[best_k].phi_max,
+        scan.rows[std::min(scan.rows.size() - 1, best_k + (n1 - n0))].phi_max, *best_s, scan.rows[*pick].n);
     return scan;
   }
   // No window qualifies (too few converged fits): fall back to the longest converged fit.
   for (std::size_t k = scan.rows.size(); k-- > 0;)
     if (scan.rows[k].fit.status == FitStatus::converged) {
       scan.chosen = k;
-      scan.choice = fmt::format("no plateau window ({} or more converged fits with dof >= 1 needed): longest converged fit, n = {}",
-                                options.plateau_min_fits, scan.rows[k].n);
+      scan.choice = fmt::format(
+          "no plateau window ({} or more converged fits with dof >= 1 needed): longest converged fit, n = {}",
+          options.plateau_min_fits, scan.rows[k].n);
       return scan;
     }
   scan.choice = "no fit converged";

@@ -59,14 +59,14 @@ struct LeastSquaresOptions {
 
 struct LeastSquaresResult {
   FitStatus status = FitStatus::insufficient_data;
-  std::string message;              ///< why, in words (GSL's reason included)
-  std::vector<double> params;       ///< final parameters
-  Eigen::MatrixXd covariance;       ///< (J^T J)^-1 at the solution, unscaled by chi^2/dof
-  double chi2 = 0.0;                ///< sum of r_i^2 at the solution
-  std::size_t dof = 0;              ///< n_residuals - n_params
+  std::string message;         ///< why, in words (GSL's reason included)
+  std::vector<double> params;  ///< final parameters
+  Eigen::MatrixXd covariance;  ///< (J^T J)^-1 at the solution, unscaled by chi^2/dof
+  double chi2 = 0.0;           ///< sum of r_i^2 at the solution
+  std::size_t dof = 0;         ///< n_residuals - n_params
   std::size_t iterations = 0;
-  double rcond = 0.0;               ///< smallest / largest singular value of J
-  double stationarity = 0.0;        ///< max cosine between r and a column of J
+  double rcond = 0.0;         ///< smallest / largest singular value of J
+  double stationarity = 0.0;  ///< max cosine between r and a column of J
 };
 
 /// Solves min sum r_i(p)^2 from `start` with GSL's trust region, then polishes with at
@@ -93,20 +93,20 @@ struct PowerLawFitOptions {
   bool seed_scan = true;              ///< seed from log-log linear fits over a scan of phi_J
   std::size_t seed_scan_points = 36;  ///< candidates phi_J = phi_min - span 10^k, k in [-6, 1]
   LeastSquaresOptions solver{};
-  void validate() const;              ///< throws std::invalid_argument naming the bad field
+  void validate() const;  ///< throws std::invalid_argument naming the bad field
 };
 
 struct PowerLawFit {
   FitStatus status = FitStatus::insufficient_data;
   std::string message;
-  std::optional<PowerLawParams> params;   ///< absent for insufficient-data or non-finite results
-  std::optional<PowerLawParams> errors;   ///< standard errors (covariance x chi^2/dof); absent when dof = 0
+  std::optional<PowerLawParams> params;  ///< absent for insufficient-data or non-finite results
+  std::optional<PowerLawParams> errors;  ///< standard errors (covariance x chi^2/dof); absent when dof = 0
   /// Covariance of (phi_J, a, P0), scaled by chi^2/dof; phi_J row/column zero when fixed.
   std::optional<Eigen::Matrix3d> covariance;
   bool phi_j_fixed = false;
-  double chi2 = 0.0;            ///< sum of squared residuals, units of P^2 (dimensionless if relative)
-  std::size_t n_points = 0;     ///< points used
-  std::size_t n_dropped = 0;    ///< points dropped: P <= 0 or phi <= fixed phi_J
+  double chi2 = 0.0;          ///< sum of squared residuals, units of P^2 (dimensionless if relative)
+  std::size_t n_points = 0;   ///< points used
+  std::size_t n_dropped = 0;  ///< points dropped: P <= 0 or phi <= fixed phi_J
   std::size_t dof = 0;
   std::size_t iterations = 0;
   double phi_min = 0.0, phi_max = 0.0;  ///< range of the points used
@@ -120,7 +120,8 @@ struct PowerLawFit {
 /// (finite, a sane, covariance finite).
 /// Points with P <= 0 (unjammed) or phi <= a fixed phi_J are dropped and counted.
 /// Throws std::invalid_argument for mismatched sizes or non-finite input.
-PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p, const PowerLawFitOptions& options = {},
+PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p,
+                          const PowerLawFitOptions& options = {},
                           std::optional<PowerLawParams> guess = std::nullopt);
 
 /// Model value P0 (phi - phi_J)^a, 0 at or below phi_J.
@@ -134,8 +135,8 @@ struct RangeScanOptions {
   /// fitted points are further restricted to those above the last point with P <= 0 (or
   /// below p_floor), since pressure is positive all the way up from jamming on the jammed side.
   std::optional<double> phi_start;
-  std::size_t n_min = 3;          ///< first fit: the first 3 points above phi_start
-  std::size_t n_max = 0;          ///< last fit (0: all points)
+  std::size_t n_min = 3;  ///< first fit: the first 3 points above phi_start
+  std::size_t n_max = 0;  ///< last fit (0: all points)
   /// Points with P <= p_floor x max(P) (over the candidates) count as unjammed, like P <= 0:
   /// rattler or transient pressures below a part's own jamming, not a power law.
   double p_floor = 1e-6;
@@ -146,8 +147,8 @@ struct RangeScanOptions {
   /// settling of long fits does not masquerade as a plateau.
   double plateau_ratio = 1.5;
   std::size_t plateau_min_fits = 3;
-  std::optional<std::size_t> forced_n;     ///< force the fit with this many points
-  std::optional<double> forced_phi_max;    ///< force the fit of all points up to this phi
+  std::optional<std::size_t> forced_n;   ///< force the fit with this many points
+  std::optional<double> forced_phi_max;  ///< force the fit of all points up to this phi
   /// Lower-edge cleaning (phi_J free only): the first point is skipped while a fit of the
   /// next max(2 n_min, 8) points puts phi_J at or above it, i.e. while it lies below
   /// jamming (a rattler pressure, or a mid-jump frame); at most this many points. 0: off.
@@ -157,8 +158,8 @@ struct RangeScanOptions {
 };
 
 struct RangeScanRow {
-  std::size_t n = 0;            ///< number of points
-  double phi_max = 0.0;         ///< largest phi in the fit
+  std::size_t n = 0;     ///< number of points
+  double phi_max = 0.0;  ///< largest phi in the fit
   PowerLawFit fit;
   std::optional<double> sensitivity;  ///< S of the window starting here (when defined)
 };
@@ -175,6 +176,7 @@ struct RangeScan {
 /// Fits the first n points above the lower edge for n = n_min, n_min + 1, ..., each warm
 /// started from the previous fit and seeded afresh, then applies the plateau criterion
 /// (or the forced range). Throws std::invalid_argument for bad input.
-RangeScan scan_fit_range(std::span<const double> phi, std::span<const double> p, const RangeScanOptions& options = {});
+RangeScan scan_fit_range(std::span<const double> phi, std::span<const double> p,
+                         const RangeScanOptions& options = {});
 
 }  // namespace jamlines::analysis

@@ -2,9 +2,10 @@
 // jammed-side values at each transition.
 #include "analysis/transitions.hpp"
 
+#include <fmt/core.h>
+
 #include <algorithm>
 #include <cmath>
-#include <fmt/core.h>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
@@ -15,13 +16,16 @@ namespace jamlines::analysis {
 
 void TransitionOptions::validate() const {
   auto positive = [](double v, const char* name) {
-    if (!(v > 0.0) || !std::isfinite(v)) throw std::invalid_argument(fmt::format("{} must be > 0, got {}", name, v));
+    if (!(v > 0.0) || !std::isfinite(v))
+      throw std::invalid_argument(fmt::format("{} must be > 0, got {}", name, v));
   };
   positive(jammed_side_window, "jammed_side_window");
   positive(significance, "significance");
   positive(prominence_window, "prominence_window");
-  if (!(separation >= 0.0) || !std::isfinite(separation)) throw std::invalid_argument("separation must be >= 0");
-  if (!(noise_floor_l >= 0.0) || !(noise_floor_s >= 0.0)) throw std::invalid_argument("noise floors must be >= 0");
+  if (!(separation >= 0.0) || !std::isfinite(separation))
+    throw std::invalid_argument("separation must be >= 0");
+  if (!(noise_floor_l >= 0.0) || !(noise_floor_s >= 0.0))
+    throw std::invalid_argument("noise floors must be >= 0");
   if (!(duplicate_tol >= 0.0)) throw std::invalid_argument("duplicate_tol must be >= 0");
 }
 
@@ -56,8 +60,8 @@ double estimate_noise(std::span<const double> x, std::span<const double> y, doub
   return std::max(trimmed_sigma(normalised_residuals(x, y)), floor);
 }
 
-std::optional<JammedSideValue> jammed_side_value(std::span<const double> phi, std::span<const double> y, double phi_j,
-                                                 double window, double exclude_up_to) {
+std::optional<JammedSideValue> jammed_side_value(std::span<const double> phi, std::span<const double> y,
+                                                 double phi_j, double window, double exclude_up_to) {
   const double lower = std::max(phi_j, exclude_up_to);
   double sx = 0, sy = 0, sxx = 0, sxy = 0;
   std::size_t n = 0;
@@ -210,7 +214,8 @@ TransitionResult find_transitions(const TransitionInput& in, const TransitionOpt
   auto check_len = [&](const std::vector<double>& v, const std::string& name, bool optional) {
     if (optional && v.empty()) return;
     if (v.size() != n_in)
-      throw std::invalid_argument(fmt::format("transitions: {} has {} values for {} frames", name, v.size(), n_in));
+      throw std::invalid_argument(
+          fmt::format("transitions: {} has {} values for {} frames", name, v.size(), n_in));
   };
   check_len(in.n_l, "n_L", true);
   check_len(in.n_s, "n_S", true);
@@ -220,7 +225,8 @@ TransitionResult find_transitions(const TransitionInput& in, const TransitionOpt
   for (const auto& [name, v] : in.quantities) check_len(v, name, false);
   auto present = [&](const std::vector<double>& v, const char* name) {
     if (v.empty()) return false;
-    const auto nan = static_cast<std::size_t>(std::count_if(v.begin(), v.end(), [](double t) { return std::isnan(t); }));
+    const auto nan =
+        static_cast<std::size_t>(std::count_if(v.begin(), v.end(), [](double t) { return std::isnan(t); }));
     if (nan == v.size()) return false;
     for (std::size_t i = 0; i < v.size(); ++i)
       if (!std::isfinite(v[i]))
@@ -228,21 +234,24 @@ TransitionResult find_transitions(const TransitionInput& in, const TransitionOpt
     return true;
   };
   for (std::size_t i = 0; i < n_in; ++i)
-    if (!std::isfinite(in.phi[i])) throw std::invalid_argument(fmt::format("transitions: phi is not finite at entry {}", i));
+    if (!std::isfinite(in.phi[i]))
+      throw std::invalid_argument(fmt::format("transitions: phi is not finite at entry {}", i));
   const bool has_l = present(in.n_l, "n_L"), has_s = present(in.n_s, "n_S");
   if (!has_l && !has_s) throw std::invalid_argument("transitions: neither n_L nor n_S is given");
 
   // Sort by phi (the unloading branch runs downwards in time) and drop repeated states.
   std::vector<std::size_t> order(n_in);
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return in.phi[a] < in.phi[b]; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return in.phi[a] < in.phi[b]; });
   std::vector<std::size_t> keep;
   for (std::size_t k : order)
     if (keep.empty() || in.phi[k] - in.phi[keep.back()] > options.duplicate_tol) keep.push_back(k);
   TransitionResult res;
   res.duplicates_dropped = n_in - keep.size();
   if (keep.size() < 5)
-    throw std::invalid_argument(fmt::format("transitions: {} distinct unloading frames, need at least 5", keep.size()));
+    throw std::invalid_argument(
+        fmt::format("transitions: {} distinct unloading frames, need at least 5", keep.size()));
   auto gather = [&](const std::vector<double>& v) {
     std::vector<double> o;
     if (v.empty()) return o;
@@ -311,8 +320,8 @@ TransitionResult find_transitions(const TransitionInput& in, const TransitionOpt
       t.time = time[bracket - 1] + s * (time[bracket] - time[bracket - 1]);
     }
     const std::size_t above = upper(std::max(t.phi_j, exclude));  // first jammed-side frame
-    if (!ek.empty() && !ep.empty() && above < res.phi.size() && std::isfinite(ek[above]) && std::isfinite(ep[above]) &&
-        ep[above] > 0.0) {
+    if (!ek.empty() && !ep.empty() && above < res.phi.size() && std::isfinite(ek[above]) &&
+        std::isfinite(ep[above]) && ep[above] > 0.0) {
       t.energy_ratio = ek[above] / ep[above];
       t.energy_ratio_phi = res.phi[above];
     }
@@ -347,22 +356,26 @@ TransitionResult find_transitions(const TransitionInput& in, const TransitionOpt
       if (!best || p.prominence > best->prominence) best = p;
     } else if (p.significance > miss_sig) {
       miss_sig = p.significance;
-      nearest_miss = fmt::format("largest other n_S peak: {:.3g} sigma at phi = {:.5f}{}", p.significance, p.phi,
-                                 significant && !resolved ? " (not resolved from the first transition)" : "");
+      nearest_miss =
+          fmt::format("largest other n_S peak: {:.3g} sigma at phi = {:.5f}{}", p.significance, p.phi,
+                      significant && !resolved ? " (not resolved from the first transition)" : "");
     }
   }
   const std::string rule = fmt::format(
-      "criterion: an n_S derivative peak above phi_J1 with prominence >= {} sigma of its noise (from the noise "
+      "criterion: an n_S derivative peak above phi_J1 with prominence >= {} sigma of its noise (from the "
+      "noise "
       "of n_S within +-{} in phi of the peak, bases searched as far), separated from the n_L peak by >= {} x "
       "(its right + the n_S peak's left half-width at half prominence) and >= {} grid points",
       options.significance, options.prominence_window, options.separation, options.min_separation_points);
   if (best) {
     res.second = make_transition("S", *best);
-    res.second_verdict = fmt::format("second transition at phi = {:.5f}: n_S peak {:.3g} sigma above the noise, {:.4f} above "
-                                     "the first; {}",
-                                     best->phi, best->significance, best->phi - first.phi, rule);
+    res.second_verdict = fmt::format(
+        "second transition at phi = {:.5f}: n_S peak {:.3g} sigma above the noise, {:.4f} above "
+        "the first; {}",
+        best->phi, best->significance, best->phi - first.phi, rule);
   } else {
-    res.second_verdict = fmt::format("no second transition{}; {}", nearest_miss.empty() ? "" : " (" + nearest_miss + ")", rule);
+    res.second_verdict = fmt::format("no second transition{}; {}",
+                                     nearest_miss.empty() ? "" : " (" + nearest_miss + ")", rule);
   }
   return res;
 }

@@ -44,10 +44,10 @@ struct TransitionOptions {
 /// The unloading branch, one entry per frame, in any order. n_s empty or all NaN when there
 /// are no small particles (then n_l alone); n_l likewise when there are no large ones.
 struct TransitionInput {
-  std::vector<double> phi;             ///< volume fraction
-  std::vector<double> n_l, n_s;        ///< non-rattler fractions N~_L/N_L, N~_S/N_S
-  std::vector<double> time;            ///< optional: time of each frame (units of t_u)
-  std::vector<double> e_kin, e_pot;    ///< optional: energies (units of kappa_n (2 r_L)^2)
+  std::vector<double> phi;           ///< volume fraction
+  std::vector<double> n_l, n_s;      ///< non-rattler fractions N~_L/N_L, N~_S/N_S
+  std::vector<double> time;          ///< optional: time of each frame (units of t_u)
+  std::vector<double> e_kin, e_pot;  ///< optional: energies (units of kappa_n (2 r_L)^2)
   /// Reported at each transition from the jammed side (e.g. phi_tilde, Z_tilde_LL,
   /// alpha_LS); NaN marks a value that does not exist (NA).
   std::vector<std::pair<std::string, std::vector<double>>> quantities;
@@ -55,32 +55,32 @@ struct TransitionInput {
 
 /// A maximum of a derivative curve.
 struct DerivativePeak {
-  std::size_t index = 0;        ///< grid index (branch sorted by phi)
-  double phi = 0.0;             ///< position: vertex of the parabola through the top three points
-  double phi_grid = 0.0;        ///< the grid point of the maximum
-  double height = 0.0;          ///< dn/dphi there
-  double prominence = 0.0;      ///< height above the higher of its two bases (within the window)
-  std::optional<double> fwhm;   ///< full width at half prominence (absent if a side never falls)
+  std::size_t index = 0;       ///< grid index (branch sorted by phi)
+  double phi = 0.0;            ///< position: vertex of the parabola through the top three points
+  double phi_grid = 0.0;       ///< the grid point of the maximum
+  double height = 0.0;         ///< dn/dphi there
+  double prominence = 0.0;     ///< height above the higher of its two bases (within the window)
+  std::optional<double> fwhm;  ///< full width at half prominence (absent if a side never falls)
   std::optional<double> left_half, right_half;  ///< the two half-widths
-  double noise_n = 0.0;         ///< noise of n around the peak (local, never below the branch's)
-  double noise = 0.0;           ///< standard deviation of the prominence from that noise of n
-  double significance = 0.0;    ///< prominence / noise
-  bool at_edge = false;         ///< within two points of an end of the branch
+  double noise_n = 0.0;       ///< noise of n around the peak (local, never below the branch's)
+  double noise = 0.0;         ///< standard deviation of the prominence from that noise of n
+  double significance = 0.0;  ///< prominence / noise
+  bool at_edge = false;       ///< within two points of an end of the branch
 };
 
 /// A value at a transition from the jammed side.
 struct JammedSideValue {
   double value = 0.0;
-  std::size_t frames = 0;       ///< frames used
-  bool extrapolated = false;    ///< linear fit back to phi_J (>= 2 frames) or the one frame
+  std::size_t frames = 0;     ///< frames used
+  bool extrapolated = false;  ///< linear fit back to phi_J (>= 2 frames) or the one frame
 };
 
 struct Transition {
-  std::string species;          ///< "L" (from n_L) or "S" (from n_S)
+  std::string species;  ///< "L" (from n_L) or "S" (from n_S)
   DerivativePeak peak;
-  double phi_j = 0.0;           ///< = peak.phi
+  double phi_j = 0.0;                                                      ///< = peak.phi
   std::vector<std::pair<std::string, std::optional<JammedSideValue>>> at;  ///< the quantities
-  std::optional<double> time;   ///< time at phi_J, interpolated between the bracketing frames
+  std::optional<double> time;  ///< time at phi_J, interpolated between the bracketing frames
   /// E_kin/E_pot at the first frame above phi_J (the arrows of Fig. 2): below phi_J E_pot
   /// vanishes, so neither the peak frame nor an extrapolation of the ratio is meaningful.
   std::optional<double> energy_ratio;
@@ -91,15 +91,15 @@ struct Transition {
 };
 
 struct TransitionResult {
-  std::vector<double> phi;               ///< the branch, sorted ascending, duplicates dropped
-  std::vector<double> dn_l, dn_s;        ///< five-point derivatives (empty if the species is absent)
-  std::vector<double> noise_dn_l, noise_dn_s;  ///< their noise (standard deviation) per point
-  double noise_n_l = 0.0, noise_n_s = 0.0;     ///< noise of n_L, n_S (robust estimate, floored)
+  std::vector<double> phi;                       ///< the branch, sorted ascending, duplicates dropped
+  std::vector<double> dn_l, dn_s;                ///< five-point derivatives (empty if the species is absent)
+  std::vector<double> noise_dn_l, noise_dn_s;    ///< their noise (standard deviation) per point
+  double noise_n_l = 0.0, noise_n_s = 0.0;       ///< noise of n_L, n_S (robust estimate, floored)
   std::vector<DerivativePeak> peaks_l, peaks_s;  ///< significant local maxima, ascending phi
   std::optional<DerivativePeak> main_l, main_s;  ///< global maxima (phi_J of each species)
   Transition first;
   std::optional<Transition> second;
-  std::string second_verdict;            ///< the criterion's outcome, in words
+  std::string second_verdict;  ///< the criterion's outcome, in words
   std::size_t duplicates_dropped = 0;
 };
 
@@ -118,7 +118,7 @@ double estimate_noise(std::span<const double> x, std::span<const double> y, doub
 /// evaluated at phi_j. `exclude_up_to` keeps the peak's own (mid-jump) frame out when the
 /// refined phi_j lies just below it. NaN entries of y are skipped; nullopt when no frame
 /// lies in the window.
-std::optional<JammedSideValue> jammed_side_value(std::span<const double> phi, std::span<const double> y, double phi_j,
-                                                 double window, double exclude_up_to = -1.0);
+std::optional<JammedSideValue> jammed_side_value(std::span<const double> phi, std::span<const double> y,
+                                                 double phi_j, double window, double exclude_up_to = -1.0);
 
 }  // namespace jamlines::analysis

@@ -26,7 +26,8 @@ struct Args {
 };
 
 std::string pm(double v, const std::optional<double>& e, const char* spec) {
-  return e ? fmt::format(fmt::runtime(std::string(spec) + " +- " + spec), v, *e) : fmt::format(fmt::runtime(spec), v);
+  return e ? fmt::format(fmt::runtime(std::string(spec) + " +- " + spec), v, *e)
+           : fmt::format(fmt::runtime(spec), v);
 }
 
 int run(const Args& a) {
@@ -35,9 +36,10 @@ int run(const Args& a) {
   branch.table.require({a.quantity});
   const auto p = branch.optional_column(a.quantity);
   if (p.empty())
-    throw FormatError(branch.path(), fmt::format("column '{}' is NA on every frame of the {} branch (no such species or "
-                                                 "contacts?)",
-                                                 a.quantity, branch.phase));
+    throw FormatError(branch.path(),
+                      fmt::format("column '{}' is NA on every frame of the {} branch (no such species or "
+                                  "contacts?)",
+                                  a.quantity, branch.phase));
 
   analysis::RangeScanOptions so;
   so.fit.phi_j_fixed = a.phi_j;
@@ -103,30 +105,35 @@ int run(const Args& a) {
     return chosen ? 0 : 2;
   }
 
-  fmt::print("jamlines fit: {}, {} on the {} branch ({} frames)\n", branch.path(), a.quantity, branch.phase, phi.size());
+  fmt::print("jamlines fit: {}, {} on the {} branch ({} frames)\n", branch.path(), a.quantity, branch.phase,
+             phi.size());
   fmt::print("model: P = P0 (phi - phi_J)^a by GSL's trust region (Levenberg-Marquardt), {}; residuals {}\n",
-             a.phi_j ? fmt::format("phi_J fixed at {}", *a.phi_j)
-                     : std::string("phi_J free (phi_J = phi_min - exp(u) < every fitted phi, P0 = exp(v) > 0)"),
+             a.phi_j
+                 ? fmt::format("phi_J fixed at {}", *a.phi_j)
+                 : std::string("phi_J free (phi_J = phi_min - exp(u) < every fitted phi, P0 = exp(v) > 0)"),
              a.relative ? "(model - P)/P" : "model - P");
   fmt::print("fitted points: phi > {:.6g} ({}) and above the last frame with {} <= 0: {} available\n",
              so.phi_start ? *so.phi_start : *a.phi_j, edge_source, a.quantity, scan.n_available);
   fmt::print("choice: {}\n", scan.choice);
   if (chosen) {
     const auto& f = chosen->fit;
-    fmt::print("chosen fit: n = {} points, phi {:.6g} .. {:.6g}, status {}\n", chosen->n, f.phi_min, f.phi_max,
-               analysis::to_string(f.status));
+    fmt::print("chosen fit: n = {} points, phi {:.6g} .. {:.6g}, status {}\n", chosen->n, f.phi_min,
+               f.phi_max, analysis::to_string(f.status));
     if (f.params) {
-      fmt::print("  phi_J = {}{}\n", pm(f.params->phi_j, f.errors ? std::optional(f.errors->phi_j) : std::nullopt, "{:.6f}"),
+      fmt::print("  phi_J = {}{}\n",
+                 pm(f.params->phi_j, f.errors ? std::optional(f.errors->phi_j) : std::nullopt, "{:.6f}"),
                  f.phi_j_fixed ? " (fixed)" : "");
-      fmt::print("  a     = {}\n", pm(f.params->a, f.errors ? std::optional(f.errors->a) : std::nullopt, "{:.5f}"));
-      fmt::print("  P0    = {}\n", pm(f.params->p0, f.errors ? std::optional(f.errors->p0) : std::nullopt, "{:.5g}"));
+      fmt::print("  a     = {}\n",
+                 pm(f.params->a, f.errors ? std::optional(f.errors->a) : std::nullopt, "{:.5f}"));
+      fmt::print("  P0    = {}\n",
+                 pm(f.params->p0, f.errors ? std::optional(f.errors->p0) : std::nullopt, "{:.5g}"));
     }
     fmt::print("  chi^2 = {:.4g}, dof {}{}; {}\n", f.chi2, f.dof,
                f.errors ? "; errors: covariance x chi^2/dof" : "; no standard errors", f.message);
   }
   fmt::print("\nfit-range scan (Figs. 15-16): the first n points above the lower edge\n");
-  fmt::print("{:>4} {:>9} {:>10} {:>9} {:>8} {:>8} {:>10} {:>9} {:>10} {:>9}  {}\n", "n", "phi_max", "phi_J", "err", "a",
-             "err", "P0", "err", "chi2", "S", "status");
+  fmt::print("{:>4} {:>9} {:>10} {:>9} {:>8} {:>8} {:>10} {:>9} {:>10} {:>9}  {}\n", "n", "phi_max", "phi_J",
+             "err", "a", "err", "P0", "err", "chi2", "S", "status");
   auto cell = [](bool have, double v, const char* spec) {
     return have ? fmt::format(fmt::runtime(spec), v) : std::string("NA");
   };
@@ -154,10 +161,12 @@ std::function<int()> setup(CLI::App& sub) {
       ->check(CLI::IsMember({"P", "P_L", "P_S", "P_LL", "P_SS", "P_LS"}))
       ->default_val("P");
   sub.add_option("--phi-j", a->phi_j, "fix phi_J (fit a and P0 only); fitted points have phi > phi_J");
-  auto* range = sub.add_option("--range", a->range, "force the fit of the first n points (n >= 3)")->check(CLI::Range(3, 1000000));
+  auto* range = sub.add_option("--range", a->range, "force the fit of the first n points (n >= 3)")
+                    ->check(CLI::Range(3, 1000000));
   auto* pmax = sub.add_option("--phi-max", a->phi_max, "force the fit of all points up to this phi");
   range->excludes(pmax);
-  auto* start = sub.add_option("--phi-start", a->phi_start, "lower edge: fit points with phi > this (default: the transition)");
+  auto* start = sub.add_option("--phi-start", a->phi_start,
+                               "lower edge: fit points with phi > this (default: the transition)");
   start->excludes(sub.get_option("--phi-j"));
   sub.add_option("--transition", a->transition, "lower edge from the first or the second transition")
       ->check(CLI::IsMember({"first", "second"}))
@@ -170,7 +179,8 @@ std::function<int()> setup(CLI::App& sub) {
   return [a] { return run(*a); };
 }
 
-const Registration reg{"fit", "power-law fit P = P0 (phi - phi_J)^a with the fit-range scan (Figs. 15-16)", setup};
+const Registration reg{"fit", "power-law fit P = P0 (phi - phi_J)^a with the fit-range scan (Figs. 15-16)",
+                       setup};
 
 }  // namespace
 }  // namespace jamlines::cli

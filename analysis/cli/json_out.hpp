@@ -99,11 +99,21 @@ class JsonWriter {
     out_ += '"';
     for (unsigned char c : s) {
       switch (c) {
-        case '"': out_ += "\\\""; break;
-        case '\\': out_ += "\\\\"; break;
-        case '\n': out_ += "\\n"; break;
-        case '\t': out_ += "\\t"; break;
-        case '\r': out_ += "\\r"; break;
+        case '"':
+          out_ += "\\\"";
+          break;
+        case '\\':
+          out_ += "\\\\";
+          break;
+        case '\n':
+          out_ += "\\n";
+          break;
+        case '\t':
+          out_ += "\\t";
+          break;
+        case '\r':
+          out_ += "\\r";
+          break;
         default:
           if (c < 0x20)
             out_ += fmt::format("\\u{:04x}", static_cast<unsigned>(c));
@@ -143,8 +153,11 @@ inline void write_fit(JsonWriter& j, const analysis::PowerLawFit& f) {
     j.null();
   }
   j.field("phi_J_fixed", f.phi_j_fixed).field("chi2", f.chi2).field("dof", static_cast<std::uint64_t>(f.dof));
-  j.field("points", static_cast<std::uint64_t>(f.n_points)).field("dropped", static_cast<std::uint64_t>(f.n_dropped));
-  j.field("phi_min", f.phi_min).field("phi_max", f.phi_max).field("iterations", static_cast<std::uint64_t>(f.iterations));
+  j.field("points", static_cast<std::uint64_t>(f.n_points))
+      .field("dropped", static_cast<std::uint64_t>(f.n_dropped));
+  j.field("phi_min", f.phi_min)
+      .field("phi_max", f.phi_max)
+      .field("iterations", static_cast<std::uint64_t>(f.iterations));
   j.end();
 }
 

@@ -52,7 +52,8 @@ int furnas(const Args& a) {
   fmt::print("{:>8}\t{:>14}\t{:>12}\t{:>10}\n", "X_S", "large_skeleton", "small_matrix", "phi");
   for (const auto& r : rows)
     fmt::print("{:>8.4f}\t{:>14}\t{:>12.6f}\t{:>10.6f}\n", r.x_s,
-               std::isfinite(r.large_skeleton) ? fmt::format("{:.6f}", r.large_skeleton) : "inf", r.small_matrix, r.phi);
+               std::isfinite(r.large_skeleton) ? fmt::format("{:.6f}", r.large_skeleton) : "inf",
+               r.small_matrix, r.phi);
   return 0;
 }
 
@@ -63,7 +64,10 @@ int restitution(const Args& a) {
   const auto ls = analysis::overdamped_below(PairType::LS, a.material);
   if (a.json) {
     JsonWriter j;
-    j.begin_object().field("model", "restitution").field("kappa_n", a.material.kappa_n).field("gamma_n", a.material.gamma_n);
+    j.begin_object()
+        .field("model", "restitution")
+        .field("kappa_n", a.material.kappa_n)
+        .field("gamma_n", a.material.gamma_n);
     j.key("overdamped_below").begin_object().field("SS", ss).field("LS", ls).end();
     j.key("rows").begin_array();
     for (const auto& r : rows) {
@@ -76,11 +80,12 @@ int restitution(const Args& a) {
     return 0;
   }
   fmt::print("# contact duration and restitution per pair type (Appendix A, eqs. A1-A5, Fig. 13)\n");
-  fmt::print("# kappa_n = {}, gamma_n = {} (dimensionless); t_c in units of t_u; NA = overdamped (t_c imaginary)\n",
-             a.material.kappa_n, a.material.gamma_n);
+  fmt::print(
+      "# kappa_n = {}, gamma_n = {} (dimensionless); t_c in units of t_u; NA = overdamped (t_c imaginary)\n",
+      a.material.kappa_n, a.material.gamma_n);
   fmt::print("# overdamped below delta = {} (SS), {} (LS)\n", opt(ss, "{:.5f}"), opt(ls, "{:.5f}"));
-  fmt::print("{:>8}\t{:>9}\t{:>9}\t{:>9}\t{:>7}\t{:>7}\t{:>7}\n", "delta", "t_c_LL", "t_c_LS", "t_c_SS", "e_LL", "e_LS",
-             "e_SS");
+  fmt::print("{:>8}\t{:>9}\t{:>9}\t{:>9}\t{:>7}\t{:>7}\t{:>7}\n", "delta", "t_c_LL", "t_c_LS", "t_c_SS",
+             "e_LL", "e_LS", "e_SS");
   for (const auto& r : rows)
     fmt::print("{:>8.4f}\t{:>9}\t{:>9}\t{:>9}\t{:>7}\t{:>7}\t{:>7}\n", r.delta, opt(r.t_c[0], "{:.5f}"),
                opt(r.t_c[1], "{:.5f}"), opt(r.t_c[2], "{:.5f}"), opt(r.e[0], "{:.4f}"), opt(r.e[1], "{:.4f}"),
@@ -96,23 +101,33 @@ std::function<int()> setup(CLI::App& sub) {
   f->add_option("--phi-rcp", a->phi_rcp, "monodisperse jamming density (0.64 with rattlers, 0.61 without)")
       ->default_val(0.64)
       ->check(CLI::Range(0.0, 1.0));
-  f->add_option("--points", a->points_furnas, "rows, X_S evenly spaced in [0, 1]")->default_val(21)->check(CLI::Range(2, 100000));
+  f->add_option("--points", a->points_furnas, "rows, X_S evenly spaced in [0, 1]")
+      ->default_val(21)
+      ->check(CLI::Range(2, 100000));
   f->add_flag("--json", a->json, "JSON instead of a table");
-  auto* r = sub.add_subcommand("restitution", "restitution e_ij and contact duration t_c^ij against delta (Fig. 13)");
+  auto* r = sub.add_subcommand("restitution",
+                               "restitution e_ij and contact duration t_c^ij against delta (Fig. 13)");
   r->add_option("--gamma-n", a->material.gamma_n, "normal damping (dimensionless)")
       ->default_val(0.0136)
       ->check(CLI::Range(0.0, 1e6));
   r->add_option("--kappa-n", a->material.kappa_n, "normal stiffness (dimensionless)")
       ->default_val(1.0)
       ->check(CLI::Range(1e-12, 1e12));
-  r->add_option("--delta-min", a->delta_min, "smallest size ratio")->default_val(0.05)->check(CLI::Range(1e-9, 1.0));
-  r->add_option("--delta-max", a->delta_max, "largest size ratio")->default_val(1.0)->check(CLI::Range(1e-9, 1.0));
-  r->add_option("--points", a->points_restitution, "rows, delta evenly spaced")->default_val(20)->check(CLI::Range(1, 100000));
+  r->add_option("--delta-min", a->delta_min, "smallest size ratio")
+      ->default_val(0.05)
+      ->check(CLI::Range(1e-9, 1.0));
+  r->add_option("--delta-max", a->delta_max, "largest size ratio")
+      ->default_val(1.0)
+      ->check(CLI::Range(1e-9, 1.0));
+  r->add_option("--points", a->points_restitution, "rows, delta evenly spaced")
+      ->default_val(20)
+      ->check(CLI::Range(1, 100000));
   r->add_flag("--json", a->json, "JSON instead of a table");
   return [a, f] { return f->parsed() ? furnas(*a) : restitution(*a); };
 }
 
-const Registration reg{"model", "closed forms of the paper: furnas (Sec. III) or restitution (Appendix A) tables", setup};
+const Registration reg{
+    "model", "closed forms of the paper: furnas (Sec. III) or restitution (Appendix A) tables", setup};
 
 }  // namespace
 }  // namespace jamlines::cli

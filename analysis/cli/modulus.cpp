@@ -1,6 +1,8 @@
 // modulus: `jamlines modulus FILE`: bulk moduli K = phi P0 a (phi - phi_J)^(a-1) of every
 // part (K, K_L, K_S, K_LL, K_SS, K_LS) at phi_J + 0.01 of each transition (Sec. V, Fig. 14),
 // with errors by propagation and the five-point cross-check K = phi dP/dphi, text or JSON.
+#include "analysis/modulus.hpp"
+
 #include <fmt/core.h>
 
 #include <map>
@@ -11,7 +13,6 @@
 #include "analysis/cli/json_out.hpp"
 #include "analysis/cli/series_input.hpp"
 #include "analysis/cli/subcommand.hpp"
-#include "analysis/modulus.hpp"
 #include "analysis/transitions.hpp"
 
 namespace jamlines::cli {
@@ -54,7 +55,8 @@ int run(const Args& a) {
     auto v = branch.optional_column(name);
     if (!v.empty()) parts.emplace_back(name, std::move(v));
   }
-  if (parts.empty()) throw FormatError(branch.path(), "every pressure column is NA on the " + branch.phase + " branch");
+  if (parts.empty())
+    throw FormatError(branch.path(), "every pressure column is NA on the " + branch.phase + " branch");
 
   analysis::ModulusOptions mo;
   mo.offset = a.offset;
@@ -70,19 +72,23 @@ int run(const Args& a) {
       runs.push_back({"first", fmt::format("peak of dn_{}/dphi", tr.first.species),
                       analysis::compute_moduli(phi, parts, tr.first.phi_j, mo)});
     if (a.transition != "first" && tr.second)
-      runs.push_back({"second", "peak of dn_S/dphi", analysis::compute_moduli(phi, parts, tr.second->phi_j, mo)});
-    if (a.transition == "second" && !tr.second) throw std::invalid_argument("--transition second: " + tr.second_verdict);
+      runs.push_back(
+          {"second", "peak of dn_S/dphi", analysis::compute_moduli(phi, parts, tr.second->phi_j, mo)});
+    if (a.transition == "second" && !tr.second)
+      throw std::invalid_argument("--transition second: " + tr.second_verdict);
   }
 
-  const char* sums_note = "K = K_L + K_S = K_LL + K_LS + K_SS holds for the data (P_L = P_LL + P_LS/2, "
-                          "P_S = P_SS + P_LS/2); each part is fitted on its own, so the sums of fitted K agree only "
-                          "approximately";
+  const char* sums_note =
+      "K = K_L + K_S = K_LL + K_LS + K_SS holds for the data (P_L = P_LL + P_LS/2, "
+      "P_S = P_SS + P_LS/2); each part is fitted on its own, so the sums of fitted K agree only "
+      "approximately";
   if (a.json) {
     JsonWriter j;
     j.begin_object();
     j.field("file", branch.path()).field("phase", branch.phase).field("offset", a.offset);
-    j.field("convention", "K = phi dP/dphi = phi P0 a (phi - phi_J)^a-1 from each part's chosen fit; K = 0 at or below "
-                          "that fit's phi_J; five_point = phi dP/dphi of the data, interpolated to phi_eval");
+    j.field("convention",
+            "K = phi dP/dphi = phi P0 a (phi - phi_J)^a-1 from each part's chosen fit; K = 0 at or below "
+            "that fit's phi_J; five_point = phi dP/dphi of the data, interpolated to phi_eval");
     j.field("sums_note", sums_note);
     j.key("transitions").begin_array();
     for (const auto& e : runs) {
@@ -119,23 +125,28 @@ int run(const Args& a) {
   }
 
   fmt::print("jamlines modulus: {} ({} branch, {} frames)\n", branch.path(), branch.phase, phi.size());
-  fmt::print("K = phi P0 a (phi - phi_J)^(a-1) from each part's fit (range by the plateau criterion, `jamlines fit`); "
-             "errors propagated from the fit covariance; K5 = phi dP/dphi of the data (five-point), the cross-check\n");
+  fmt::print(
+      "K = phi P0 a (phi - phi_J)^(a-1) from each part's fit (range by the plateau criterion, `jamlines "
+      "fit`); "
+      "errors propagated from the fit covariance; K5 = phi dP/dphi of the data (five-point), the "
+      "cross-check\n");
   for (const auto& e : runs) {
     const auto& r = e.report;
-    fmt::print("\n{} transition: phi_J = {:.5f} ({}); K at phi = {:.5f} (phi_J + {})\n", e.which, r.phi_ref, e.source,
-               r.phi_eval, a.offset);
-    fmt::print("  {:<5} {:>11} {:>10} {:>11}   {:>10} {:>8} {:>10} {:>4}  {}\n", "part", "K", "err", "K5", "fit phi_J", "a",
-               "P0", "n", "status");
+    fmt::print("\n{} transition: phi_J = {:.5f} ({}); K at phi = {:.5f} (phi_J + {})\n", e.which, r.phi_ref,
+               e.source, r.phi_eval, a.offset);
+    fmt::print("  {:<5} {:>11} {:>10} {:>11}   {:>10} {:>8} {:>10} {:>4}  {}\n", "part", "K", "err", "K5",
+               "fit phi_J", "a", "P0", "n", "status");
     for (const auto& p : r.parts) {
       const auto& f = p.fit;
       fmt::print("  {:<5} {:>11} {:>10} {:>11}   {:>10} {:>8} {:>10} {:>4}  {}{}\n", p.name,
                  p.at_eval ? fmt::format("{:.5g}", p.at_eval->k) : "NA",
                  p.at_eval && p.at_eval->error ? fmt::format("{:.2g}", *p.at_eval->error) : "NA",
                  p.five_point_at_eval ? fmt::format("{:.5g}", *p.five_point_at_eval) : "NA",
-                 f ? fmt::format("{:.6f}", f->params->phi_j) : "NA", f ? fmt::format("{:.4f}", f->params->a) : "NA",
+                 f ? fmt::format("{:.6f}", f->params->phi_j) : "NA",
+                 f ? fmt::format("{:.4f}", f->params->a) : "NA",
                  f ? fmt::format("{:.4g}", f->params->p0) : "NA", f ? std::to_string(f->n_points) : "NA",
-                 f ? analysis::to_string(f->status) : "no fit", p.at_eval && !p.at_eval->jammed ? " (not jammed here)" : "");
+                 f ? analysis::to_string(f->status) : "no fit",
+                 p.at_eval && !p.at_eval->jammed ? " (not jammed here)" : "");
     }
     const auto s1 = sum_of(r, {"K_L", "K_S"}), s2 = sum_of(r, {"K_LL", "K_LS", "K_SS"});
     fmt::print("  sums: K_L + K_S = {}, K_LL + K_LS + K_SS = {}\n", s1 ? fmt::format("{:.5g}", *s1) : "NA",
@@ -164,9 +175,12 @@ std::function<int()> setup(CLI::App& sub) {
       ->check(CLI::IsMember({"first", "second", "both"}))
       ->default_val("both");
   sub.add_option("--phi-j", a->phi_j, "use this phi_J instead of the transitions");
-  sub.add_option("--offset", a->offset, "K is read at phi_J + offset")->default_val(0.01)->check(CLI::Range(1e-9, 1.0));
+  sub.add_option("--offset", a->offset, "K is read at phi_J + offset")
+      ->default_val(0.01)
+      ->check(CLI::Range(1e-9, 1.0));
   sub.add_flag("--relative", a->relative, "fit with relative residuals (model - P)/P");
-  sub.add_flag("--curve", a->curve, "also K(phi) per frame from the fits and the five-point derivative (Figs. 9, 12)");
+  sub.add_flag("--curve", a->curve,
+               "also K(phi) per frame from the fits and the five-point derivative (Figs. 9, 12)");
   sub.add_flag("--json", a->json, "JSON instead of text");
   return [a] { return run(*a); };
 }

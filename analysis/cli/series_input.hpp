@@ -32,12 +32,15 @@ struct SeriesInputFlags {
   ReadFlags read;
 
   void add_to(CLI::App& sub) {
-    sub.add_option("FILE", file,
-                   "series.tsv (from `jamlines series`), or a trajectory (H5MD, LAMMPS dump, MercuryDPM .data) "
-                   "whose series is computed first")
+    sub.add_option(
+           "FILE", file,
+           "series.tsv (from `jamlines series`), or a trajectory (H5MD, LAMMPS dump, MercuryDPM .data) "
+           "whose series is computed first")
         ->required();
-    sub.add_option("--phase", phase, "branch to analyse: unloading (default), loading, ..., or all (every frame)");
-    sub.add_option("--save-series", save_series, "with a trajectory: also write the computed series.tsv here");
+    sub.add_option("--phase", phase,
+                   "branch to analyse: unloading (default), loading, ..., or all (every frame)");
+    sub.add_option("--save-series", save_series,
+                   "with a trajectory: also write the computed series.tsv here");
     read.add_to(sub);
   }
 };
@@ -71,7 +74,8 @@ struct SeriesBranch {
     auto v = column(name);
     for (std::size_t k = 0; k < v.size(); ++k)
       if (!std::isfinite(v[k]))
-        throw FormatError(path(), fmt::format("column '{}' is NA or not finite on the {} branch", name, phase),
+        throw FormatError(path(),
+                          fmt::format("column '{}' is NA or not finite on the {} branch", name, phase),
                           frame_of(k));
     return v;
   }
@@ -96,16 +100,17 @@ struct SeriesBranch {
 
 /// Columns reported at each transition from the jammed side (those present in the file).
 inline const std::vector<std::string>& transition_quantities() {
-  static const std::vector<std::string> q = {"phi_tilde", "phi_tilde_L", "phi_tilde_S", "Z",          "Z_tilde",
-                                             "Z_tilde_LL", "Z_tilde_LS", "Z_tilde_SS",  "Z_tilde_SL", "n_L",
-                                             "n_S",        "c_L",        "c_S",         "alpha_LL",   "alpha_LS",
-                                             "alpha_SS",   "P",          "P_L",         "P_S"};
+  static const std::vector<std::string> q = {
+      "phi_tilde",  "phi_tilde_L", "phi_tilde_S", "Z",   "Z_tilde", "Z_tilde_LL", "Z_tilde_LS",
+      "Z_tilde_SS", "Z_tilde_SL",  "n_L",         "n_S", "c_L",     "c_S",        "alpha_LL",
+      "alpha_LS",   "alpha_SS",    "P",           "P_L", "P_S"};
   return q;
 }
 
 /// The transitions kernel's input from a branch: phi, n_L, n_S (needed), time and
 /// energies (if present), and the quantities above; noise floors from N_L, N_S.
-inline analysis::TransitionInput transition_input(const SeriesBranch& b, analysis::TransitionOptions& options) {
+inline analysis::TransitionInput transition_input(const SeriesBranch& b,
+                                                  analysis::TransitionOptions& options) {
   analysis::TransitionInput in;
   in.phi = b.finite_column("phi");
   b.table.require({"n_L", "n_S"});
@@ -125,7 +130,8 @@ inline analysis::TransitionInput transition_input(const SeriesBranch& b, analysi
 
 /// Reads the series (computing it from a trajectory unless FILE ends in .tsv) and selects
 /// the branch. Throws FormatError / std::invalid_argument with one-line messages.
-inline SeriesBranch load_series_branch(const SeriesInputFlags& f, const char* command, std::size_t min_frames) {
+inline SeriesBranch load_series_branch(const SeriesInputFlags& f, const char* command,
+                                       std::size_t min_frames) {
   namespace fs = std::filesystem;
   SeriesBranch b;
   b.phase = f.phase;
@@ -147,8 +153,8 @@ inline SeriesBranch load_series_branch(const SeriesInputFlags& f, const char* co
     if (tty) fmt::print(stderr, "\r\033[K");
     const RunInfo& info = reader->info();
     const std::vector<std::string> notes = {
-        fmt::format("source: {} ({}), computed by `jamlines {}` with the default series options", info.path, info.format,
-                    command)};
+        fmt::format("source: {} ({}), computed by `jamlines {}` with the default series options", info.path,
+                    info.format, command)};
     std::string out = f.save_series;
     std::string tmp;
     if (out.empty()) {
@@ -165,7 +171,8 @@ inline SeriesBranch load_series_branch(const SeriesInputFlags& f, const char* co
     if (!tmp.empty()) std::remove(tmp.c_str());
     b.table.path = f.file;
   }
-  b.table.require(f.phase == "all" ? std::vector<std::string>{"phi"} : std::vector<std::string>{"phase", "phi"});
+  b.table.require(f.phase == "all" ? std::vector<std::string>{"phi"}
+                                   : std::vector<std::string>{"phase", "phi"});
   std::map<std::string, std::size_t> seen;
   for (std::size_t r = 0; r < b.table.size(); ++r) {
     std::string ph = r < b.table.phase.size() ? b.table.phase[r] : std::string();
@@ -175,10 +182,12 @@ inline SeriesBranch load_series_branch(const SeriesInputFlags& f, const char* co
   }
   if (b.rows.size() < min_frames) {
     std::string present;
-    for (const auto& [name, n] : seen) present += fmt::format("{}{} {}", present.empty() ? "" : ", ", n, name);
-    throw FormatError(b.path(), fmt::format("{} frames on the {} branch, need at least {} (frames by phase: {}{})",
-                                            b.rows.size(), f.phase, min_frames, present.empty() ? "none" : present,
-                                            f.phase != "all" ? "; --phase all uses every frame" : ""));
+    for (const auto& [name, n] : seen)
+      present += fmt::format("{}{} {}", present.empty() ? "" : ", ", n, name);
+    throw FormatError(b.path(),
+                      fmt::format("{} frames on the {} branch, need at least {} (frames by phase: {}{})",
+                                  b.rows.size(), f.phase, min_frames, present.empty() ? "none" : present,
+                                  f.phase != "all" ? "; --phase all uses every frame" : ""));
   }
   return b;
 }

@@ -1,6 +1,8 @@
 // transitions: `jamlines transitions FILE`: jamming transitions on the unloading branch from
 // the peaks of dn_L/dphi and dn_S/dphi (Sec. III), with the quantities at each transition
 // from the jammed side (SPEC.md 5), as text or JSON.
+#include "analysis/transitions.hpp"
+
 #include <fmt/core.h>
 
 #include <memory>
@@ -10,7 +12,6 @@
 #include "analysis/cli/json_out.hpp"
 #include "analysis/cli/series_input.hpp"
 #include "analysis/cli/subcommand.hpp"
-#include "analysis/transitions.hpp"
 
 namespace jamlines::cli {
 namespace {
@@ -27,7 +28,10 @@ std::string num(const std::optional<double>& v, const char* spec = "{:.6g}") {
 
 void json_peak(JsonWriter& j, const analysis::DerivativePeak& p) {
   j.begin_object();
-  j.field("phi", p.phi).field("phi_grid", p.phi_grid).field("height", p.height).field("prominence", p.prominence);
+  j.field("phi", p.phi)
+      .field("phi_grid", p.phi_grid)
+      .field("height", p.height)
+      .field("prominence", p.prominence);
   j.field("fwhm", p.fwhm).field("left_half_width", p.left_half).field("right_half_width", p.right_half);
   j.field("noise_n", p.noise_n).field("noise", p.noise).field("significance", p.significance);
   j.field("at_edge", p.at_edge);
@@ -58,9 +62,10 @@ void json_transition(JsonWriter& j, const analysis::Transition& t) {
 }
 
 void print_peak(const char* what, const analysis::DerivativePeak& p) {
-  fmt::print("  {:<14} phi = {:.5f} (grid {:.5f}), height {:.4g}, prominence {:.4g} = {:.3g} sigma, FWHM {}{}\n", what,
-             p.phi, p.phi_grid, p.height, p.prominence, p.significance, num(p.fwhm, "{:.4f}"),
-             p.at_edge ? " (at the edge of the branch)" : "");
+  fmt::print(
+      "  {:<14} phi = {:.5f} (grid {:.5f}), height {:.4g}, prominence {:.4g} = {:.3g} sigma, FWHM {}{}\n",
+      what, p.phi, p.phi_grid, p.height, p.prominence, p.significance, num(p.fwhm, "{:.4f}"),
+      p.at_edge ? " (at the edge of the branch)" : "");
 }
 
 int run(const Args& a) {
@@ -70,8 +75,10 @@ int run(const Args& a) {
   const auto in = transition_input(branch, opt);
   const auto r = analysis::find_transitions(in, opt);
   const std::string window_note = fmt::format(
-      "quantities at a transition come from the jammed side: frames with phi_J < phi <= phi_J + {} (the peak's own, "
-      "mid-jump frame excluded), fitted linearly and extrapolated back to phi_J; E_kin/E_pot at the first of them",
+      "quantities at a transition come from the jammed side: frames with phi_J < phi <= phi_J + {} (the "
+      "peak's own, "
+      "mid-jump frame excluded), fitted linearly and extrapolated back to phi_J; E_kin/E_pot at the first of "
+      "them",
       opt.jammed_side_window);
 
   if (a.json) {
@@ -96,9 +103,15 @@ int run(const Args& a) {
     j.field("jammed_side", window_note);
     j.key("main_peaks").begin_object();
     j.key("n_L");
-    if (r.main_l) json_peak(j, *r.main_l); else j.null();
+    if (r.main_l)
+      json_peak(j, *r.main_l);
+    else
+      j.null();
     j.key("n_S");
-    if (r.main_s) json_peak(j, *r.main_s); else j.null();
+    if (r.main_s)
+      json_peak(j, *r.main_s);
+    else
+      j.null();
     j.end();
     j.key("significant_peaks").begin_object();
     j.key("n_L").begin_array();
@@ -116,8 +129,8 @@ int run(const Args& a) {
     return 0;
   }
 
-  fmt::print("jamlines transitions: {} ({} branch: {} frames, phi {:.5f} .. {:.5f}{})\n", branch.path(), branch.phase,
-             r.phi.size(), r.phi.front(), r.phi.back(),
+  fmt::print("jamlines transitions: {} ({} branch: {} frames, phi {:.5f} .. {:.5f}{})\n", branch.path(),
+             branch.phase, r.phi.size(), r.phi.front(), r.phi.back(),
              r.duplicates_dropped ? fmt::format(", {} repeated frames dropped", r.duplicates_dropped) : "");
   fmt::print("noise of n (trimmed RMS of residuals, floored at 1/(N sqrt 12)): n_L {}, n_S {}\n",
              r.dn_l.empty() ? "NA" : fmt::format("{:.3g}", r.noise_n_l),
@@ -127,16 +140,18 @@ int run(const Args& a) {
   if (r.main_s) print_peak("dn_S/dphi", *r.main_s);
   auto print_transition = [&](const char* title, const analysis::Transition& t) {
     fmt::print("{}: phi_J = {:.5f} (from n_{}), time {}\n", title, t.phi_j, t.species, num(t.time, "{:.6g}"));
-    fmt::print("  E_kin/E_pot = {} at phi = {} (first jammed-side frame; Fig. 2 arrow)\n", num(t.energy_ratio, "{:.4g}"),
-               num(t.energy_ratio_phi, "{:.5f}"));
+    fmt::print("  E_kin/E_pot = {} at phi = {} (first jammed-side frame; Fig. 2 arrow)\n",
+               num(t.energy_ratio, "{:.4g}"), num(t.energy_ratio_phi, "{:.5f}"));
     if (t.window_inside_jump)
-      fmt::print("  note: the peak's right half-width ({}) exceeds half the window: jammed-side values are partly "
-                 "mid-jump\n",
-                 num(t.peak.right_half, "{:.4f}"));
+      fmt::print(
+          "  note: the peak's right half-width ({}) exceeds half the window: jammed-side values are partly "
+          "mid-jump\n",
+          num(t.peak.right_half, "{:.4f}"));
   };
   if (r.first.peak.at_edge)
-    fmt::print("warning: the n_{} peak lies at the edge of the branch: the transition may lie outside the data\n",
-               r.first.species);
+    fmt::print(
+        "warning: the n_{} peak lies at the edge of the branch: the transition may lie outside the data\n",
+        r.first.species);
   print_transition("first transition", r.first);
   if (r.second) print_transition("second transition", *r.second);
   fmt::print("{}\n", r.second_verdict);
@@ -147,7 +162,8 @@ int run(const Args& a) {
   for (std::size_t k = 0; k < r.first.at.size(); ++k) {
     const auto& [name, v1] = r.first.at[k];
     auto cell = [](const std::optional<analysis::JammedSideValue>& v) {
-      return v ? fmt::format(" {:>14.6g} {:>7}", v->value, fmt::format("{}{}", v->frames, v->extrapolated ? "" : "*"))
+      return v ? fmt::format(" {:>14.6g} {:>7}", v->value,
+                             fmt::format("{}{}", v->frames, v->extrapolated ? "" : "*"))
                : fmt::format(" {:>14} {:>7}", "NA", 0);
     };
     fmt::print("  {:<12}{}", name, cell(v1));
@@ -183,8 +199,9 @@ std::function<int()> setup(CLI::App& sub) {
   return [a] { return run(*a); };
 }
 
-const Registration reg{"transitions",
-                       "jamming transitions from the peaks of dn_L/dphi and dn_S/dphi on the unloading branch", setup};
+const Registration reg{
+    "transitions", "jamming transitions from the peaks of dn_L/dphi and dn_S/dphi on the unloading branch",
+    setup};
 
 }  // namespace
 }  // namespace jamlines::cli

@@ -27,14 +27,19 @@ struct Result {
   std::string out, err;
 };
 
-double logistic(double x, double c, double w) { return 1.0 / (1.0 + std::exp(-(x - c) / w)); }
-double pos(double x) { return x > 0 ? x : 0.0; }
+double logistic(double x, double c, double w) {
+  return 1.0 / (1.0 + std::exp(-(x - c) / w));
+}
+double pos(double x) {
+  return x > 0 ? x : 0.0;
+}
 
 // Unloading (and a shifted loading) branch of a delta = 0.15, X_S = 0.1 packing: n_L jumps at
 // 0.71, n_S rises smoothly and jumps at 0.87 (Fig. 4(a)); P_LL = 2.2 (phi - 0.7102)^1.2,
 // P_LS = 0.35 (phi - 0.752)^1.35, P_SS = 0.9 (phi - 0.8702)^1.25; small noise. Every column
 // of the contract, named by analysis::series_columns, in its order.
-std::string synthetic_series(unsigned seed, const std::function<void(std::map<std::string, double>&, int)>& edit = {}) {
+std::string synthetic_series(unsigned seed,
+                             const std::function<void(std::map<std::string, double>&, int)>& edit = {}) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> g(0.0, 1.0);
   const auto& cols = jamlines::analysis::series_columns(false);
@@ -49,25 +54,55 @@ std::string synthetic_series(unsigned seed, const std::function<void(std::map<st
     for (int k = 0; k < n; ++k, ++frame) {
       const double phi = branch == 0 ? 0.70 + 1e-3 * k : 0.95 - 1e-3 * k;
       const double q = phi - (branch == 0 ? 0.004 : 0.0);
-      const double nl = std::clamp(0.95 * logistic(q, 0.71, 5e-4) + 0.03 * pos(q - 0.71) / 0.1 + 0.002 * g(rng), 0.0, 1.0);
+      const double nl =
+          std::clamp(0.95 * logistic(q, 0.71, 5e-4) + 0.03 * pos(q - 0.71) / 0.1 + 0.002 * g(rng), 0.0, 1.0);
       const double ns =
           std::clamp(0.03 * logistic(q, 0.71, 5e-4) + 0.25 * std::clamp((q - 0.72) / 0.14, 0.0, 1.0) +
                          0.55 * logistic(q, 0.87, 7e-4) + 0.02 * pos(q - 0.87) / 0.1 + 0.002 * g(rng),
                      0.0, 1.0);
       auto noisy = [&](double v) { return v > 0 ? v * (1 + 0.002 * g(rng)) : 0.0; };
-      const double pll = noisy(2.2 * std::pow(pos(q - 0.7102), 1.2)), pls = noisy(0.35 * std::pow(pos(q - 0.752), 1.35)),
+      const double pll = noisy(2.2 * std::pow(pos(q - 0.7102), 1.2)),
+                   pls = noisy(0.35 * std::pow(pos(q - 0.752), 1.35)),
                    pss = noisy(0.9 * std::pow(pos(q - 0.8702), 1.25));
       const double P = pll + pls + pss;
-      std::map<std::string, double> v = {
-          {"frame", frame}, {"step", 1000.0 * frame}, {"time", 10.0 * frame}, {"phi", phi},
-          {"phi_tilde", phi * (0.9 * nl + 0.1 * ns)}, {"phi_tilde_L", phi * 0.9 * nl}, {"phi_tilde_S", phi * 0.1 * ns},
-          {"N_L", 177}, {"N_S", 5823}, {"Ntilde_L", std::floor(177 * nl)}, {"Ntilde_S", std::floor(5823 * ns)},
-          {"n_L", nl}, {"n_S", ns}, {"c_L", nl}, {"c_S", ns}, {"Z", 6 * nl}, {"Z_tilde", 6 + 10 * pos(q - 0.71)},
-          {"Z_tilde_LL", 5 * nl}, {"Z_tilde_LS", 1.5 * ns}, {"Z_tilde_SS", 4.5 * ns}, {"Z_tilde_SL", 0.5 * nl},
-          {"contacts_LL", 400}, {"contacts_LS", 300}, {"contacts_SS", 900}, {"alpha_LL", 2 * pll}, {"alpha_LS", 2 * pls},
-          {"alpha_SS", 2 * pss}, {"alpha_max_LL", 10 * pll}, {"alpha_max_LS", 10 * pls}, {"alpha_max_SS", 10 * pss},
-          {"P", P}, {"P_LL", pll}, {"P_LS", pls}, {"P_SS", pss}, {"P_L", pll + pls / 2}, {"P_S", pss + pls / 2},
-          {"E_kin", 1e-6 * 150 * P * P + 1e-12}, {"E_pot", 150 * P * P}};
+      std::map<std::string, double> v = {{"frame", frame},
+                                         {"step", 1000.0 * frame},
+                                         {"time", 10.0 * frame},
+                                         {"phi", phi},
+                                         {"phi_tilde", phi * (0.9 * nl + 0.1 * ns)},
+                                         {"phi_tilde_L", phi * 0.9 * nl},
+                                         {"phi_tilde_S", phi * 0.1 * ns},
+                                         {"N_L", 177},
+                                         {"N_S", 5823},
+                                         {"Ntilde_L", std::floor(177 * nl)},
+                                         {"Ntilde_S", std::floor(5823 * ns)},
+                                         {"n_L", nl},
+                                         {"n_S", ns},
+                                         {"c_L", nl},
+                                         {"c_S", ns},
+                                         {"Z", 6 * nl},
+                                         {"Z_tilde", 6 + 10 * pos(q - 0.71)},
+                                         {"Z_tilde_LL", 5 * nl},
+                                         {"Z_tilde_LS", 1.5 * ns},
+                                         {"Z_tilde_SS", 4.5 * ns},
+                                         {"Z_tilde_SL", 0.5 * nl},
+                                         {"contacts_LL", 400},
+                                         {"contacts_LS", 300},
+                                         {"contacts_SS", 900},
+                                         {"alpha_LL", 2 * pll},
+                                         {"alpha_LS", 2 * pls},
+                                         {"alpha_SS", 2 * pss},
+                                         {"alpha_max_LL", 10 * pll},
+                                         {"alpha_max_LS", 10 * pls},
+                                         {"alpha_max_SS", 10 * pss},
+                                         {"P", P},
+                                         {"P_LL", pll},
+                                         {"P_LS", pls},
+                                         {"P_SS", pss},
+                                         {"P_L", pll + pls / 2},
+                                         {"P_S", pss + pls / 2},
+                                         {"E_kin", 1e-6 * 150 * P * P + 1e-12},
+                                         {"E_pot", 150 * P * P}};
       if (edit) edit(v, frame);
       for (std::size_t c = 0; c < cols.size(); ++c) {
         if (c) out << "\t";
@@ -131,7 +166,8 @@ class CliFit : public ::testing::Test {
     EXPECT_TRUE(r.out.empty()) << r.out;
     EXPECT_EQ(r.err.rfind("jamlines: error: ", 0), 0u) << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    for (const auto& p : parts) EXPECT_NE(r.err.find(p), std::string::npos) << "'" << r.err << "' lacks '" << p << "'";
+    for (const auto& p : parts)
+      EXPECT_NE(r.err.find(p), std::string::npos) << "'" << r.err << "' lacks '" << p << "'";
   }
   static double number_after(const std::string& text, const std::string& key) {
     const auto at = text.find(key);
@@ -225,14 +261,17 @@ TEST_F(CliFit, ErrorsAreOneLine) {
   std::string few = synthetic_series(5);
   few = few.substr(0, few.find("unloading"));
   few = few.substr(0, few.rfind('\n') + 1);
-  expect_one_line_error(run("transitions '" + write("few.tsv", few) + "'"), {"few.tsv", "0 frames on the unloading branch"});
+  expect_one_line_error(run("transitions '" + write("few.tsv", few) + "'"),
+                        {"few.tsv", "0 frames on the unloading branch"});
   // A missing file, and a trajectory with too few frames (series computed on the fly).
   expect_one_line_error(run("modulus '" + (dir_ / "none.tsv").string() + "'"), {"none.tsv"});
   expect_one_line_error(run("transitions '" + std::string(JAMLINES_DATA_DIR) + "/sample.lammpstrj'"),
                         {"sample.lammpstrj", "frames on the unloading branch", "--phase all"});
   // A second transition that does not exist.
-  const std::string joint = write("joint.tsv", synthetic_series(6, [](auto& v, int) { v["n_S"] = v["n_L"]; }));
-  expect_one_line_error(run("fit '" + joint + "' --transition second"), {"--transition second", "no second transition"});
+  const std::string joint =
+      write("joint.tsv", synthetic_series(6, [](auto& v, int) { v["n_S"] = v["n_L"]; }));
+  expect_one_line_error(run("fit '" + joint + "' --transition second"),
+                        {"--transition second", "no second transition"});
 }
 
 }  // namespace

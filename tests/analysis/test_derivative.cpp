@@ -58,7 +58,8 @@ TEST_P(QuarticExact, NonUniformGrid) {
   std::vector<double> y;
   for (double t : x) y.push_back(f(t));
   const auto d = five_point_derivative(x, y);
-  for (std::size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(d[i], df(x[i]), 1e-8 * (1 + std::abs(df(x[i])))) << "i = " << i;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    EXPECT_NEAR(d[i], df(x[i]), 1e-8 * (1 + std::abs(df(x[i])))) << "i = " << i;
 }
 INSTANTIATE_TEST_SUITE_P(Degrees, QuarticExact, ::testing::Values(0, 1, 2, 3, 4));
 

@@ -48,12 +48,13 @@ TEST(Restitution, CheckValuesOfSpec2) {
   // Reduced masses of eqs. (A2)-(A4).
   EXPECT_NEAR(reduced_mass(PairType::LL, 0.15), std::numbers::pi / 12, 1e-15);
   EXPECT_NEAR(reduced_mass(PairType::SS, 0.15), std::numbers::pi / 12 * std::pow(0.15, 3), 1e-15);
-  EXPECT_NEAR(reduced_mass(PairType::LS, 0.15), std::numbers::pi / 6 * std::pow(0.15, 3) / (1 + std::pow(0.15, 3)), 1e-15);
+  EXPECT_NEAR(reduced_mass(PairType::LS, 0.15),
+              std::numbers::pi / 6 * std::pow(0.15, 3) / (1 + std::pow(0.15, 3)), 1e-15);
   // delta -> 1: all pair types alike; without damping e = 1 and t_c = pi sqrt(m_ij / kappa).
   EXPECT_NEAR(*restitution(PairType::SS, 1.0, m), *restitution(PairType::LL, 1.0, m), 1e-15);
   EXPECT_NEAR(*restitution(PairType::LS, 0.3, ContactMaterial{1.0, 0.0}), 1.0, 1e-15);
-  EXPECT_NEAR(*contact_duration(PairType::LL, 0.3, ContactMaterial{1.0, 0.0}), std::numbers::pi * std::sqrt(std::numbers::pi / 12),
-              1e-14);
+  EXPECT_NEAR(*contact_duration(PairType::LL, 0.3, ContactMaterial{1.0, 0.0}),
+              std::numbers::pi * std::sqrt(std::numbers::pi / 12), 1e-14);
 }
 
 TEST(Restitution, OverdampedBelowAboutDelta0056) {

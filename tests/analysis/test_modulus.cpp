@@ -101,11 +101,13 @@ TEST(Moduli, PartsTotalsAndCrossCheck) {
   ASSERT_EQ(rep.parts.size(), 6u);  // P_SS skipped
   std::map<std::string, const ModulusPart*> by;
   for (const auto& p : rep.parts) by[p.name] = &p;
-  ASSERT_TRUE(by.count("K") && by.count("K_L") && by.count("K_S") && by.count("K_LL") && by.count("K_LS") && by.count("K_X"));
+  ASSERT_TRUE(by.count("K") && by.count("K_L") && by.count("K_S") && by.count("K_LL") && by.count("K_LS") &&
+              by.count("K_X"));
   auto exact = [&](double c, double a, double j) {
     return rep.phi_eval > j ? rep.phi_eval * c * a * std::pow(rep.phi_eval - j, a - 1) : 0.0;
   };
-  for (const auto& [name, c] : std::vector<std::pair<std::string, double>>{{"K", 2.5}, {"K_L", 2.0}, {"K_S", 0.5}}) {
+  for (const auto& [name, c] :
+       std::vector<std::pair<std::string, double>>{{"K", 2.5}, {"K_L", 2.0}, {"K_S", 0.5}}) {
     const auto& part = *by[name];
     ASSERT_TRUE(part.at_eval) << name << ": " << part.scan.choice;
     EXPECT_NEAR(part.at_eval->k, exact(c, 1.2, pj), 1e-6 * exact(c, 1.2, pj)) << name;

@@ -83,7 +83,9 @@ LeastSquaresProblem exponential_rise(const NistProblem& p) {
 }
 
 // Number of agreeing significant digits, -log10 |a - b| / |b|.
-double digits(double a, double b) { return a == b ? 16.0 : -std::log10(std::abs(a - b) / std::abs(b)); }
+double digits(double a, double b) {
+  return a == b ? 16.0 : -std::log10(std::abs(a - b) / std::abs(b));
+}
 
 // ---- synthetic pressures ----
 constexpr PowerLawParams kTrue{0.6450, 1.25, 2.5};  // monodisperse-like (SPEC.md 5)
@@ -157,19 +159,19 @@ TEST_P(Nist, ReproducesCertifiedValues) {
     EXPECT_GE(digits(sd, p.certified_sd[j]), 8.0) << "sd(b" << j + 1 << ") = " << sd;
   }
 }
-INSTANTIATE_TEST_SUITE_P(
-    StRD, Nist,
-    ::testing::Values(NistCase{"BoxBOD", 1, TrustRegion::levenberg_marquardt, false},
-                      NistCase{"BoxBOD", 1, TrustRegion::levenberg_marquardt_accel, true},
-                      NistCase{"BoxBOD", 1, TrustRegion::dogleg, true},
-                      NistCase{"BoxBOD", 2, TrustRegion::levenberg_marquardt, true},
-                      NistCase{"Misra1a", 1, TrustRegion::levenberg_marquardt, true},
-                      NistCase{"Misra1a", 2, TrustRegion::levenberg_marquardt, true},
-                      NistCase{"Misra1a", 1, TrustRegion::subspace_2d, true}),
-    [](const auto& tp) {
-      return tp.param.name + "_start" + std::to_string(tp.param.start) + "_method" +
-             std::to_string(static_cast<int>(tp.param.method));
-    });
+INSTANTIATE_TEST_SUITE_P(StRD, Nist,
+                         ::testing::Values(NistCase{"BoxBOD", 1, TrustRegion::levenberg_marquardt, false},
+                                           NistCase{"BoxBOD", 1, TrustRegion::levenberg_marquardt_accel,
+                                                    true},
+                                           NistCase{"BoxBOD", 1, TrustRegion::dogleg, true},
+                                           NistCase{"BoxBOD", 2, TrustRegion::levenberg_marquardt, true},
+                                           NistCase{"Misra1a", 1, TrustRegion::levenberg_marquardt, true},
+                                           NistCase{"Misra1a", 2, TrustRegion::levenberg_marquardt, true},
+                                           NistCase{"Misra1a", 1, TrustRegion::subspace_2d, true}),
+                         [](const auto& tp) {
+                           return tp.param.name + "_start" + std::to_string(tp.param.start) + "_method" +
+                                  std::to_string(static_cast<int>(tp.param.method));
+                         });
 
 TEST(LeastSquares, NonFiniteResidualStepsAreRejectedNotAccepted) {
   // r = sqrt(p) - 2 is NaN for p < 0; a start at p = 0.01 with a large first step would
@@ -219,8 +221,8 @@ TEST_P(CleanRecovery, To1e8) {
 INSTANTIATE_TEST_SUITE_P(
     Starts, CleanRecovery,
     ::testing::Values(Guess{"seed_scan", std::nullopt},
-                      Guess{"far_below", PowerLawParams{0.50, 0.4, 0.01}},    // phi_J 0.145 low, a and P0 small
-                      Guess{"far_above", PowerLawParams{0.80, 4.0, 300.0}},   // phi_J above every point
+                      Guess{"far_below", PowerLawParams{0.50, 0.4, 0.01}},  // phi_J 0.145 low, a and P0 small
+                      Guess{"far_above", PowerLawParams{0.80, 4.0, 300.0}},  // phi_J above every point
                       Guess{"low_phi_high_a", PowerLawParams{0.55, 3.0, 0.001}},
                       Guess{"just_above_first", PowerLawParams{0.6461, 0.8, 50.0}}),
     [](const auto& tp) { return std::string(tp.param.name); });
@@ -245,8 +247,9 @@ TEST_P(NoisyRecovery, WithinThreeStandardErrors) {
   const auto x = grid(0.6460, 0.7000, 1e-3);
   auto p = pressures(x, kTrue);
   for (double& v : p) v += noise(rng);
-  for (const auto& g : {std::optional<PowerLawParams>{}, std::optional<PowerLawParams>{PowerLawParams{0.55, 3.0, 0.01}},
-                        std::optional<PowerLawParams>{PowerLawParams{0.75, 0.5, 100.0}}}) {
+  for (const auto& g :
+       {std::optional<PowerLawParams>{}, std::optional<PowerLawParams>{PowerLawParams{0.55, 3.0, 0.01}},
+        std::optional<PowerLawParams>{PowerLawParams{0.75, 0.5, 100.0}}}) {
     PowerLawFitOptions opt;
     opt.seed_scan = !g.has_value();
     const auto f = fit_power_law(x, p, opt, g);

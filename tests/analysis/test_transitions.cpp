@@ -14,7 +14,9 @@ using namespace jamlines::analysis;
 
 namespace {
 
-double logistic(double phi, double phi0, double width) { return 1.0 / (1.0 + std::exp(-(phi - phi0) / width)); }
+double logistic(double phi, double phi0, double width) {
+  return 1.0 / (1.0 + std::exp(-(phi - phi0) / width));
+}
 
 // Unloading frames from phi_max down to phi_0, every ~dphi (SPEC.md 3), optionally jittered
 // so the grid is non-uniform, in time order (phi decreasing), as series.tsv holds them.
@@ -22,18 +24,19 @@ std::vector<double> unloading_grid(double phi0, double phimax, double dphi, doub
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-jitter, jitter);
   std::vector<double> phi;
-  for (double p = phimax; p >= phi0 - 1e-12; p -= dphi) phi.push_back(p + (phi.empty() ? 0.0 : u(rng) * dphi));
+  for (double p = phimax; p >= phi0 - 1e-12; p -= dphi)
+    phi.push_back(p + (phi.empty() ? 0.0 : u(rng) * dphi));
   return phi;
 }
 
 // Shapes of Fig. 4 (n_L, n_S against phi).
 struct Shape {
   const char* name;
-  double phi0, phimax;                  // protocol range (SPEC.md 1)
-  double jump_l, jump_s;                // where n_L and n_S jump
-  double height_s;                      // n_S jump height
-  double smooth_s;                      // smooth n_S rise between the two jumps (Fig. 4(a))
-  bool second;                          // a second transition expected
+  double phi0, phimax;    // protocol range (SPEC.md 1)
+  double jump_l, jump_s;  // where n_L and n_S jump
+  double height_s;        // n_S jump height
+  double smooth_s;        // smooth n_S rise between the two jumps (Fig. 4(a))
+  bool second;            // a second transition expected
 };
 
 TransitionInput make_input(const Shape& s, double noise, unsigned seed) {
@@ -127,7 +130,8 @@ TEST_P(LogisticPeak, PositionToGridSpacingAndWidth) {
   const auto r = find_transitions(in);
   ASSERT_TRUE(r.main_l);
   EXPECT_LT(std::abs(r.main_l->phi - phi0), h);
-  EXPECT_LT(std::abs(r.main_l->phi_grid - phi0), 1.3 * h);  // the grid point itself: within one (jittered) spacing
+  EXPECT_LT(std::abs(r.main_l->phi_grid - phi0),
+            1.3 * h);  // the grid point itself: within one (jittered) spacing
   EXPECT_NEAR(r.main_l->height, 0.9 / (4 * w), 0.02 * 0.9 / (4 * w));
   ASSERT_TRUE(r.main_l->fwhm);
   EXPECT_NEAR(*r.main_l->fwhm, 3.5255 * w, 0.05 * 3.5255 * w);

@@ -1,0 +1,59 @@
+#!/usr/bin/python3
+"""summarize_run: the headline numbers of one analysed run (main_job.sh's last step).
+
+Reads DIR/transitions.json, DIR/fit_P.json and DIR/modulus.json written by `jamlines
+transitions|fit|modulus --json` and prints phi_J, phi~_J, Z~ at jamming, the exponent a and
+K at phi_J + 0.01 with their errors, next to the paper's reference values (SPEC.md 5).
+Standard library only, so any python3 runs it."""
+import json
+import sys
+from pathlib import Path
+
+
+def load(path):
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, ValueError) as e:
+        sys.exit(f"summarize_run: {path}: {e}")
+
+
+def value(tr, name):
+    v = (tr.get("at_transition") or {}).get(name)
+    return v.get("value") if isinstance(v, dict) else None
+
+
+def fmt(x, spec=".4f"):
+    return "NA" if x is None else format(x, spec)
+
+
+def main():
+    d = Path(sys.argv[1] if len(sys.argv) > 1 else "out/default")
+    tr = load(d / "transitions.json")
+    fit = load(d / "fit_P.json")
+    mod = load(d / "modulus.json")
+    print(f"summary of {d} (unloading branch; SPEC.md 5 conventions)")
+    for key in ("first", "second"):
+        t = tr.get(key)
+        if not t:
+            print(f"  {key} transition: none ({tr.get('second_verdict', '')})" if key == "second" else "  no transition")
+            continue
+        print(f"  {key} transition: phi_J = {fmt(t['phi_J'])} (peak of dn_{t['species']}/dphi), "
+              f"phi~_J = {fmt(value(t, 'phi_tilde'))}, Z~ = {fmt(value(t, 'Z_tilde'), '.3f')} "
+              f"(Z~_LL {fmt(value(t, 'Z_tilde_LL'), '.2f')}, Z~_LS {fmt(value(t, 'Z_tilde_LS'), '.2f')}, "
+              f"Z~_SS {fmt(value(t, 'Z_tilde_SS'), '.2f')}, Z~_SL {fmt(value(t, 'Z_tilde_SL'), '.2f')})")
+    c = (fit.get("chosen") or {}).get("fit") or {}
+    e = c.get("errors") or {}
+    print(f"  fit P = P0 (phi - phi_J)^a [{c.get('status', 'no fit')}]: a = {fmt(c.get('a'), '.3f')} +- "
+          f"{fmt(e.get('a'), '.3f')}, phi_J = {fmt(c.get('phi_J'))} +- {fmt(e.get('phi_J'), '.4f')}, "
+          f"P0 = {fmt(c.get('P0'), '.3f')} +- {fmt(e.get('P0'), '.3f')}")
+    for t in mod.get("transitions", []):
+        parts = {p["name"]: p for p in t.get("parts", [])}
+        line = ", ".join(f"{n} = {fmt(parts[n].get('K'), '.3f')} +- {fmt(parts[n].get('error'), '.3f')}"
+                         for n in ("K", "K_L", "K_S") if n in parts)
+        print(f"  {t['transition']} transition: at phi = {fmt(t.get('phi_eval'))} (phi_J + 0.01): {line}")
+    print("  paper (N = 6000, full protocol): phi_J^mono ~ 0.64, phi~_J^mono ~ 0.61, Z_iso = 6, "
+          "a_mono ~ 1.25, K_mono ~ 0.76 (see README 'How close a default run comes')")
+
+
+if __name__ == "__main__":
+    main()

@@ -80,7 +80,8 @@ int run(const Args& a) {
     j.key("lower_edge").begin_object();
     j.field("phi", so.phi_start ? *so.phi_start : (a.phi_j ? *a.phi_j : 0.0)).field("source", edge_source);
     j.field("first_fitted_phi", scan.n_available ? std::optional<double>(scan.phi_first) : std::nullopt);
-    j.field("points_available", static_cast<std::uint64_t>(scan.n_available)).end();
+    j.field("points_available", static_cast<std::uint64_t>(scan.n_available));
+    j.field("skipped_below_jamming", scan.skipped).end();
     j.field("choice", scan.choice);
     j.key("chosen");
     if (chosen) {

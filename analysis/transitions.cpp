@@ -96,16 +96,18 @@ struct Curve {
   std::vector<double> residual;  // normalised residuals of n, index i - 1 for point i
 };
 
-// Noise of n near point i: the trimmed RMS of the residuals within +-window in phi, the
-// peak's own core (+-max(half-widths, 3 points)) left out; never below the branch's value.
-// Fluctuations are not uniform along a branch (rearrangements cluster just above jamming),
-// so a peak must stand out from the noise around it.
-double local_noise(const Curve& c, std::size_t i, double window, double core) {
+// Noise of n near point i: the trimmed RMS of the residuals within +-window in phi, with the
+// whole peak left out (every point from its left base to its right base, and at least its core
+// +-max(half-widths, 3 points)); never below the branch's value; the branch's value when fewer
+// than 8 residuals remain. Fluctuations are not uniform along a branch (rearrangements cluster
+// just above jamming), so a peak must stand out from the noise around it; but a broad jump of n
+// is made of rearrangements too, and counting those (the peak itself) as noise would hide it.
+double local_noise(const Curve& c, std::size_t i, double window, double exclude_lo, double exclude_hi) {
   const auto& x = *c.phi;
   std::vector<double> r;
   for (std::size_t j = 1; j + 1 < x.size(); ++j) {
-    const double dx = std::abs(x[j] - x[i]);
-    if (dx <= window && dx > core) r.push_back(c.residual[j - 1]);
+    if (std::abs(x[j] - x[i]) > window || (x[j] >= exclude_lo && x[j] <= exclude_hi)) continue;
+    r.push_back(c.residual[j - 1]);
   }
   return r.size() >= 8 ? std::max(c.noise_n, trimmed_sigma(std::move(r))) : c.noise_n;
 }
@@ -189,7 +191,9 @@ DerivativePeak describe_peak(const Curve& c, std::size_t i, double window) {
   // lag 2, so this is ~1.7 x the noise of d_i alone for a nearby base).
   const double spacing3 = 3.0 * (x[std::min(i + 1, n - 1)] - x[i > 0 ? i - 1 : 0]) / 2.0;
   const double core = std::max({p.left_half.value_or(0.0), p.right_half.value_or(0.0), spacing3});
-  p.noise_n = local_noise(c, i, window, core);
+  const double lo = std::min(x[i] - core, lmin ? x[*lmin] : x[i]);
+  const double hi = std::max(x[i] + core, rmin ? x[*rmin] : x[i]);
+  p.noise_n = local_noise(c, i, window, lo, hi);
   p.noise = base ? difference_noise(c, i, *base, p.noise_n) : c.noise[i] * p.noise_n / c.noise_n;
   p.significance = p.noise > 0.0 ? p.prominence / p.noise : 0.0;
   return p;
@@ -362,10 +366,12 @@ TransitionResult find_transitions(const TransitionInput& in, const TransitionOpt
     }
   }
   const std::string rule = fmt::format(
-      "criterion: an n_S derivative peak above phi_J1 with prominence >= {} sigma of its noise (from the "
-      "noise "
-      "of n_S within +-{} in phi of the peak, bases searched as far), separated from the n_L peak by >= {} x "
-      "(its right + the n_S peak's left half-width at half prominence) and >= {} grid points",
+      "criterion: an n_S derivative peak above phi_J1 with prominence (above the higher of its two bases, "
+      "searched within +-{1} in phi) >= {0} sigma of its noise, that noise from the noise of n_S within +-{1} "
+      "in phi of the peak with the whole peak (base to base, at least its half-widths and 3 points) left "
+      "out (trimmed RMS of the residuals from the linear interpolation of neighbouring points; the whole "
+      "branch's value if that is larger or fewer than 8 points remain), separated from the n_L peak by >= "
+      "{2} x (its right + the n_S peak's left half-width at half prominence) and >= {3} grid points",
       options.significance, options.prominence_window, options.separation, options.min_separation_points);
   if (best) {
     res.second = make_transition("S", *best);

@@ -20,9 +20,14 @@ struct TransitionOptions {
   double jammed_side_window = 0.005;
   /// A derivative peak is significant when its prominence is at least this many standard
   /// deviations of the prominence's own noise (d_peak - d_base, exact for white noise of n of
-  /// the level found around the peak: within the prominence window, the peak's core left
-  /// out, never below the whole branch's level). In pure-noise branches of 250 jittered
-  /// frames the largest noise peak reached 4.25 of these (400 trials; median 3.2), so 5 is
+  /// the level found around the peak: the trimmed RMS of the residuals of n (from the linear
+  /// interpolation of the neighbours) within the prominence window, with the whole peak left
+  /// out, from its left to its right base and at least +-max(half-widths, 3 points); never
+  /// below the whole branch's level, which is used when fewer than 8 residuals remain). A
+  /// broad jump of n made of many rearrangements thus is not its own noise (a real delta =
+  /// 0.15 second transition), while steps beside a peak still are (delta = 0.41 staircase
+  /// just above jamming). In pure-noise branches of 250 jittered frames (the PureNoise test's
+  /// set-up, seeds 1..400) the largest noise peak reached 4.21 of these (median 2.96), so 5 is
   /// a false-alarm rate well below 1 in 400 branches.
   double significance = 5.0;
   /// The bases of a peak (for its prominence) are searched within +- this in phi, so that a
@@ -62,7 +67,7 @@ struct DerivativePeak {
   double prominence = 0.0;     ///< height above the higher of its two bases (within the window)
   std::optional<double> fwhm;  ///< full width at half prominence (absent if a side never falls)
   std::optional<double> left_half, right_half;  ///< the two half-widths
-  double noise_n = 0.0;       ///< noise of n around the peak (local, never below the branch's)
+  double noise_n = 0.0;       ///< noise of n around the peak, the peak left out (never below the branch's)
   double noise = 0.0;         ///< standard deviation of the prominence from that noise of n
   double significance = 0.0;  ///< prominence / noise
   bool at_edge = false;       ///< within two points of an end of the branch

@@ -132,7 +132,8 @@ int run(const Args& a) {
   fmt::print("jamlines transitions: {} ({} branch: {} frames, phi {:.5f} .. {:.5f}{})\n", branch.path(),
              branch.phase, r.phi.size(), r.phi.front(), r.phi.back(),
              r.duplicates_dropped ? fmt::format(", {} repeated frames dropped", r.duplicates_dropped) : "");
-  fmt::print("noise of n (trimmed RMS of residuals, floored at 1/(N sqrt 12)): n_L {}, n_S {}\n",
+  fmt::print("noise of n on the whole branch (trimmed RMS of residuals from the linear interpolation of neighbours, "
+             "floored at 1/(N sqrt 12)): n_L {}, n_S {}\n",
              r.dn_l.empty() ? "NA" : fmt::format("{:.3g}", r.noise_n_l),
              r.dn_s.empty() ? "NA" : fmt::format("{:.3g}", r.noise_n_s));
   fmt::print("peaks of the five-point derivative (global maxima):\n");

@@ -210,6 +210,45 @@ TEST(Transitions, RearrangementsJustAboveJammingAreNoSecondTransition) {
   EXPECT_NEAR(rj.second->phi_j, 0.79, 1e-3);
 }
 
+TEST(Transitions, BroadRealSecondJumpIsFound) {
+  // The unloading branch of a real run at delta = 0.15, X_S = 0.1 (Fig. 4(a)): N_L = 29,
+  // N_S = 971, phi = 0.700 + 1e-3 k (k = 0 .. 249), n_L = N~_L / 29 (28 at k = 2 .. 5, else 29),
+  // n_S = N~_S / 971 with N~_S below (series.tsv of jamlines-produce at delta 0.15, xs 0.1,
+  // seed 1). n_S jumps from ~0.3 to ~1 over phi ~ 0.88 .. 0.925, a broad jump made of many
+  // rearrangements: its own steps are not the noise it must stand out from.
+  const std::vector<int> nts = {
+      0,   0,   0,   0,   0,   0,   0,   0,   0,   0,   0,   0,   0,   0,   0,   0,   0,   0,   0,   3,
+      0,   0,   0,   0,   0,   3,   3,   3,   4,   4,   4,   4,   4,   4,   4,   4,   8,   8,   8,   8,
+      8,   8,   8,   8,   8,   8,   8,   8,   8,   8,   8,   8,   8,   8,   8,   0,   0,   0,   0,   0,
+      0,   8,   10,  10,  10,  8,   8,   13,  13,  12,  12,  12,  12,  12,  12,  12,  12,  13,  15,  15,
+      15,  15,  16,  16,  18,  14,  14,  15,  15,  15,  14,  19,  19,  19,  20,  21,  21,  24,  27,  27,
+      37,  40,  40,  41,  41,  37,  38,  39,  47,  45,  55,  61,  60,  63,  57,  57,  58,  68,  63,  50,
+      46,  68,  69,  60,  84,  91,  82,  87,  83,  80,  87,  91,  95,  111, 92,  89,  91,  104, 98,  101,
+      104, 107, 108, 118, 111, 109, 110, 122, 121, 131, 134, 133, 125, 130, 114, 110, 129, 100, 126, 153,
+      156, 152, 161, 140, 154, 147, 141, 147, 141, 156, 179, 154, 153, 143, 147, 147, 135, 204, 201, 235,
+      216, 202, 229, 255, 257, 270, 271, 269, 304, 327, 310, 325, 338, 333, 370, 334, 381, 383, 438, 493,
+      529, 529, 572, 533, 569, 607, 609, 603, 655, 634, 667, 660, 697, 672, 685, 722, 780, 794, 812, 811,
+      817, 835, 882, 897, 903, 910, 917, 922, 927, 934, 929, 933, 936, 936, 940, 944, 945, 946, 946, 951,
+      953, 956, 956, 959, 960, 961, 961, 962, 962, 964};
+  ASSERT_EQ(nts.size(), 250u);
+  TransitionInput in;
+  for (std::size_t k = nts.size(); k-- > 0;) {  // time order: phi decreasing
+    in.phi.push_back(0.700 + 1e-3 * static_cast<double>(k));
+    in.n_l.push_back((k >= 2 && k <= 5 ? 28.0 : 29.0) / 29.0);
+    in.n_s.push_back(nts[k] / 971.0);
+  }
+  TransitionOptions opt;
+  opt.noise_floor_l = 1.0 / (29 * std::sqrt(12.0));
+  opt.noise_floor_s = 1.0 / (971 * std::sqrt(12.0));
+  const auto r = find_transitions(in, opt);
+  EXPECT_NEAR(r.first.phi_j, 0.700, 1e-3);
+  ASSERT_TRUE(r.second) << r.second_verdict;
+  EXPECT_EQ(r.second->species, "S");
+  EXPECT_GT(r.second->phi_j, 0.89);
+  EXPECT_LT(r.second->phi_j, 0.91);
+  EXPECT_GE(r.second->peak.significance, 5.0);
+}
+
 // A branch of pure noise (no transition at all besides the n_L jump) never yields a
 // second transition.
 TEST(Transitions, PureNoiseGivesNoSecondTransition) {

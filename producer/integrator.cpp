@@ -53,7 +53,7 @@ void Dynamics::restore(const Particles& state, double scale, double rate) {
   list_.build(p_, box_);
 }
 
-void Dynamics::compute_contact_forces() {
+void Dynamics::compute_contact_forces(bool observe) {
   PairForceInput in;
   in.position = pos4_.data();
   in.velocity = vel4_.data();
@@ -62,7 +62,7 @@ void Dynamics::compute_contact_forces() {
   in.box = box_;
   in.strain_rate = rate_;
   in.touch_margin = margin_;
-  contact_forces(in, list_, prm_.contact, prm_.threads, force_);
+  contact_forces(in, list_, prm_.contact, prm_.threads, force_, observe ? &sums_ : nullptr);
 }
 
 inline void Dynamics::sum_forces(std::size_t i, double& fx, double& fy, double& fz) const {
@@ -71,7 +71,7 @@ inline void Dynamics::sum_forces(std::size_t i, double& fx, double& fy, double& 
   for (std::size_t c = 1; c < force_.size(); ++c) fx += force_[c][i].v[0], fy += force_[c][i].v[1], fz += force_[c][i].v[2];
 }
 
-StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new) {
+StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, bool observe) {
   StepReport rep;
   const std::size_t n = p_.size();
   const double dt = prm_.contact.dt, hdt = 0.5 * dt;
@@ -102,9 +102,9 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new) {
   const double* __restrict z0 = list_.ref_z().data();
 
   double max_u2 = 0.0, max_d2 = 0.0, max_p2 = 0.0;
-  bool bad = false;
-#pragma omp parallel for num_threads(prm_.threads) schedule(static) reduction(max : max_u2, max_d2, max_p2) \
-    reduction(|| : bad)
+  double probe = 0.0;  // a sum only to catch NaN or inf (any order gives a finite sum of finite terms)
+#pragma omp parallel for simd num_threads(prm_.threads) schedule(static) reduction(max : max_u2, max_d2, max_p2) \
+    reduction(+ : probe)
   for (std::size_t i = 0; i < n; ++i) {
     const double h = hdt * im[i];
     const double ax = h * fx[i], ay = h * fy[i], az = h * fz[i];
@@ -120,7 +120,7 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new) {
     const double ux = mi.x(nx - sx0 * x0[i]), uy = mi.y(ny - sy0 * y0[i]), uz = mi.z(nz - sz0 * z0[i]);
     const double u2 = ux * ux + uy * uy + uz * uz;
     const double d2 = (wx * wx + wy * wy + wz * wz) * (dts2 * dts2);
-    bad = bad || !(d2 < std::numeric_limits<double>::infinity()) || !(u2 < std::numeric_limits<double>::infinity());
+    probe += d2 + u2;
     max_u2 = std::max(max_u2, u2);
     max_d2 = std::max(max_d2, d2);
     max_p2 = std::max(max_p2, px * px + py * py + pz * pz);
@@ -128,6 +128,7 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new) {
   scale_ = scale_new;
   rate_ = rate_new;
   box_ = box_new;
+  const bool bad = !std::isfinite(probe);
   rep.max_step_displacement = bad ? std::numeric_limits<double>::quiet_NaN() : std::sqrt(max_d2);
   if (bad) return rep;  // the caller stops: nothing below is meaningful
   // |alpha_dot| dt/2 <= (2 max|v~| + |rate| 2 r_max) dt/2, with a little headroom.
@@ -136,28 +137,47 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new) {
     list_.build(p_, box_);
     rep.rebuilt = true;
   }
-  compute_contact_forces();
+  compute_contact_forces(observe);
+  // Contacts (chunk buffers summed in chunk order), background medium on the velocity
+  // relative to the affine flow, then v(t+dt) = v' + dt/2 a(t+dt).
   const double gb = prm_.gamma_b;
   const std::size_t nch = force_.size();
   const Packed4* __restrict F0 = force_[0].data();
-  const Packed4* __restrict F1 = nch > 1 ? force_[1].data() : nullptr;
-#pragma omp parallel for num_threads(prm_.threads) schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    // Contacts (chunk buffers summed in chunk order), background medium on the velocity
-    // relative to the affine flow, then v(t+dt) = v' + dt/2 a(t+dt).
-    double tx = F0[i].v[0], ty = F0[i].v[1], tz = F0[i].v[2];
-    if (nch == 2) {
-      tx += F1[i].v[0], ty += F1[i].v[1], tz += F1[i].v[2];
-    } else if (nch > 2) {
-      for (std::size_t c = 1; c < nch; ++c)
-        tx += force_[c][i].v[0], ty += force_[c][i].v[1], tz += force_[c][i].v[2];
+  if (nch == 1) {
+#pragma omp parallel for simd num_threads(prm_.threads) schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      const double tx = F0[i].v[0] - gb * W[i].v[0], ty = F0[i].v[1] - gb * W[i].v[1], tz = F0[i].v[2] - gb * W[i].v[2];
+      fx[i] = tx, fy[i] = ty, fz[i] = tz;
+      const double h = hdt * im[i];
+      vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
     }
-    tx -= gb * W[i].v[0], ty -= gb * W[i].v[1], tz -= gb * W[i].v[2];
-    fx[i] = tx, fy[i] = ty, fz[i] = tz;
-    const double h = hdt * im[i];
-    vx[i] += h * tx;
-    vy[i] += h * ty;
-    vz[i] += h * tz;
+  } else if (nch == 2) {
+    const Packed4* __restrict F1 = force_[1].data();
+#pragma omp parallel for simd num_threads(prm_.threads) schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      const double tx = (F0[i].v[0] + F1[i].v[0]) - gb * W[i].v[0];
+      const double ty = (F0[i].v[1] + F1[i].v[1]) - gb * W[i].v[1];
+      const double tz = (F0[i].v[2] + F1[i].v[2]) - gb * W[i].v[2];
+      fx[i] = tx, fy[i] = ty, fz[i] = tz;
+      const double h = hdt * im[i];
+      vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
+    }
+  } else {
+    const Packed4* __restrict F1 = force_[1].data();
+#pragma omp parallel for num_threads(prm_.threads) schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      double tx = F0[i].v[0] + F1[i].v[0], ty = F0[i].v[1] + F1[i].v[1], tz = F0[i].v[2] + F1[i].v[2];
+      for (std::size_t c = 2; c < nch; ++c) tx += force_[c][i].v[0], ty += force_[c][i].v[1], tz += force_[c][i].v[2];
+      tx -= gb * W[i].v[0], ty -= gb * W[i].v[1], tz -= gb * W[i].v[2];
+      fx[i] = tx, fy[i] = ty, fz[i] = tz;
+      const double h = hdt * im[i];
+      vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
+    }
+  }
+  if (observe) {
+    double e = 0.0;
+    for (std::size_t i = 0; i < n; ++i) e += 0.5 * p_.mass[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
+    ekin_ = e;
   }
   return rep;
 }

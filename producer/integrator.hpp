@@ -49,9 +49,14 @@ class Dynamics {
 
   /// Advances by dt while the box edges go from scale() * ref_edges to scale_new *
   /// ref_edges; scale_mid is the scale at t + dt/2 and rate_new = L'/L at t + dt.
-  StepReport step(double scale_new, double scale_mid, double rate_new);
+  /// With `observe`, also the trace sums of the new state (last_sums(), last_kinetic_energy()).
+  StepReport step(double scale_new, double scale_mid, double rate_new, bool observe = false);
   /// A step at a fixed box.
   StepReport step() { return step(scale_, scale_, 0.0); }
+  /// Sums over the touching pairs of the last observed step's force evaluation (the
+  /// dashpot part with the predicted velocities v~), and its sum m v^2 / 2.
+  const ContactSums& last_sums() const { return sums_; }
+  double last_kinetic_energy() const { return ekin_; }
 
   /// Replaces the whole dynamical state (checkpoint restore): positions, velocities and
   /// forces exactly as saved, the box scale and rate. Rebuilds the neighbour list; the
@@ -68,7 +73,7 @@ class Dynamics {
   double dt() const { return prm_.contact.dt; }
 
  private:
-  void compute_contact_forces();  // contacts at (x, v~) into force_
+  void compute_contact_forces(bool observe = false);  // contacts at (x, v~) into force_
   void sum_forces(std::size_t i, double& fx, double& fy, double& fz) const;
   void pack_positions();
 
@@ -78,6 +83,8 @@ class Dynamics {
   double scale_ = 1.0, rate_ = 0.0;
   double r_max_ = 0.0;
   double margin_ = 0.0;  // touch margin of the current forces (PairForceInput::touch_margin)
+  ContactSums sums_;
+  double ekin_ = 0.0;
   Box box_;
   NeighborList list_;
   Packed4Array pos4_;              // (x, y, z, r): the pair loop's copy of the positions

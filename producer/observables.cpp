@@ -16,11 +16,12 @@ struct Sums {
 };
 }  // namespace
 
-Observables compute_observables(const Box& box, const std::vector<Vec3>& position, const std::vector<Vec3>& velocity,
-                                const std::vector<double>& radius, const std::vector<double>& mass,
-                                const NeighborList& list, const ContactModel::Params& model, double strain_rate,
-                                int chunks) {
-  const std::size_t n = position.size();
+namespace {
+
+/// One pass over the list; Pos(i, a) and Vel(i, a) give component a of particle i.
+template <class Pos, class Vel>
+Observables observe(const Box& box, std::size_t n, Pos pos, Vel vel, const double* radius, const double* mass,
+                    const NeighborList& list, const ContactModel::Params& model, double strain_rate, int chunks) {
   const auto nch = static_cast<std::size_t>(chunks < 1 ? 1 : chunks);
   std::vector<Sums> part(nch);
   const MinimumImage mi(box);
@@ -30,23 +31,26 @@ Observables compute_observables(const Box& box, const std::vector<Vec3>& positio
     for (std::size_t i = c * n / nch; i < (c + 1) * n / nch; ++i) {
       const double r = radius[i];
       s.solid += (4.0 / 3.0) * std::numbers::pi * r * r * r;
-      const Vec3& v = velocity[i];
-      s.ekin += 0.5 * mass[i] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+      const double vx = vel(i, 0), vy = vel(i, 1), vz = vel(i, 2);
+      s.ekin += 0.5 * mass[i] * (vx * vx + vy * vy + vz * vz);
       const std::uint32_t* nb = list.neighbors(i);
-      const Vec3& xi = position[i];
+      const double xi = pos(i, 0), yi = pos(i, 1), zi = pos(i, 2);
       for (std::uint32_t k = 0; k < list.count(i); ++k) {
         const std::size_t j = nb[k];
-        const Vec3& xj = position[j];
-        const double lx = mi.x(xi[0] - xj[0]), ly = mi.y(xi[1] - xj[1]), lz = mi.z(xi[2] - xj[2]);
-        const double dist = std::sqrt(lx * lx + ly * ly + lz * lz);
-        const double alpha = r + radius[j] - dist;
+        const double lx = mi.x(xi - pos(j, 0)), ly = mi.y(yi - pos(j, 1)), lz = mi.z(zi - pos(j, 2));
+        const double d2 = lx * lx + ly * ly + lz * lz;
+        const double rsum = r + radius[j];
+        // A cheap pre-filter (slightly wide, so that rounding cannot drop a pair with
+        // alpha > 0), then exactly the analysis' test alpha = r_i + r_j - |l| > 0.
+        if (!(d2 < rsum * rsum * (1.0 + 1e-12))) continue;
+        const double dist = std::sqrt(d2);
+        const double alpha = rsum - dist;
         if (!(alpha > 0.0)) continue;
         ++s.contacts;
         s.epot += 0.5 * model.kappa_n * alpha * alpha;
         s.virial += model.kappa_n * alpha * dist;  // f . l = kappa alpha |l| for a central force
         if (dist > 0.0) {
-          const Vec3& vj = velocity[j];
-          const double vn = ((v[0] - vj[0]) * lx + (v[1] - vj[1]) * ly + (v[2] - vj[2]) * lz) / dist;
+          const double vn = ((vx - vel(j, 0)) * lx + (vy - vel(j, 1)) * ly + (vz - vel(j, 2)) * lz) / dist;
           s.virial_damp += model.gamma_n * (-vn - strain_rate * dist) * dist;
         }
       }
@@ -67,6 +71,27 @@ Observables compute_observables(const Box& box, const std::vector<Vec3>& positio
   o.pressure_damping = t.virial_damp / (3.0 * vol);
   o.contacts = t.contacts;
   return o;
+}
+
+}  // namespace
+
+Observables compute_observables(const Box& box, const std::vector<Vec3>& position, const std::vector<Vec3>& velocity,
+                                const std::vector<double>& radius, const std::vector<double>& mass,
+                                const NeighborList& list, const ContactModel::Params& model, double strain_rate,
+                                int chunks) {
+  return observe(
+      box, position.size(), [&](std::size_t i, int a) { return position[i][static_cast<std::size_t>(a)]; },
+      [&](std::size_t i, int a) { return velocity[i][static_cast<std::size_t>(a)]; }, radius.data(), mass.data(), list,
+      model, strain_rate, chunks);
+}
+
+Observables compute_observables(const Box& box, const Particles& p, const NeighborList& list,
+                                const ContactModel::Params& model, double strain_rate, int chunks) {
+  const double* x[3] = {p.x.data(), p.y.data(), p.z.data()};
+  const double* v[3] = {p.vx.data(), p.vy.data(), p.vz.data()};
+  return observe(
+      box, p.size(), [&](std::size_t i, int a) { return x[a][i]; }, [&](std::size_t i, int a) { return v[a][i]; },
+      p.radius.data(), p.mass.data(), list, model, strain_rate, chunks);
 }
 
 }  // namespace jamlines::producer

@@ -8,6 +8,7 @@
 #include "formats/box.hpp"
 #include "producer/contact_model.hpp"
 #include "producer/neighbor_list.hpp"
+#include "producer/particles.hpp"
 
 namespace jamlines::producer {
 
@@ -32,5 +33,9 @@ Observables compute_observables(const Box& box, const std::vector<Vec3>& positio
                                 const std::vector<double>& radius, const std::vector<double>& mass,
                                 const NeighborList& list, const ContactModel::Params& model, double strain_rate,
                                 int chunks = 1);
+/// The same from the integrator's own arrays (positions in [0, L]), without copies: for
+/// the trace, whose samples are not snapshots and need no agreement with a file.
+Observables compute_observables(const Box& box, const Particles& particles, const NeighborList& list,
+                                const ContactModel::Params& model, double strain_rate, int chunks = 1);
 
 }  // namespace jamlines::producer

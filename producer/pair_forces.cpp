@@ -46,10 +46,10 @@ struct TouchBuffer {
 /// "touching" inside one loop is mispredicted for a third to half of the pairs and each
 /// miss also stalls the long sqrt/div chain of the next pair: the split is ~1.5x faster.
 /// The touching pairs keep their list order (ascending j), so the sums do not change.
-template <class Model, bool Periodic>
+template <class Model, bool Periodic, bool Observe>
 inline void pair_range(const PairForceInput& in, const typename Model::Params& prm, v4d L, v4d H, std::size_t i,
                        const std::uint32_t* __restrict nb, std::uint32_t cnt, Packed4* __restrict out,
-                       TouchBuffer& buf) {
+                       TouchBuffer& buf, ContactSums& sums) {
   const Packed4* __restrict P = in.position;
   const Packed4* __restrict V = in.velocity;
   const double rate = in.strain_rate;
@@ -94,6 +94,15 @@ inline void pair_range(const PairForceInput& in, const typename Model::Params& p
       const double alpha_dot = -vn - rate * r;         // affine relative velocity rate x_ij along n: rate r
       const double fn = Model::normal_force(prm, alpha, alpha_dot);
       f = (v4d)((v4l)(d * (fn * inv)) & xyz);
+      if constexpr (Observe) {
+        if (alpha > 0.0) {
+          const double elastic = prm.kappa_n * alpha;
+          ++sums.contacts;
+          sums.potential_energy += 0.5 * elastic * alpha;
+          sums.virial += elastic * r;
+          sums.virial_damping += (fn - elastic) * r;
+        }
+      }
     }
     fi += f;
     store(out[j], load(out[j]) - f);
@@ -101,47 +110,66 @@ inline void pair_range(const PairForceInput& in, const typename Model::Params& p
   store(out[i], load(out[i]) + fi);
 }
 
-template <class Model>
+/// The particles begin, begin + step, begin + 2 step, ... (one chunk).
+template <class Model, bool Observe>
 void pair_loop(const PairForceInput& in, const NeighborList& list, const typename Model::Params& prm,
-               std::size_t begin, std::size_t end, Packed4* __restrict out) {
+               std::size_t begin, std::size_t step, Packed4* __restrict out, ContactSums& sums) {
+  const std::size_t end = in.n;
   TouchBuffer buf(list.stride());
   const Vec3& e = in.box.edges();
   const v4d L = {e[0], e[1], e[2], 0.0};
   const v4d H = {0.5 * e[0], 0.5 * e[1], 0.5 * e[2], 1e300};
   const Packed4* __restrict P = in.position;
-  for (std::size_t i = begin; i < end; ++i) {
+  for (std::size_t i = begin; i < end; i += step) {
     // Interior particles (most of them) need no minimum image.
     const double c = P[i].v[3] + in.r_max + in.touch_margin;
     const double* x = P[i].v;
     const bool interior = x[0] >= c && x[0] <= e[0] - c && x[1] >= c && x[1] <= e[1] - c && x[2] >= c &&
                           x[2] <= e[2] - c;
     if (interior)
-      pair_range<Model, false>(in, prm, L, H, i, list.neighbors(i), list.count(i), out, buf);
+      pair_range<Model, false, Observe>(in, prm, L, H, i, list.neighbors(i), list.count(i), out, buf, sums);
     else
-      pair_range<Model, true>(in, prm, L, H, i, list.neighbors(i), list.count(i), out, buf);
+      pair_range<Model, true, Observe>(in, prm, L, H, i, list.neighbors(i), list.count(i), out, buf, sums);
   }
 }
 
 }  // namespace
 
 void contact_forces(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
-                    int chunks, std::vector<Packed4Array>& out) {
+                    int chunks, std::vector<Packed4Array>& out, ContactSums* sums) {
   const std::size_t n = in.n;
   const auto nch = static_cast<std::size_t>(chunks < 1 ? 1 : chunks);
   if (out.size() < nch) out.resize(nch);
   for (std::size_t c = 0; c < nch; ++c)
     if (out[c].size() != n) out[c].assign(n, Packed4{});
+  std::vector<ContactSums> part(sums ? nch : 0);
+  auto chunk = [&](std::size_t c, std::size_t step) {
+    std::memset(static_cast<void*>(out[c].data()), 0, n * sizeof(Packed4));
+    // Chunk c takes every nch-th particle from c: a half list stored at the larger index
+    // has lists growing with the index, so contiguous ranges would give the last chunk
+    // three times the pairs of the first.
+    ContactSums unused;
+    if (sums)
+      pair_loop<ContactModel, true>(in, list, model, c, step, out[c].data(), part[c]);
+    else
+      pair_loop<ContactModel, false>(in, list, model, c, step, out[c].data(), unused);
+  };
   if (nch == 1) {
-    std::memset(static_cast<void*>(out[0].data()), 0, n * sizeof(Packed4));
-    pair_loop<ContactModel>(in, list, model, 0, n, out[0].data());
-    return;
-  }
+    chunk(0, 1);
+  } else {
 #pragma omp parallel num_threads(static_cast<int>(nch))
-  {
-    const auto nt = static_cast<std::size_t>(omp_get_num_threads());
-    for (std::size_t c = static_cast<std::size_t>(omp_get_thread_num()); c < nch; c += nt) {
-      std::memset(static_cast<void*>(out[c].data()), 0, n * sizeof(Packed4));
-      pair_loop<ContactModel>(in, list, model, c * n / nch, (c + 1) * n / nch, out[c].data());
+    {
+      const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+      for (std::size_t c = static_cast<std::size_t>(omp_get_thread_num()); c < nch; c += nt) chunk(c, nch);
+    }
+  }
+  if (sums) {
+    *sums = ContactSums{};
+    for (const ContactSums& s : part) {  // chunk order: reproducible
+      sums->potential_energy += s.potential_energy;
+      sums->virial += s.virial;
+      sums->virial_damping += s.virial_damping;
+      sums->contacts += s.contacts;
     }
   }
 }

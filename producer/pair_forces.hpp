@@ -34,13 +34,24 @@ struct PairForceInput {
   double touch_margin = 0.0;
 };
 
-/// Contact forces (no background damping), cut into `chunks` fixed ranges of particle
-/// index (chunk c owns [c N/chunks, (c+1) N/chunks)); chunk c accumulates into out[c]
+/// Sums over the touching pairs (alpha > 0) of one force evaluation, for the trace: they
+/// come with the forces at the cost of a few additions instead of a pass of their own.
+/// Energies in kappa_u (2 r_L)^2; the virials are sums of f . l (divide by 3V for P).
+struct ContactSums {
+  double potential_energy = 0.0;  ///< sum kappa alpha^2 / 2
+  double virial = 0.0;            ///< sum kappa alpha |l|
+  double virial_damping = 0.0;    ///< sum of the dashpot force times |l|
+  std::size_t contacts = 0;
+};
+
+/// Contact forces (no background damping), cut into `chunks` fixed sets of particles
+/// (chunk c owns the lists of particles c, c + chunks, c + 2 chunks, ...); chunk c accumulates into out[c]
 /// (resized to N as needed). The caller sums out[0] + out[1] + ... in that order: the
 /// result is bit-identical for the same chunk count whatever OpenMP does, and depends
 /// only on the set of touching pairs, not on which extra pairs the list holds (lists are
 /// sorted by partner). d(alpha)/dt includes the affine part: -(v_i - v_j + rate x_ij) . n.
+/// With `sums` (not null), also the ContactSums of the touching pairs, added in chunk order.
 void contact_forces(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
-                    int chunks, std::vector<Packed4Array>& out);
+                    int chunks, std::vector<Packed4Array>& out, ContactSums* sums = nullptr);
 
 }  // namespace jamlines::producer

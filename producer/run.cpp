@@ -286,7 +286,22 @@ void run(const RunOptions& o) {
   Snapshot snap;
   bool progress_open = false;
 
-  auto observe = [&]() {
+  // A frame's observables come from its positions as written (the analysis recomputes
+  // them to round-off); a trace sample alone takes the sums of the step's own force loop.
+  const double solid = info.solid_volume();
+  auto observe = [&](bool frame, bool from_step) {
+    if (!frame && from_step) {
+      const ContactSums& cs = dyn->last_sums();
+      const double vol = dyn->box().volume();
+      Observables ob;
+      ob.volume_fraction = solid / vol;
+      ob.kinetic_energy = dyn->last_kinetic_energy();
+      ob.potential_energy = cs.potential_energy;
+      ob.pressure = cs.virial / (3.0 * vol);
+      ob.pressure_damping = cs.virial_damping / (3.0 * vol);
+      ob.contacts = cs.contacts;
+      return ob;
+    }
     snap.fill(dyn->particles(), dyn->box());
     return compute_observables(dyn->box(), snap.position, snap.velocity, info.radius, dyn->particles().mass,
                                dyn->list(), s.contact, dyn->rate(), o.threads);
@@ -321,11 +336,11 @@ void run(const RunOptions& o) {
         static_cast<double>(k) * dt, to_string(pr.phase_of(k)), what, remedy, o.output));
   };
   // Samples and frames of step k (also step 0 of a fresh run).
-  auto record = [&](std::int64_t k) {
+  auto record = [&](std::int64_t k, bool from_step) {
     const bool trace = k % pr.trace_every() == 0;
     const bool frame = pr.writes_frame(k);
     if (!trace && !frame) return;
-    const Observables ob = observe();
+    const Observables ob = observe(frame, from_step);
     const double etot = ob.kinetic_energy + ob.potential_energy;
     // Energy enters only through the random start and the box's work; a kinetic energy
     // far above anything seen before is a numerical blow-up.
@@ -364,12 +379,12 @@ void run(const RunOptions& o) {
     }
   };
 
-  if (!o.resume) record(0);
+  if (!o.resume) record(0, false);
   const std::int64_t total = pr.total_steps();
   while (step < total) {
     const std::int64_t k = step + 1;
     const double kd = static_cast<double>(k);
-    const StepReport rep = dyn->step(pr.scale(kd), pr.scale(kd - 0.5), pr.rate(kd));
+    const StepReport rep = dyn->step(pr.scale(kd), pr.scale(kd - 0.5), pr.rate(kd), k % pr.trace_every() == 0);
     if (std::isnan(rep.max_step_displacement))
       throw unstable(k, "a position or velocity is not finite", fmt::format("increase --dt-factor (now {})", o.dt_factor));
     if (rep.max_step_displacement > s.skin)
@@ -378,7 +393,7 @@ void run(const RunOptions& o) {
                                  rep.max_step_displacement, s.skin),
                      fmt::format("increase --dt-factor (now {}) or --skin (now {})", o.dt_factor, o.skin));
     step = k;
-    record(k);
+    record(k, true);
 
     if ((k & 63) == 0 || g_signal != 0 || k == total) {
       const auto now = clock::now();

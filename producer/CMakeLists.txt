@@ -11,7 +11,9 @@ target_link_libraries(jamlines_producer PUBLIC jamlines::formats OpenMP::OpenMP_
 # it: JAMLINES_NATIVE (default ON) compiles the kernels for the build machine; OFF gives a
 # portable x86-64 binary with the same results, about 1.5x slower in the pair loop.
 option(JAMLINES_NATIVE "Compile the producer's kernels with -march=native" ON)
-target_compile_options(jamlines_producer PRIVATE -ffp-contract=off)
+# -Wno-psabi: the pair loop's 4-wide vector helpers are internal (inlined), so the note
+# that their ABI differs with and without AVX does not concern anyone.
+target_compile_options(jamlines_producer PRIVATE -ffp-contract=off -Wno-psabi)
 if(JAMLINES_NATIVE)
   include(CheckCXXCompilerFlag)
   check_cxx_compiler_flag(-march=native JAMLINES_HAS_MARCH_NATIVE)

@@ -242,3 +242,80 @@ TEST(Cli, ResumeAfterSigkillGivesTheIdenticalFile) {
   ASSERT_EQ(ta.size(), tb.size());
   for (const auto& [name, va] : ta) EXPECT_EQ(va, tb.at(name)) << "trace " << name;
 }
+
+TEST(Cli, SigtermWritesACheckpointAndResumeCompletesTheRun) {
+  ASSERT_TRUE(produce_available()) << kProduce << " is not built";
+  TempDir dir;
+  const std::string ref = dir.file("ref.h5"), out = dir.file("run.h5");
+  ASSERT_EQ(produce(scene_args(ref, "0.01"), dir.file("err0.txt")).status, 0);
+  const pid_t pid = spawn(scene_args(out, "0.01"), dir.file("err1.txt"));
+  ASSERT_GT(pid, 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!fs::exists(out) && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status)) << "the run did not handle SIGTERM";
+  if (WEXITSTATUS(status) == 0) GTEST_SKIP() << "the run finished before the signal: make it longer";
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  ASSERT_TRUE(fs::exists(out + ".ckpt"));
+  std::ifstream e(dir.file("err1.txt"));
+  std::stringstream ss;
+  ss << e.rdbuf();
+  EXPECT_NE(ss.str().find("--resume"), std::string::npos) << ss.str();
+  jamlines::H5mdReader partial(out);  // readable as it was left
+  std::vector<std::string> args = scene_args(out, "0.01");
+  args.push_back("--resume");
+  ASSERT_EQ(produce(args, dir.file("err2.txt")).status, 0);
+  jamlines::H5mdReader a(ref), b(out);
+  ASSERT_EQ(a.frame_count(), b.frame_count());
+  EXPECT_EQ(a.read_frame(a.frame_count() - 1).position, b.read_frame(b.frame_count() - 1).position);
+}
+
+TEST(Cli, UnstableRunStopsNamingTheStepAndARemedyAndKeepsTheFile) {
+  ASSERT_TRUE(produce_available()) << kProduce << " is not built";
+  TempDir dir;
+  const std::string out = dir.file("run.h5");
+  // dt = t_c / 5 cannot resolve the random start's overlaps: a particle jumps more than
+  // the skin in one step. --t-initial 0 writes a frame at step 0 first.
+  std::vector<std::string> args = scene_args(out);
+  args.insert(args.end(), {"--dt-factor", "5", "--t-initial", "0"});
+  const Result r = produce(args, dir.file("err.txt"));
+  EXPECT_EQ(r.status, 3);
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("step "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--dt-factor"), std::string::npos) << r.err;
+  jamlines::H5mdReader reader(out);
+  EXPECT_EQ(reader.frame_count(), 1u);
+  EXPECT_EQ(reader.read_frame(0).step, 0);
+}
+
+TEST(Cli, ConfigFileSetsTheSameKeys) {
+  ASSERT_TRUE(produce_available()) << kProduce << " is not built";
+  TempDir dir;
+  const std::string cfg = dir.file("scene.toml"), out = dir.file("run.h5");
+  {
+    std::ofstream f(cfg);
+    f << "n = 300\ndelta = 0.73\nxs = 0.5\nseed = 9\ntime-scale = 0.005\ndphi = 0.01\n";
+  }
+  const Result r = produce({"--config", cfg, "-o", out, "--quiet"}, dir.file("err.txt"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  jamlines::H5mdReader reader(out);
+  const auto& p = reader.info().parameters;
+  EXPECT_EQ(p.get_int("n"), 300);
+  EXPECT_EQ(p.get_double("delta"), 0.73);
+  EXPECT_EQ(p.get_double("x_s_requested"), 0.5);
+  EXPECT_EQ(p.get_int("seed"), 9);
+  EXPECT_EQ(p.get_double("dphi"), 0.01);
+  EXPECT_EQ(reader.frame_count(), 5u + 2u * 21u);  // phase ends + 21 targets per branch
+  // A bad value in the file is an error naming the key, like the flag.
+  {
+    std::ofstream f(cfg);
+    f << "delta = 2\n";
+  }
+  const Result bad = produce({"--config", cfg, "-o", dir.file("bad.h5")}, dir.file("err2.txt"));
+  EXPECT_NE(bad.status, 0);
+  EXPECT_NE(bad.err.find("--delta"), std::string::npos) << bad.err;
+}

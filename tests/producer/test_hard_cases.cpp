@@ -127,6 +127,7 @@ TEST_P(RandomStart, ManySeedsStayFiniteAndInTheBox) {
   }
   // The instability test of the driver (a step longer than the skin) must not fire.
   EXPECT_LT(worst, 1.0);
+  RecordProperty("worst_step_over_skin", std::to_string(worst));
 }
 
 INSTANTIATE_TEST_SUITE_P(SizeRatios, RandomStart, ::testing::Values(0.15, 0.41, 0.73, 1.0));

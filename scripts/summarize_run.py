@@ -35,7 +35,8 @@ def main():
     for key in ("first", "second"):
         t = tr.get(key)
         if not t:
-            print(f"  {key} transition: none ({tr.get('second_verdict', '')})" if key == "second" else "  no transition")
+            verdict = str(tr.get("second_verdict", "")).split("; criterion")[0]
+            print(f"  {key} transition: none ({verdict})" if key == "second" else "  no transition")
             continue
         print(f"  {key} transition: phi_J = {fmt(t['phi_J'])} (peak of dn_{t['species']}/dphi), "
               f"phi~_J = {fmt(value(t, 'phi_tilde'))}, Z~ = {fmt(value(t, 'Z_tilde'), '.3f')} "
@@ -48,7 +49,7 @@ def main():
           f"P0 = {fmt(c.get('P0'), '.3f')} +- {fmt(e.get('P0'), '.3f')}")
     for t in mod.get("transitions", []):
         parts = {p["name"]: p for p in t.get("parts", [])}
-        line = ", ".join(f"{n} = {fmt(parts[n].get('K'), '.3f')} +- {fmt(parts[n].get('error'), '.3f')}"
+        line = ", ".join(f"{n} = {fmt(parts[n].get('K'), '.3f')} +- {fmt(parts[n].get('error'), '.2g')}"
                          for n in ("K", "K_L", "K_S") if n in parts)
         print(f"  {t['transition']} transition: at phi = {fmt(t.get('phi_eval'))} (phi_J + 0.01): {line}")
     print("  paper (N = 6000, full protocol): phi_J^mono ~ 0.64, phi~_J^mono ~ 0.61, Z_iso = 6, "

@@ -1,4 +1,5 @@
-// jamlines-produce: command line of the producer (CLI11 only: parse, validate once, run).
+// jamlines-produce: command line of the producer (CLI11 only: parse, then run, which
+// validates every option once before any work).
 #include <CLI/CLI.hpp>
 
 #include <cmath>
@@ -97,8 +98,7 @@ int main(int argc, char** argv) {
   }
   o.command_line = join_command_line(argc, argv);
   try {
-    jamlines::producer::validate(o);
-    jamlines::producer::run(o);
+    jamlines::producer::run(o);  // validates every option first, before any work
   } catch (const std::invalid_argument& e) {
     std::fprintf(stderr, "jamlines-produce: error: %s\n", e.what());
     return 2;

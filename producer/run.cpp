@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fmt/core.h>
 #include <memory>
+#include <numbers>
 #include <omp.h>
 
 #include "formats/h5md_writer.hpp"
@@ -80,7 +81,7 @@ Setup make_setup(const RunOptions& o) {
   const double skin = skin_of(o, scene);
   double solid = static_cast<double>(scene.n_large) * std::pow(scene.r_large, 3) +
                  static_cast<double>(scene.n_small) * std::pow(scene.r_small, 3);
-  solid *= 4.0 / 3.0 * 3.14159265358979323846;
+  solid *= 4.0 / 3.0 * std::numbers::pi;
   const double edge_min = std::cbrt(solid / protocol.params().phimax);
   const double r_max = scene.n_large > 0 ? scene.r_large : scene.r_small;
   if (edge_min < 2.0 * (2.0 * r_max + skin))
@@ -156,20 +157,24 @@ std::string fingerprint(const Parameters& p) {
     if (k == "command_line" || k == "version") continue;
     s += k + "=";
     if (const auto* i = std::get_if<std::int64_t>(&v)) s += std::to_string(*i);
-    if (const auto* d = std::get_if<double>(&v)) s += fmt::format("{:a}", *d);
+    if (const auto* d = std::get_if<double>(&v)) s += fmt::format("{}", *d);  // shortest exact form
     if (const auto* t = std::get_if<std::string>(&v)) s += *t;
     s += "\n";
   }
   return s;
 }
 
-/// The first differing key of two fingerprints, for the resume error.
+/// The first differing key of two fingerprints with both values, for the resume error.
 std::string first_difference(const std::string& a, const std::string& b) {
   std::size_t i = 0, j = 0;
   while (i < a.size() && j < b.size()) {
     const std::size_t ie = a.find('\n', i), je = b.find('\n', j);
     const std::string la = a.substr(i, ie - i), lb = b.substr(j, je - j);
-    if (la != lb) return la.substr(0, la.find('='));
+    if (la != lb) {
+      const std::size_t ea = la.find('='), eb = lb.find('=');
+      if (la.substr(0, ea) != lb.substr(0, eb)) return la.substr(0, ea);
+      return fmt::format("{} (checkpoint: {}, now: {})", la.substr(0, ea), la.substr(ea + 1), lb.substr(eb + 1));
+    }
     i = ie + 1, j = je + 1;
   }
   return "?";

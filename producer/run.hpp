@@ -52,7 +52,7 @@ class Interrupted : public std::runtime_error {
 /// exists only with --force or --resume, before any work.
 void validate(const RunOptions& options);
 
-/// Runs the protocol (or resumes it). Throws std::invalid_argument for bad options,
+/// Runs the protocol (or resumes it), after validate(). Throws std::invalid_argument for bad options,
 /// InstabilityError, Interrupted, jamlines::FormatError or std::runtime_error for I/O.
 void run(const RunOptions& options);
 

@@ -6,6 +6,8 @@
 #include <limits>
 #include <utility>
 
+#include <omp.h>
+
 #include "producer/periodic.hpp"
 
 namespace jamlines::producer {
@@ -137,43 +139,63 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
     list_.build(p_, box_);
     rep.rebuilt = true;
   }
-  compute_contact_forces(observe);
-  // Contacts (chunk buffers summed in chunk order), background medium on the velocity
-  // relative to the affine flow, then v(t+dt) = v' + dt/2 a(t+dt).
-  const double gb = prm_.gamma_b;
+  // One parallel region for the force loop and the final kick (one fork/join less per
+  // step): each thread runs its force chunks, then, after the barrier, its share of
+  // particles sums the chunk buffers in chunk order (reproducible for a thread count),
+  // adds the background medium on the velocity relative to the affine flow, and kicks:
+  // v(t+dt) = v' + dt/2 a(t+dt).
+  PairForceInput in;
+  in.position = pos4_.data();
+  in.velocity = vel4_.data();
+  in.n = n;
+  in.r_max = r_max_;
+  in.box = box_;
+  in.strain_rate = rate_;
+  in.touch_margin = margin_;
+  prepare_force_buffers(n, prm_.threads, force_);
   const std::size_t nch = force_.size();
+  part_sums_.assign(nch, ContactSums{});
+  const double gb = prm_.gamma_b;
   const Packed4* __restrict F0 = force_[0].data();
-  if (nch == 1) {
-#pragma omp parallel for simd num_threads(prm_.threads) schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      const double tx = F0[i].v[0] - gb * W[i].v[0], ty = F0[i].v[1] - gb * W[i].v[1], tz = F0[i].v[2] - gb * W[i].v[2];
-      fx[i] = tx, fy[i] = ty, fz[i] = tz;
-      const double h = hdt * im[i];
-      vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
-    }
-  } else if (nch == 2) {
-    const Packed4* __restrict F1 = force_[1].data();
-#pragma omp parallel for simd num_threads(prm_.threads) schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      const double tx = (F0[i].v[0] + F1[i].v[0]) - gb * W[i].v[0];
-      const double ty = (F0[i].v[1] + F1[i].v[1]) - gb * W[i].v[1];
-      const double tz = (F0[i].v[2] + F1[i].v[2]) - gb * W[i].v[2];
-      fx[i] = tx, fy[i] = ty, fz[i] = tz;
-      const double h = hdt * im[i];
-      vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
-    }
-  } else {
-    const Packed4* __restrict F1 = force_[1].data();
-#pragma omp parallel for num_threads(prm_.threads) schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      double tx = F0[i].v[0] + F1[i].v[0], ty = F0[i].v[1] + F1[i].v[1], tz = F0[i].v[2] + F1[i].v[2];
-      for (std::size_t c = 2; c < nch; ++c) tx += force_[c][i].v[0], ty += force_[c][i].v[1], tz += force_[c][i].v[2];
-      tx -= gb * W[i].v[0], ty -= gb * W[i].v[1], tz -= gb * W[i].v[2];
-      fx[i] = tx, fy[i] = ty, fz[i] = tz;
-      const double h = hdt * im[i];
-      vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
+  const Packed4* __restrict F1 = nch > 1 ? force_[1].data() : nullptr;
+#pragma omp parallel num_threads(prm_.threads)
+  {
+    const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+    for (std::size_t c = static_cast<std::size_t>(omp_get_thread_num()); c < nch; c += nt)
+      contact_forces_chunk(in, list_, prm_.contact, c, nch, force_[c], observe ? &part_sums_[c] : nullptr);
+#pragma omp barrier
+    if (nch == 1) {
+#pragma omp for simd schedule(static)
+      for (std::size_t i = 0; i < n; ++i) {
+        const double tx = F0[i].v[0] - gb * W[i].v[0], ty = F0[i].v[1] - gb * W[i].v[1];
+        const double tz = F0[i].v[2] - gb * W[i].v[2];
+        fx[i] = tx, fy[i] = ty, fz[i] = tz;
+        const double h = hdt * im[i];
+        vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
+      }
+    } else if (nch == 2) {
+#pragma omp for simd schedule(static)
+      for (std::size_t i = 0; i < n; ++i) {
+        const double tx = (F0[i].v[0] + F1[i].v[0]) - gb * W[i].v[0];
+        const double ty = (F0[i].v[1] + F1[i].v[1]) - gb * W[i].v[1];
+        const double tz = (F0[i].v[2] + F1[i].v[2]) - gb * W[i].v[2];
+        fx[i] = tx, fy[i] = ty, fz[i] = tz;
+        const double h = hdt * im[i];
+        vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
+      }
+    } else {
+#pragma omp for schedule(static)
+      for (std::size_t i = 0; i < n; ++i) {
+        double tx = F0[i].v[0] + F1[i].v[0], ty = F0[i].v[1] + F1[i].v[1], tz = F0[i].v[2] + F1[i].v[2];
+        for (std::size_t c = 2; c < nch; ++c) tx += force_[c][i].v[0], ty += force_[c][i].v[1], tz += force_[c][i].v[2];
+        tx -= gb * W[i].v[0], ty -= gb * W[i].v[1], tz -= gb * W[i].v[2];
+        fx[i] = tx, fy[i] = ty, fz[i] = tz;
+        const double h = hdt * im[i];
+        vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
+      }
     }
   }
+  if (observe) add_sums(part_sums_, sums_);
   if (observe) {
     double e = 0.0;
     for (std::size_t i = 0; i < n; ++i) e += 0.5 * p_.mass[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);

@@ -84,6 +84,7 @@ class Dynamics {
   double r_max_ = 0.0;
   double margin_ = 0.0;  // touch margin of the current forces (PairForceInput::touch_margin)
   ContactSums sums_;
+  std::vector<ContactSums> part_sums_;
   double ekin_ = 0.0;
   Box box_;
   NeighborList list_;

@@ -135,43 +135,54 @@ void pair_loop(const PairForceInput& in, const NeighborList& list, const typenam
 
 }  // namespace
 
+void contact_forces_chunk(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
+                          std::size_t chunk, std::size_t chunks, Packed4Array& out, ContactSums* sums) {
+  std::memset(static_cast<void*>(out.data()), 0, in.n * sizeof(Packed4));
+  // Chunk c takes every chunks-th particle from c: a half list stored at the larger index
+  // has lists growing with the index, so contiguous ranges would give the last chunk
+  // three times the pairs of the first.
+  ContactSums unused;
+  if (sums) {
+    *sums = ContactSums{};
+    pair_loop<ContactModel, true>(in, list, model, chunk, chunks, out.data(), *sums);
+  } else {
+    pair_loop<ContactModel, false>(in, list, model, chunk, chunks, out.data(), unused);
+  }
+}
+
+void prepare_force_buffers(std::size_t n, int chunks, std::vector<Packed4Array>& out) {
+  const auto nch = static_cast<std::size_t>(chunks < 1 ? 1 : chunks);
+  if (out.size() != nch) out.resize(nch);
+  for (auto& o : out)
+    if (o.size() != n) o.assign(n, Packed4{});
+}
+
+void add_sums(const std::vector<ContactSums>& part, ContactSums& sums) {
+  sums = ContactSums{};
+  for (const ContactSums& s : part) {  // chunk order: reproducible
+    sums.potential_energy += s.potential_energy;
+    sums.virial += s.virial;
+    sums.virial_damping += s.virial_damping;
+    sums.contacts += s.contacts;
+  }
+}
+
 void contact_forces(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
                     int chunks, std::vector<Packed4Array>& out, ContactSums* sums) {
-  const std::size_t n = in.n;
-  const auto nch = static_cast<std::size_t>(chunks < 1 ? 1 : chunks);
-  if (out.size() < nch) out.resize(nch);
-  for (std::size_t c = 0; c < nch; ++c)
-    if (out[c].size() != n) out[c].assign(n, Packed4{});
-  std::vector<ContactSums> part(sums ? nch : 0);
-  auto chunk = [&](std::size_t c, std::size_t step) {
-    std::memset(static_cast<void*>(out[c].data()), 0, n * sizeof(Packed4));
-    // Chunk c takes every nch-th particle from c: a half list stored at the larger index
-    // has lists growing with the index, so contiguous ranges would give the last chunk
-    // three times the pairs of the first.
-    ContactSums unused;
-    if (sums)
-      pair_loop<ContactModel, true>(in, list, model, c, step, out[c].data(), part[c]);
-    else
-      pair_loop<ContactModel, false>(in, list, model, c, step, out[c].data(), unused);
-  };
+  prepare_force_buffers(in.n, chunks, out);
+  const std::size_t nch = out.size();
+  std::vector<ContactSums> part(nch);
   if (nch == 1) {
-    chunk(0, 1);
+    contact_forces_chunk(in, list, model, 0, 1, out[0], sums ? &part[0] : nullptr);
   } else {
 #pragma omp parallel num_threads(static_cast<int>(nch))
     {
       const auto nt = static_cast<std::size_t>(omp_get_num_threads());
-      for (std::size_t c = static_cast<std::size_t>(omp_get_thread_num()); c < nch; c += nt) chunk(c, nch);
+      for (std::size_t c = static_cast<std::size_t>(omp_get_thread_num()); c < nch; c += nt)
+        contact_forces_chunk(in, list, model, c, nch, out[c], sums ? &part[c] : nullptr);
     }
   }
-  if (sums) {
-    *sums = ContactSums{};
-    for (const ContactSums& s : part) {  // chunk order: reproducible
-      sums->potential_energy += s.potential_energy;
-      sums->virial += s.virial;
-      sums->virial_damping += s.virial_damping;
-      sums->contacts += s.contacts;
-    }
-  }
+  if (sums) add_sums(part, *sums);
 }
 
 }  // namespace jamlines::producer

@@ -54,4 +54,12 @@ struct ContactSums {
 void contact_forces(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
                     int chunks, std::vector<Packed4Array>& out, ContactSums* sums = nullptr);
 
+/// The pieces of contact_forces() for a caller that runs them inside its own parallel
+/// region: size the buffers (outside the region), one chunk (into out = its buffer,
+/// zeroed here; sums of that chunk when not null), and the sums of all chunks in order.
+void prepare_force_buffers(std::size_t n, int chunks, std::vector<Packed4Array>& out);
+void contact_forces_chunk(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
+                          std::size_t chunk, std::size_t chunks, Packed4Array& out, ContactSums* sums);
+void add_sums(const std::vector<ContactSums>& part, ContactSums& sums);
+
 }  // namespace jamlines::producer

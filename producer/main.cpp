@@ -72,7 +72,9 @@ int main(int argc, char** argv) {
                  "initial velocities: each component uniform in [-v, v], units of 2 r_L / t_u (mean removed)");
   app.add_option("--skin", o.skin, "Verlet skin, in units of the smallest diameter present");
 
-  app.add_option("--threads", o.threads, "OpenMP threads (results are bit-identical for the same seed and threads)");
+  app.add_option("--threads", o.threads,
+                 "OpenMP threads (results are bit-identical for the same seed and threads); on a machine shared with "
+                 "other jobs set OMP_WAIT_POLICY=passive, or waiting threads spin against descheduled ones");
   app.add_option("--checkpoint-interval", o.checkpoint_interval, "wall-clock seconds between checkpoints");
   app.add_flag("--resume", o.resume, "continue the run of OUTPUT from OUTPUT.ckpt (same options required)");
   app.add_flag("--force", o.force, "overwrite an existing OUTPUT");

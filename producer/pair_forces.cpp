@@ -141,12 +141,14 @@ void contact_forces_chunk(const PairForceInput& in, const NeighborList& list, co
   // Chunk c takes every chunks-th particle from c: a half list stored at the larger index
   // has lists growing with the index, so contiguous ranges would give the last chunk
   // three times the pairs of the first.
-  ContactSums unused;
+  // Sums in a local (stack) object, copied once: chunk buffers of several threads side by
+  // side in one vector would share cache lines, and every contact would move them.
+  ContactSums local;
   if (sums) {
-    *sums = ContactSums{};
-    pair_loop<ContactModel, true>(in, list, model, chunk, chunks, out.data(), *sums);
+    pair_loop<ContactModel, true>(in, list, model, chunk, chunks, out.data(), local);
+    *sums = local;
   } else {
-    pair_loop<ContactModel, false>(in, list, model, chunk, chunks, out.data(), unused);
+    pair_loop<ContactModel, false>(in, list, model, chunk, chunks, out.data(), local);
   }
 }
 

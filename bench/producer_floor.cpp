@@ -64,8 +64,9 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 
 /// The integrator's step (integrator.cpp) at a fixed box and without the rebuild test:
 /// v' = v + dt/2 a; x += dt v' (and its packed copy); v~ = v' + dt/2 a; contact_forces at
-/// (x, v~) over the fixed list; a = (F - gamma_b v~)/m; v = v' + dt/2 a. Returns the wall
-/// time of `steps` steps.
+/// (x, v~) over the fixed list with the integrator's touch margin; a = (F - gamma_b v~)/m;
+/// v = v' + dt/2 a. Returns the wall time of `steps` steps. Kept in step with
+/// producer/integrator.cpp by hand: the library has no step without the rebuild test.
 double time_floor(Particles p, const Box& box, const NeighborList& list, const DynamicsParams& prm, int steps) {
   const std::size_t n = p.size();
   const double dt = prm.contact.dt, hdt = 0.5 * dt, gb = prm.gamma_b;
@@ -102,19 +103,24 @@ double time_floor(Particles p, const Box& box, const NeighborList& list, const D
 
   const auto t0 = Clock::now();
   for (int s = 0; s < steps; ++s) {
-#pragma omp parallel for num_threads(nt) schedule(static)
+    double max_p2 = 0.0;
+#pragma omp parallel for num_threads(nt) schedule(static) reduction(max : max_p2)
     for (std::size_t i = 0; i < n; ++i) {
       const double h = hdt * im[i];
       const double ax = h * fx[i], ay = h * fy[i], az = h * fz[i];
       const double wx = vx[i] + ax, wy = vy[i] + ay, wz = vz[i] + az;
       vx[i] = wx, vy[i] = wy, vz[i] = wz;
-      W[i] = Packed4{{wx + ax, wy + ay, wz + az, 0.0}};
+      const double qx = wx + ax, qy = wy + ay, qz = wz + az;
+      W[i] = Packed4{{qx, qy, qz, 0.0}};
       const double nx = wrap_once(x[i] + dt * wx, lx);
       const double ny = wrap_once(y[i] + dt * wy, ly);
       const double nz = wrap_once(z[i] + dt * wz, lz);
       x[i] = nx, y[i] = ny, z[i] = nz;
       P[i] = Packed4{{nx, ny, nz, rad[i]}};
+      max_p2 = std::max(max_p2, qx * qx + qy * qy + qz * qz);
     }
+    // The integrator's touch margin (integrator.cpp): |alpha_dot| dt / 2 at a fixed box.
+    in.touch_margin = 1.01 * std::sqrt(max_p2) * dt;
     contact_forces(in, list, prm.contact, nt, force);
     const std::size_t nch = force.size();
 #pragma omp parallel for num_threads(nt) schedule(static)

@@ -7,6 +7,11 @@ Subcommands (each prints one line of tab-separated key=value pairs, or a table):
   produce ERRFILE                         steps, frames and list builds from jamlines-produce's "done:" line
   rss TIMEFILE                            peak resident memory from /usr/bin/time -v
   best FILE KEY                           of several key=value lines, the one with the largest KEY
+  cpustat                                 busy and total CPU seconds of the machine so far (/proc/stat)
+  foreign STAT0 STAT1 TIMEFILE            cores used by OTHER processes between two cpustat
+                                          lines, given the measured process's /usr/bin/time -v file
+  quiet MAX_BUSY MAX_WAIT                 waits (up to MAX_WAIT s) until other processes use less
+                                          than MAX_BUSY cores over 3 s; prints the last reading
   table RESULTS.tsv                       the benchmark table (Markdown) from collected rows
 Standard library only, so it runs under any python3.
 """
@@ -107,6 +112,49 @@ def best_line(path, key):
     print(best)
 
 
+def cpustat():
+    """Cumulative busy and total CPU time of the machine, seconds (all cores)."""
+    import os
+    with open("/proc/stat", encoding="ascii") as f:
+        fields = [int(v) for v in f.readline().split()[1:9]]
+    hz = os.sysconf("SC_CLK_TCK")
+    idle = fields[3] + fields[4]
+    return dict(busy=(sum(fields) - idle) / hz, total=sum(fields) / hz)
+
+
+def parse_kv(text):
+    return {k: float(v) for k, v in (item.split("=", 1) for item in text.strip().split("\t"))}
+
+
+def foreign(stat0, stat1, timefile):
+    """Cores used by other processes while the measured one ran: (machine busy - own CPU) / wall."""
+    a, b = parse_kv(stat0), parse_kv(stat1)
+    with open(timefile, encoding="utf-8", errors="replace") as f:
+        text = f.read()
+    user = float(re.search(r"User time \(seconds\): ([0-9.]+)", text).group(1))
+    system = float(re.search(r"System time \(seconds\): ([0-9.]+)", text).group(1))
+    m = re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): ([0-9:.]+)", text).group(1)
+    wall = 0.0
+    for part in m.split(":"):
+        wall = wall * 60.0 + float(part)
+    ncpu = (b["total"] - a["total"]) / max(wall, 1e-9)
+    other = (b["busy"] - a["busy"] - user - system) / max(wall, 1e-9)
+    return dict(foreign_cores=max(0.0, other), cores=ncpu, own_cpu=user + system, wall=wall)
+
+
+def wait_quiet(max_busy, max_wait):
+    """Polls 3-s windows until the machine's busy cores (nobody of ours runs now) < max_busy."""
+    import time
+    t0 = time.monotonic()
+    while True:
+        a = cpustat()
+        time.sleep(3.0)
+        b = cpustat()
+        busy = (b["busy"] - a["busy"]) / 3.0
+        if busy < max_busy or time.monotonic() - t0 > max_wait:
+            return dict(busy_cores=busy, waited=time.monotonic() - t0)
+
+
 def fmt_kv(d):
     return "\t".join(f"{k}={v!r}" if isinstance(v, float) else f"{k}={v}" for k, v in d.items())
 
@@ -160,7 +208,7 @@ def table(path):
 
     head = ["delta", "X_S", "jamlines 1T", "jamlines 2T", "2T speed-up", "LAMMPS 1p (best)", "ratio 1T",
             "LAMMPS 2 ranks", "ratio 2T", "floor 1T", "Dynamics::step 1T", "full/floor 1T", "cost vs 0.73",
-            "RSS jamlines MB", "RSS LAMMPS MB"]
+            "RSS jamlines MB", "RSS LAMMPS MB", "others (cores)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     notes = []
     for p in points:
@@ -175,11 +223,13 @@ def table(path):
         rss_j = max([r["rss_mb"] for r in (j1, j2) if r is not None], default=float("nan"))
         rss_l = max([r["rss_mb"] for r in (lb, lm) if r is not None], default=float("nan"))
         best = "NA" if lbest is None else f"{m(ps(lbest))} ({lbest['code'].split('-')[1]})"
+        oth = get(p, "others", 0)
         cells = [delta, xs, m(ps(j1)), m(ps(j2)), ratio(ps(j2), ps(j1)), best, ratio(ps(j1), ps(lbest)), m(ps(l2)),
-                 ratio(ps(j2), ps(l2)), m(ps(f1)), m(ps(d1)), ratio(ps(f1), ps(j1)), cost, mb(rss_j), mb(rss_l)]
+                 ratio(ps(j2), ps(l2)), m(ps(f1)), m(ps(d1)), ratio(ps(f1), ps(j1)), cost, mb(rss_j), mb(rss_l),
+                 "NA" if oth is None else f"{oth['psps']:.2f}"]
         lines.append("| " + " | ".join(cells) + " |")
         for r in rows:
-            if r["point"] == p and r["note"] and r["code"] != "dynamics":
+            if r["point"] == p and r["note"] and r["code"] not in ("dynamics", "others"):
                 notes.append(f"{delta}/{xs} {r['code']} {r['threads']}T {m(r['psps'])}: {r['note']}")
     print("\n".join(lines))
     print()
@@ -188,7 +238,9 @@ def table(path):
           "producer's force loop over a fixed list of touching pairs plus integration; Dynamics::step = "
           "the library step (neighbour list, rebuild test) without protocol or output; full/floor = floor "
           "speed / jamlines-produce speed. cost vs 0.73 = time per particle-step relative to delta = 0.73, "
-          "1 thread. RSS = peak resident memory (/usr/bin/time -v).")
+          "1 thread. RSS = peak resident memory (/usr/bin/time -v). others = the largest number of cores "
+          "other processes used during one of the point's measurements (/proc/stat minus the measured "
+          "process's own CPU time): above ~0.2 the 2-thread figures are not trustworthy.")
     if notes:
         print()
         for n in notes:
@@ -208,6 +260,12 @@ def main(argv):
         print(fmt_kv(parse_lammps(argv[2])))
     elif cmd == "produce":
         print(fmt_kv(parse_produce(argv[2])))
+    elif cmd == "cpustat":
+        print(fmt_kv(cpustat()))
+    elif cmd == "foreign":
+        print(fmt_kv(foreign(argv[2], argv[3], argv[4])))
+    elif cmd == "quiet":
+        print(fmt_kv(wait_quiet(float(argv[2]), float(argv[3]))))
     elif cmd == "best":
         best_line(argv[2], argv[3])
     elif cmd == "rss":

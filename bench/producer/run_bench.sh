@@ -21,7 +21,8 @@
 #
 # Usage: bench/producer/run_bench.sh [--quick] [--build DIR] [--out DIR] [--n N]
 #          [--cycle-steps S] [--points "0.73:0.3 0.41:0.3 ..."] [--threads "1 2"]
-#          [--skins "F1 F2 ..."] [--dphi D] [--repeat R] [--no-lammps] [--no-mpi] [--no-jamlines]
+#          [--skins "F1 F2 ..."] [--dphi D] [--repeat R] [--wait-quiet S]
+#          [--no-lammps] [--no-mpi] [--no-jamlines]
 #   --quick        N = 2000, 600 cycle steps, two points, one LAMMPS skin: checks the
 #                  script (under a minute on an idle machine); its numbers mean little
 #   --build DIR    build directory with bin/jamlines-produce and bin/producer_floor
@@ -31,6 +32,10 @@
 #   --dphi         snapshot spacing of jamlines-produce (default 0.02)
 #   --repeat R     run every timed measurement R times and keep the fastest (default 1;
 #                  more makes a busy machine matter less)
+#   --wait-quiet S before every measurement wait up to S seconds for the machine to be
+#                  quiet (other processes below 0.3 cores over 3 s; default 0: no wait).
+#                  Every measurement records the cores other processes used meanwhile
+#                  (/proc/stat minus its own CPU time): the table's "others" column.
 set -euo pipefail
 
 HERE="$(cd "$(dirname "$0")" && pwd)"
@@ -57,6 +62,7 @@ OUT=""
 FLOOR_SAMPLES=5
 FLOOR_SAMPLE_STEPS=1000
 REPEAT=1
+WAIT_QUIET=0
 
 # --quick sets small defaults first; options given explicitly still win.
 for a in "$@"; do [ "$a" = --quick ] && QUICK=1; done
@@ -76,6 +82,7 @@ while [ $# -gt 0 ]; do
     --skins) SKINS="$2"; shift ;;
     --dphi) DPHI="$2"; shift ;;
     --repeat) REPEAT="$2"; shift ;;
+    --wait-quiet) WAIT_QUIET="$2"; shift ;;
     --no-lammps) USE_LAMMPS=0 ;;
     --no-mpi) USE_MPI=0 ;;
     --no-jamlines) USE_JAMLINES=0 ;;
@@ -114,19 +121,34 @@ kv() {  # kv "k1=v1<TAB>k2=v2..." key -> value
 now() { date +%s.%N; }
 py() { $PY -c "$1"; }
 
+# measure LOG CMD...: runs CMD under /usr/bin/time -v (LOG.time), stdout to LOG.out,
+# stderr to LOG.err, after waiting for quiet if asked; sets M_WALL (s, date-based) and
+# M_FOREIGN (cores used by other processes meanwhile) and raises POINT_FOREIGN to it.
+POINT_FOREIGN=0
+measure() {
+  local log=$1; shift
+  local t0 t1 s0 s1
+  if [ "$WAIT_QUIET" != 0 ]; then $PY "$UTIL" quiet 0.3 "$WAIT_QUIET" >/dev/null; fi
+  s0=$($PY "$UTIL" cpustat); t0=$(now)
+  /usr/bin/time -v -o "$log.time" "$@" >"$log.out" 2>"$log.err" ||
+    { echo "run_bench.sh: failed: $* (see $log.err)" >&2; tail -3 "$log.err" >&2; exit 1; }
+  t1=$(now); s1=$($PY "$UTIL" cpustat)
+  M_WALL=$(py "print($t1 - $t0)")
+  M_FOREIGN=$(kv "$($PY "$UTIL" foreign "$s0" "$s1" "$log.time")" foreign_cores)
+  POINT_FOREIGN=$(py "print(max($POINT_FOREIGN, $M_FOREIGN))")
+}
+
 # jamlines-produce REPEAT times; sets RUN_WALL (s, the shortest), RUN_STEPS, RUN_BUILDS,
-# RUN_FRAMES, RUN_RSS (MB).
+# RUN_FRAMES, RUN_RSS (MB), RUN_FOREIGN (others' cores during the kept run).
 run_produce() {
   local log=$1; shift
-  local t0 t1 res r w
+  local res r
   RUN_WALL=""
   for ((r = 0; r < REPEAT; r++)); do
-    t0=$(now)
-    /usr/bin/time -v -o "$log.time" "$PRODUCE" "$@" -o "$log.h5" >"$log.out" 2>"$log.err" ||
-      { echo "run_bench.sh: jamlines-produce failed, see $log.err" >&2; tail -3 "$log.err" >&2; exit 1; }
-    t1=$(now)
-    w=$(py "print($t1 - $t0)")
-    if [ -z "$RUN_WALL" ] || py "import sys; sys.exit(0 if $w < $RUN_WALL else 1)"; then RUN_WALL=$w; fi
+    measure "$log" "$PRODUCE" "$@" -o "$log.h5"
+    if [ -z "$RUN_WALL" ] || py "import sys; sys.exit(0 if $M_WALL < $RUN_WALL else 1)"; then
+      RUN_WALL=$M_WALL; RUN_FOREIGN=$M_FOREIGN
+    fi
   done
   res=$($PY "$UTIL" produce "$log.err")
   RUN_STEPS=$(kv "$res" steps); RUN_BUILDS=$(kv "$res" builds); RUN_FRAMES=$(kv "$res" frames)
@@ -158,6 +180,7 @@ EOF
   ts=$(kv "$sched" ts); n_per=$(kv "$sched" n_per)
   echo "run_bench.sh: point delta=$delta X_S=$xs: N_L=$nl N_S=$ns dt=$dt phi0=$phi0 phimax=$phimax $(printf '%s' "$sched" | tr '\t' ' ')" >&2
   tag="d${delta}_x${xs}"
+  POINT_FOREIGN=0
 
   # ---- jamlines-produce: full protocol minus the same protocol with a 2-step cycle.
   if [ "$USE_JAMLINES" = 1 ]; then
@@ -165,12 +188,12 @@ EOF
       common=(--n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" --threads "$t" --force
               --trace-interval "$(kv "$sched" trace)")
       run_produce "$OUT/${tag}_jamlines_t${t}_full" "${common[@]}" --dphi "$DPHI"
-      w_full=$RUN_WALL; s_full=$RUN_STEPS; b_full=$RUN_BUILDS; f_full=$RUN_FRAMES; rss=$RUN_RSS
+      w_full=$RUN_WALL; s_full=$RUN_STEPS; b_full=$RUN_BUILDS; f_full=$RUN_FRAMES; rss=$RUN_RSS; o_full=$RUN_FOREIGN
       run_produce "$OUT/${tag}_jamlines_t${t}_prep" "${common[@]}" --phimax "$(py "print($phi0 + 2e-4)")" \
         --dphi 1e-4 --period "$(kv "$sched" short_period)"
-      w_prep=$RUN_WALL; s_prep=$RUN_STEPS; b_prep=$RUN_BUILDS
+      w_prep=$RUN_WALL; s_prep=$RUN_STEPS; b_prep=$RUN_BUILDS; o_prep=$RUN_FOREIGN
       ps=$(py "print($N * ($s_full - $s_prep) / ($w_full - $w_prep))")
-      note="cycle $((s_full - s_prep)) steps in $(py "print(round($w_full - $w_prep, 2))") s (runs of $w_full s and $w_prep s), $((b_full - b_prep)) list builds, $f_full frames"
+      note="cycle $((s_full - s_prep)) steps in $(py "print(round($w_full - $w_prep, 2))") s (runs of $(py "print(round($w_full, 2))") s and $(py "print(round($w_prep, 2))") s; others used $(py "print(round($o_full, 2))") and $(py "print(round($o_prep, 2))") cores), $((b_full - b_prep)) list builds, $f_full frames"
       printf '%s\tjamlines\t%s\t%s\t%s\t%s\n' "$point" "$t" "$ps" "$rss" "$note" >> "$RESULTS"
       echo "run_bench.sh:   jamlines ${t}T: $ps particle-steps/s, $rss MB ($note)" >&2
     done
@@ -178,14 +201,14 @@ EOF
     # ---- floor and Dynamics::step (same schedule, same start)
     for t in $THREADS; do
       log="$OUT/${tag}_floor_t$t"
-      : > "$log.out"
+      : > "$log.kv"
       for ((r = 0; r < REPEAT; r++)); do
-        "$FLOOR" --n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" --threads "$t" \
-          --samples "$FLOOR_SAMPLES" --sample-steps "$FLOOR_SAMPLE_STEPS" >>"$log.out" 2>"$log.err" ||
-          { echo "run_bench.sh: producer_floor failed, see $log.err" >&2; tail -3 "$log.err" >&2; exit 1; }
+        measure "$log" "$FLOOR" --n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" \
+          --threads "$t" --samples "$FLOOR_SAMPLES" --sample-steps "$FLOOR_SAMPLE_STEPS"
+        printf '%s\tforeign=%s\n' "$(cat "$log.out")" "$M_FOREIGN" >> "$log.kv"
       done
-      res=$($PY "$UTIL" best "$log.out" floor_psps)
-      note="contacts/particle $(kv "$res" contacts_per_particle), list pairs/particle $(kv "$res" list_pairs_per_particle) (skin $(kv "$res" skin)), floor over the skin list $(kv "$res" floor_skin_psps)"
+      res=$($PY "$UTIL" best "$log.kv" floor_psps)
+      note="contacts/particle $(kv "$res" contacts_per_particle), list pairs/particle $(kv "$res" list_pairs_per_particle) (skin $(kv "$res" skin)), floor over the skin list $(kv "$res" floor_skin_psps); others used $(py "print(round($(kv "$res" foreign), 2))") cores"
       printf '%s\tfloor\t%s\t%s\tNA\t%s\n' "$point" "$t" "$(kv "$res" floor_psps)" "$note" >> "$RESULTS"
       printf '%s\tdynamics\t%s\t%s\tNA\t%s list builds\n' "$point" "$t" "$(kv "$res" dynamics_psps)" \
         "$(kv "$res" dynamics_rebuilds)" >> "$RESULTS"
@@ -202,6 +225,8 @@ EOF
     lmp -in "$INPUT" -screen none -log "$OUT/${tag}_lammps_prep.log" -var stage prep \
       -var skin "$(py "print(0.14 * $delta)")" -var nstyle multi "${common[@]}" >/dev/null ||
       { echo "run_bench.sh: LAMMPS preparation failed, see $OUT/${tag}_lammps_prep.log" >&2; exit 1; }
+    $PY "$UTIL" lammps "$OUT/${tag}_lammps_prep.log" | grep -q . ||
+      { echo "run_bench.sh: LAMMPS preparation log unreadable" >&2; exit 1; }
     best=""; best_ps=0
     for style in bin multi; do
       for f in $SKINS; do
@@ -209,14 +234,13 @@ EOF
         log="$OUT/${tag}_lammps_${style}_s$skin"
         : > "$log.kv"
         for ((r = 0; r < REPEAT; r++)); do
-          /usr/bin/time -v -o "$log.time" lmp -in "$INPUT" -screen none -log "$log.$r.log" -var stage timed \
-            -var skin "$skin" -var nstyle "$style" "${common[@]}" >/dev/null ||
-            { echo "run_bench.sh: LAMMPS failed, see $log.$r.log" >&2; exit 1; }
-          $PY "$UTIL" lammps "$log.$r.log" >> "$log.kv"
+          measure "$log" lmp -in "$INPUT" -screen none -log "$log.$r.log" -var stage timed \
+            -var skin "$skin" -var nstyle "$style" "${common[@]}"
+          printf '%s\tforeign=%s\n' "$($PY "$UTIL" lammps "$log.$r.log")" "$M_FOREIGN" >> "$log.kv"
         done
         res=$($PY "$UTIL" best "$log.kv" psps)
         ps=$(kv "$res" psps); rss=$(kv "$($PY "$UTIL" rss "$log.time")" rss_mb)
-        note="skin $skin: $(kv "$res" builds) list builds, pair $(kv "$res" pct_pair)%, neigh $(kv "$res" pct_neigh)%, comm $(kv "$res" pct_comm)%, modify $(kv "$res" pct_modify)%"
+        note="skin $skin: $(kv "$res" builds) list builds, pair $(kv "$res" pct_pair)%, neigh $(kv "$res" pct_neigh)%, comm $(kv "$res" pct_comm)%, modify $(kv "$res" pct_modify)%; others used $(py "print(round($(kv "$res" foreign), 2))") cores"
         # One row per setting; the table keeps the fastest of each neighbour style.
         printf '%s\tlammps-%s\t1\t%s\t%s\t%s\n' "$point" "$style" "$ps" "$rss" "$note" >> "$RESULTS"
         echo "run_bench.sh:   LAMMPS $style: $ps particle-steps/s ($note)" >&2
@@ -226,14 +250,16 @@ EOF
     if [ "$USE_MPI" = 1 ]; then
       read -r bstyle bskin <<< "$best"
       log="$OUT/${tag}_lammps_mpi2"
-      "${MPIRUN[@]}" lmp -in "$INPUT" -screen none -log "$log.log" -var stage timed -var nstyle "$bstyle" \
-        -var skin "$bskin" "${common[@]}" >/dev/null 2>"$log.err" ||
-        { echo "run_bench.sh: LAMMPS on 2 MPI ranks failed, see $log.err" >&2; exit 1; }
+      measure "$log" "${MPIRUN[@]}" lmp -in "$INPUT" -screen none -log "$log.log" -var stage timed \
+        -var nstyle "$bstyle" -var skin "$bskin" "${common[@]}"
       res=$($PY "$UTIL" lammps "$log.log")
-      printf '%s\tlammps-mpi\t2\t%s\tNA\t%s\n' "$point" "$(kv "$res" psps)" "2 MPI ranks, $best" >> "$RESULTS"
+      printf '%s\tlammps-mpi\t2\t%s\tNA\t%s\n' "$point" "$(kv "$res" psps)" \
+        "2 MPI ranks, $best; others used $(py "print(round($M_FOREIGN, 2))") cores" >> "$RESULTS"
       echo "run_bench.sh:   LAMMPS 2 MPI ranks ($best): $(kv "$res" psps) particle-steps/s" >&2
     fi
   fi
+  printf '%s\tothers\t0\t%s\tNA\tlargest load of other processes during a measurement, cores\n' \
+    "$point" "$POINT_FOREIGN" >> "$RESULTS"
 done
 
 echo "run_bench.sh: load average after: $(cut -d' ' -f1-3 /proc/loadavg)" >&2

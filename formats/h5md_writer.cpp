@@ -636,7 +636,15 @@ std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, std::siz
     hdf5::last_error();  // a file in the old format cannot be written in SWMR mode
     w.file = File(H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl.get()));
   }
-  if (!w.file) fail(path, "cannot open for appending");
+  if (!w.file) {
+    // HDF5 locks a file for each process that has it open; a reader holding it (an
+    // analysis of the live run, h5py, HDFView) makes the lock fail with EAGAIN.
+    const std::string h5 = hdf5::last_error();
+    if (h5.find("unable to lock file") != std::string::npos)
+      throw FormatError(path, "cannot open for appending: another process has the file open (close it and retry; HDF5: " +
+                                  h5 + ")");
+    throw FormatError(path, h5.empty() ? "cannot open for appending" : "cannot open for appending (HDF5: " + h5 + ")");
+  }
   const hid_t f = w.file.get();
   // A SWMR writer killed after a flush leaves data beyond the end-of-allocation address
   // stored in the superblock (its readers use the file's end instead). New allocations

@@ -11,6 +11,8 @@
 #include <random>
 #include <thread>
 
+#include <hdf5.h>
+
 #include "formats/error.hpp"
 #include "formats/h5md_reader.hpp"
 #include "formats/h5md_writer.hpp"
@@ -163,6 +165,52 @@ TEST(H5mdKill, CompleteFramesSurviveSigkillAndResume) {
   const unsigned seed = std::getenv("JAMLINES_KILL_SEED") != nullptr ? static_cast<unsigned>(std::atoi(std::getenv("JAMLINES_KILL_SEED"))) : 20240501u;
   const int bad = kill_cycles(tmp.file("killed.h5"), cycles, swmr, seed, env != nullptr);
   EXPECT_EQ(bad, 0) << bad << " of " << cycles << " killed files had lost or wrong frames";
+}
+
+TEST(H5mdKill, AppendingWhileAnotherProcessHoldsTheFileSaysSo) {
+  // HDF5 locks the file for every process that opens it without SWMR; reopen() must then
+  // fail with a line that names the file and the cause, not a bare HDF5 lock error.
+  TempDir tmp;
+  const std::string path = tmp.file("held.h5");
+  {
+    H5mdWriterOptions opt;
+    opt.overwrite = true;
+    H5mdWriter w(path, make_run(3, 2), opt);
+    w.append(make_frame(0, 5));
+  }
+  int ready[2], done[2];
+  ASSERT_EQ(::pipe(ready), 0);
+  ASSERT_EQ(::pipe(done), 0);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    const char c = f >= 0 ? 'y' : 'n';
+    (void)!::write(ready[1], &c, 1);
+    char x;
+    (void)!::read(done[0], &x, 1);  // hold the file until the parent has tried
+    ::_exit(0);
+  }
+  char c = 0;
+  ASSERT_EQ(::read(ready[0], &c, 1), 1);
+  std::string message;
+  if (c == 'y') {
+    try {
+      H5mdWriter::reopen(path, 1);
+    } catch (const FormatError& e) {
+      message = e.what();
+    }
+  }
+  (void)!::write(done[1], "x", 1);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_EQ(c, 'y') << "the child could not open the file";
+  if (message.empty()) GTEST_SKIP() << "HDF5 file locking is off here (HDF5_USE_FILE_LOCKING=FALSE?)";
+  EXPECT_NE(message.find(path), std::string::npos) << message;
+  EXPECT_NE(message.find("another process has the file open"), std::string::npos) << message;
+  EXPECT_EQ(message.find('\n'), std::string::npos) << message;
+  H5mdReader r(path);  // the failed attempt changed nothing
+  EXPECT_EQ(r.frame_count(), 1u);
 }
 
 }  // namespace

@@ -265,10 +265,13 @@ TEST(Cli, SigtermWritesACheckpointAndResumeCompletesTheRun) {
   std::stringstream ss;
   ss << e.rdbuf();
   EXPECT_NE(ss.str().find("--resume"), std::string::npos) << ss.str();
-  jamlines::H5mdReader partial(out);  // readable as it was left
+  // Readable as it was left. Closed again before the resume: HDF5 locks the file for each
+  // process that has it open, so an open reader would make the resume fail.
+  { jamlines::H5mdReader partial(out); }
   std::vector<std::string> args = scene_args(out, "0.01");
   args.push_back("--resume");
-  ASSERT_EQ(produce(args, dir.file("err2.txt")).status, 0);
+  const Result r = produce(args, dir.file("err2.txt"));
+  ASSERT_EQ(r.status, 0) << r.err;
   jamlines::H5mdReader a(ref), b(out);
   ASSERT_EQ(a.frame_count(), b.frame_count());
   EXPECT_EQ(a.read_frame(a.frame_count() - 1).position, b.read_frame(b.frame_count() - 1).position);

@@ -13,7 +13,7 @@ target_link_libraries(jamlines_producer PUBLIC jamlines::formats OpenMP::OpenMP_
 option(JAMLINES_NATIVE "Compile the producer's kernels with -march=native" ON)
 # -Wno-psabi: the pair loop's 4-wide vector helpers are internal (inlined), so the note
 # that their ABI differs with and without AVX does not concern anyone.
-target_compile_options(jamlines_producer PRIVATE -ffp-contract=off -Wno-psabi)
+target_compile_options(jamlines_producer PRIVATE -ffp-contract=off -fno-math-errno -Wno-psabi)
 if(JAMLINES_NATIVE)
   include(CheckCXXCompilerFlag)
   check_cxx_compiler_flag(-march=native JAMLINES_HAS_MARCH_NATIVE)

@@ -64,6 +64,22 @@ struct ContactModel {
     }
     return (p.clip_tensile && f < 0.0) ? 0.0 : f;
   }
+
+  /// normal_force() without branches, for the vectorised pair loop: both cases are
+  /// computed and one is selected, each with exactly the operations of normal_force(), so
+  /// the two give bit-identical results (tests/producer/test_contact_model.cpp checks it).
+  static double normal_force_select(const Params& p, double alpha, double alpha_dot) {
+    const double h = 0.5 * p.dt * alpha_dot;
+    const double ah = h < 0.0 ? -h : h;
+    const double whole = p.kappa_n * alpha + p.gamma_n * alpha_dot;
+    const double up = alpha + h > 0.0 ? alpha + h : 0.0;
+    const double down = alpha - h > 0.0 ? alpha - h : 0.0;
+    const double impulse = up - down;
+    const double spring = alpha > 0.0 ? p.kappa_n * alpha : 0.0;
+    const double part = spring + (impulse != 0.0 ? p.gamma_n * impulse / p.dt : 0.0);
+    const double f = alpha > ah ? whole : part;
+    return (p.clip_tensile && f < 0.0) ? 0.0 : f;
+  }
 };
 
 /// Derives the Params of `scene`. Throws std::invalid_argument naming the flag when

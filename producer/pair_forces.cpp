@@ -4,6 +4,9 @@
 #include <cmath>
 #include <cstring>
 #include <omp.h>
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+#include <immintrin.h>
+#endif
 
 #include "producer/periodic.hpp"
 
@@ -24,46 +27,57 @@ inline v4d load(const Packed4& p) {
 }
 inline void store(Packed4& p, v4d a) { std::memcpy(p.v, &a, sizeof a); }
 
-/// The touching pairs of one particle (at most the list stride).
-struct TouchBuffer {
-  explicit TouchBuffer(std::size_t cap) : storage(cap), r2v(cap), jv(cap), d(storage.data()), r2(r2v.data()), j(jv.data()) {}
-  std::vector<v4d> storage;
-  std::vector<double> r2v;
-  std::vector<std::uint32_t> jv;
-  v4d* d;
-  double* r2;
-  std::uint32_t* j;
+/// Touching pairs of a batch of particles, as columns: the force pass runs over them as
+/// vectors (8 pairs per AVX-512 instruction). A particle has only 2-4 touching pairs in
+/// its half list, too few for a vector; a batch collects ~256 over consecutive particles.
+/// One per thread (thread_local), grown when a longer list needs it: no allocation in the
+/// step loop.
+struct TouchBatch {
+  static constexpr std::size_t kLanes = 8;
+  static constexpr std::size_t kTarget = 256;  // pairs that trigger the force pass
+  void reserve(std::size_t stride) {
+    const std::size_t c = kTarget + stride + kLanes;  // a whole list always fits after a flush
+    if (j.size() >= c) return;
+    for (auto* col : {&dx, &dy, &dz, &rs, &r2, &fx, &fy, &fz, &alpha, &fn, &r}) col->assign(c, 0.0);
+    j.assign(c, 0u);  // always valid indices, also in the lanes past the last pair
+    i.assign(c, 0u);
+    owner.assign(kTarget + 1, 0u);
+    owner_end.assign(kTarget + 1, 0u);
+  }
+  std::vector<double> dx, dy, dz, rs, r2;  // separation x_i - x_j (minimum image), r_i + r_j, |x_ij|^2
+  std::vector<double> fx, fy, fz;          // force on i
+  std::vector<double> alpha, fn, r;        // for the trace sums
+  std::vector<std::uint32_t> j, i;         // partner and owner of each pair
+  std::vector<std::uint32_t> owner, owner_end;  // the batch's particles and the end of their pairs
+  std::size_t pairs = 0, owners = 0;
 };
 
-/// Forces of the listed pairs (i, j < i) on i, accumulated in registers and added to
-/// out[i]; each is subtracted from out[j]. Periodic = false skips the minimum image: valid
-/// when i lies at least r_i + r_max from every face, because then every partner j that can
-/// touch i is its own nearest image (a pair that needed a shift is far apart and
-/// contributes nothing), and the touching pairs get bit-identical separations either way.
-///
-/// Two passes: the first computes every listed separation and appends the touching pairs
-/// to a small buffer without a branch; the second evaluates only those. A branch on
-/// "touching" inside one loop is mispredicted for a third to half of the pairs and each
-/// miss also stalls the long sqrt/div chain of the next pair: the split is ~1.5x faster.
-/// The touching pairs keep their list order (ascending j), so the sums do not change.
-template <class Model, bool Periodic, bool Observe>
-inline void pair_range(const PairForceInput& in, const typename Model::Params& prm, v4d L, v4d H, std::size_t i,
-                       const std::uint32_t* __restrict nb, std::uint32_t cnt, Packed4* __restrict out,
-                       TouchBuffer& buf, ContactSums& sums) {
+/// Pass 1 for particle i: every listed separation (i, j < i); the touching pairs are
+/// appended to the batch's columns without a branch (a branch on "touching" is
+/// mispredicted for a third to half of the pairs). Periodic = false skips the minimum
+/// image: valid when i lies at least r_i + r_max from every face, because then every
+/// partner j that can touch i is its own nearest image (a pair that needed a shift is far
+/// apart and contributes nothing), and the touching pairs get bit-identical separations
+/// either way.
+template <bool Periodic>
+inline void collect(const PairForceInput& in, v4d L, v4d H, std::uint32_t i, const std::uint32_t* __restrict nb,
+                    std::uint32_t cnt, TouchBatch& b) {
   const Packed4* __restrict P = in.position;
-  const Packed4* __restrict V = in.velocity;
-  const double rate = in.strain_rate;
   const double margin = in.touch_margin;
-  const v4d pi = load(P[i]), vi = load(V[i]);
-  const v4l xyz = {-1, -1, -1, 0};
-  v4d* __restrict bd = buf.d;
-  double* __restrict br2 = buf.r2;
-  std::uint32_t* __restrict bj = buf.j;
-  std::uint32_t m = 0;
+  const v4d pi = load(P[i]);
+  double* __restrict bx = b.dx.data();
+  double* __restrict by = b.dy.data();
+  double* __restrict bz = b.dz.data();
+  double* __restrict brs = b.rs.data();
+  double* __restrict br2 = b.r2.data();
+  std::uint32_t* __restrict bj = b.j.data();
+  std::uint32_t* __restrict bi = b.i.data();
+  std::size_t m = b.pairs;
+  const std::size_t m0 = m;
   for (std::uint32_t k = 0; k < cnt; ++k) {
     const std::uint32_t j = nb[k];
     const v4d pj = load(P[j]);
-    v4d d = pi - pj;  // lanes: x_ij (3), r_i - r_j (replaced by r_i + r_j below)
+    v4d d = pi - pj;  // lanes: x_ij (3), r_i - r_j
     if constexpr (Periodic) {
       d = d - (v4d)((v4l)(d > H) & (v4l)L);
       d = d + (v4d)((v4l)(d < -H) & (v4l)L);
@@ -72,42 +86,147 @@ inline void pair_range(const PairForceInput& in, const typename Model::Params& p
     const double r2 = (sq[0] + sq[1]) + sq[2];
     const double rsum = pi[3] + pj[3];
     const double cut = rsum + margin;
-    d[3] = rsum;
-    bd[m] = d, br2[m] = r2, bj[m] = j;
+    bx[m] = d[0], by[m] = d[1], bz[m] = d[2], brs[m] = rsum, br2[m] = r2, bj[m] = j, bi[m] = i;
     m += r2 < cut * cut ? 1u : 0u;  // touching during this step: keep
   }
-  v4d fi = {0.0, 0.0, 0.0, 0.0};
-  for (std::uint32_t q = 0; q < m; ++q) {
-    const std::uint32_t j = bj[q];
-    const v4d d = bd[q];
-    const double r2 = br2[q], rsum = d[3];
-    v4d f;
-    if (r2 == 0.0) {  // coincident centres (random start): a fixed, antisymmetric direction
-      const v4d w = vi - load(V[j]);
-      f = v4d{Model::normal_force(prm, rsum, -w[0]), 0.0, 0.0, 0.0};
-    } else {
-      const double r = std::sqrt(r2);
-      const double inv = 1.0 / r;
-      const v4d w = (vi - load(V[j])) * d;
-      const double vn = ((w[0] + w[1]) + w[2]) * inv;  // (v_i - v_j) . n_ij
-      const double alpha = rsum - r;                   // overlap, SPEC.md 2
-      const double alpha_dot = -vn - rate * r;         // affine relative velocity rate x_ij along n: rate r
-      const double fn = Model::normal_force(prm, alpha, alpha_dot);
-      f = (v4d)((v4l)(d * (fn * inv)) & xyz);
-      if constexpr (Observe) {
+  bj[m] = 0;  // the slot past the last pair may hold a stale j from this pass; keep it valid
+  if (m == m0) return;
+  b.pairs = m;
+  b.owner[b.owners] = i;
+  b.owner_end[b.owners] = static_cast<std::uint32_t>(m);
+  ++b.owners;
+}
+
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+/// Pass 1 with AVX-512, 8 listed pairs at a time: gathers of the partners' (x, y, z, r),
+/// the same operations as collect() lane by lane (so the same bits), and the touching
+/// pairs compressed into the batch's columns (in a register, then a plain store: the
+/// columns have a vector of room past the last pair).
+template <bool Periodic>
+inline void collect_avx512(const PairForceInput& in, const Vec3& e, std::uint32_t i, const std::uint32_t* __restrict nb,
+                           std::uint32_t cnt, TouchBatch& b) {
+  const double* base = in.position[0].v;
+  const double* pi = in.position[i].v;
+  const __m512d pix = _mm512_set1_pd(pi[0]), piy = _mm512_set1_pd(pi[1]), piz = _mm512_set1_pd(pi[2]);
+  const __m512d pir = _mm512_set1_pd(pi[3]), margin = _mm512_set1_pd(in.touch_margin);
+  const __m512d lx = _mm512_set1_pd(e[0]), ly = _mm512_set1_pd(e[1]), lz = _mm512_set1_pd(e[2]);
+  const __m512d hx = _mm512_set1_pd(0.5 * e[0]), hy = _mm512_set1_pd(0.5 * e[1]), hz = _mm512_set1_pd(0.5 * e[2]);
+  const __m512d nhx = _mm512_set1_pd(-(0.5 * e[0])), nhy = _mm512_set1_pd(-(0.5 * e[1])), nhz = _mm512_set1_pd(-(0.5 * e[2]));
+  const __m256i owner = _mm256_set1_epi32(static_cast<int>(i));
+  std::size_t m = b.pairs;
+  const std::size_t m0 = m;
+  for (std::uint32_t k = 0; k < cnt; k += 8) {
+    const std::uint32_t left = cnt - k;
+    const __mmask8 live = left >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << left) - 1u);
+    const __m256i jj = _mm256_maskz_loadu_epi32(live, nb + k);
+    const __m256i at = _mm256_slli_epi32(jj, 2);  // 4 doubles per particle
+    const __m512d zero = _mm512_setzero_pd();
+    const __m512d px = _mm512_mask_i32gather_pd(zero, live, at, base + 0, 8);
+    const __m512d py = _mm512_mask_i32gather_pd(zero, live, at, base + 1, 8);
+    const __m512d pz = _mm512_mask_i32gather_pd(zero, live, at, base + 2, 8);
+    const __m512d pr = _mm512_mask_i32gather_pd(zero, live, at, base + 3, 8);
+    __m512d dx = _mm512_sub_pd(pix, px), dy = _mm512_sub_pd(piy, py), dz = _mm512_sub_pd(piz, pz);
+    if constexpr (Periodic) {  // d - (d > H ? L : 0), then d + (d < -H ? L : 0), as collect()
+      dx = _mm512_sub_pd(dx, _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(dx, hx, _CMP_GT_OQ), lx));
+      dy = _mm512_sub_pd(dy, _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(dy, hy, _CMP_GT_OQ), ly));
+      dz = _mm512_sub_pd(dz, _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(dz, hz, _CMP_GT_OQ), lz));
+      dx = _mm512_add_pd(dx, _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(dx, nhx, _CMP_LT_OQ), lx));
+      dy = _mm512_add_pd(dy, _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(dy, nhy, _CMP_LT_OQ), ly));
+      dz = _mm512_add_pd(dz, _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(dz, nhz, _CMP_LT_OQ), lz));
+    }
+    const __m512d r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+    const __m512d rsum = _mm512_add_pd(pir, pr);
+    const __m512d cut = _mm512_add_pd(rsum, margin);
+    const __mmask8 touch = _mm512_mask_cmp_pd_mask(live, r2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
+    if (touch == 0) continue;
+    _mm512_storeu_pd(b.dx.data() + m, _mm512_maskz_compress_pd(touch, dx));
+    _mm512_storeu_pd(b.dy.data() + m, _mm512_maskz_compress_pd(touch, dy));
+    _mm512_storeu_pd(b.dz.data() + m, _mm512_maskz_compress_pd(touch, dz));
+    _mm512_storeu_pd(b.rs.data() + m, _mm512_maskz_compress_pd(touch, rsum));
+    _mm512_storeu_pd(b.r2.data() + m, _mm512_maskz_compress_pd(touch, r2));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(b.j.data() + m), _mm256_maskz_compress_epi32(touch, jj));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(b.i.data() + m), owner);
+    m += static_cast<std::size_t>(__builtin_popcount(touch));
+  }
+  if (m == m0) return;
+  b.pairs = m;
+  b.owner[b.owners] = i;
+  b.owner_end[b.owners] = static_cast<std::uint32_t>(m);
+  ++b.owners;
+}
+#endif
+
+/// Passes 2 and 3 over the batch, then empties it. 2: the force of each touching pair, a
+/// loop without dependences between pairs that the compiler turns into vector code (sqrt
+/// and division, the expensive part, 8 pairs at a time with AVX-512); each lane does
+/// exactly the scalar operations, so the result does not depend on the vector width.
+/// 3: the sums, particle by particle in the order of pass 1 and each particle's pairs in
+/// list order (ascending j): the same sequence of additions as a loop over one pair at a
+/// time, which depends only on which pairs touch. Forces on i are summed in registers and
+/// added to out[i]; each is subtracted from out[j].
+template <class Model, bool Observe>
+inline void flush(const PairForceInput& in, const typename Model::Params& prm, TouchBatch& b, Packed4* __restrict out,
+                  ContactSums& sums) {
+  const std::size_t m = b.pairs;
+  if (m == 0) return;
+  const Packed4* __restrict V = in.velocity;
+  const double rate = in.strain_rate;
+  const double* __restrict bx = b.dx.data();
+  const double* __restrict by = b.dy.data();
+  const double* __restrict bz = b.dz.data();
+  const double* __restrict brs = b.rs.data();
+  const double* __restrict br2 = b.r2.data();
+  const std::uint32_t* __restrict bj = b.j.data();
+  const std::uint32_t* __restrict bi = b.i.data();
+  double* __restrict ofx = b.fx.data();
+  double* __restrict ofy = b.fy.data();
+  double* __restrict ofz = b.fz.data();
+  double* __restrict oal = b.alpha.data();
+  double* __restrict ofn = b.fn.data();
+  double* __restrict orr = b.r.data();
+#pragma omp simd
+  for (std::size_t q = 0; q < m; ++q) {
+    const std::uint32_t i = bi[q], j = bj[q];
+    const double r = std::sqrt(br2[q]);
+    const double inv = 1.0 / r;
+    const double wx = (V[i].v[0] - V[j].v[0]) * bx[q];
+    const double wy = (V[i].v[1] - V[j].v[1]) * by[q];
+    const double wz = (V[i].v[2] - V[j].v[2]) * bz[q];
+    const double vn = ((wx + wy) + wz) * inv;  // (v_i - v_j) . n_ij
+    const double alpha = brs[q] - r;           // overlap, SPEC.md 2
+    const double alpha_dot = -vn - rate * r;   // affine relative velocity rate x_ij along n: rate r
+    const double fn = Model::normal_force_select(prm, alpha, alpha_dot);
+    const double s = fn * inv;
+    ofx[q] = bx[q] * s, ofy[q] = by[q] * s, ofz[q] = bz[q] * s;
+    if constexpr (Observe) oal[q] = alpha, ofn[q] = fn, orr[q] = r;
+  }
+  std::size_t q = 0;
+  for (std::size_t o = 0; o < b.owners; ++o) {
+    const std::uint32_t i = b.owner[o];
+    const std::size_t qe = b.owner_end[o];
+    v4d fi = {0.0, 0.0, 0.0, 0.0};
+    for (; q < qe; ++q) {
+      const std::uint32_t j = bj[q];
+      v4d f = {ofx[q], ofy[q], ofz[q], 0.0};
+      if (br2[q] == 0.0) {  // coincident centres (random start): a fixed, antisymmetric direction
+        f = v4d{Model::normal_force(prm, brs[q], -(V[i].v[0] - V[j].v[0])), 0.0, 0.0, 0.0};
+      } else if constexpr (Observe) {
+        const double alpha = oal[q];
         if (alpha > 0.0) {
           const double elastic = prm.kappa_n * alpha;
           ++sums.contacts;
           sums.potential_energy += 0.5 * elastic * alpha;
-          sums.virial += elastic * r;
-          sums.virial_damping += (fn - elastic) * r;
+          sums.virial += elastic * orr[q];
+          sums.virial_damping += (ofn[q] - elastic) * orr[q];
         }
       }
+      fi += f;
+      store(out[j], load(out[j]) - f);
     }
-    fi += f;
-    store(out[j], load(out[j]) - f);
+    store(out[i], load(out[i]) + fi);
   }
-  store(out[i], load(out[i]) + fi);
+  b.pairs = 0;
+  b.owners = 0;
 }
 
 /// The particles begin, begin + step, begin + 2 step, ... (one chunk).
@@ -115,7 +234,10 @@ template <class Model, bool Observe>
 void pair_loop(const PairForceInput& in, const NeighborList& list, const typename Model::Params& prm,
                std::size_t begin, std::size_t step, Packed4* __restrict out, ContactSums& sums) {
   const std::size_t end = in.n;
-  TouchBuffer buf(list.stride());
+  thread_local TouchBatch batch;
+  TouchBatch& b = batch;
+  b.reserve(list.stride());
+  b.pairs = b.owners = 0;
   const Vec3& e = in.box.edges();
   const v4d L = {e[0], e[1], e[2], 0.0};
   const v4d H = {0.5 * e[0], 0.5 * e[1], 0.5 * e[2], 1e300};
@@ -126,11 +248,22 @@ void pair_loop(const PairForceInput& in, const NeighborList& list, const typenam
     const double* x = P[i].v;
     const bool interior = x[0] >= c && x[0] <= e[0] - c && x[1] >= c && x[1] <= e[1] - c && x[2] >= c &&
                           x[2] <= e[2] - c;
+    const auto ii = static_cast<std::uint32_t>(i);
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+    (void)L, (void)H;
     if (interior)
-      pair_range<Model, false, Observe>(in, prm, L, H, i, list.neighbors(i), list.count(i), out, buf, sums);
+      collect_avx512<false>(in, e, ii, list.neighbors(i), list.count(i), b);
     else
-      pair_range<Model, true, Observe>(in, prm, L, H, i, list.neighbors(i), list.count(i), out, buf, sums);
+      collect_avx512<true>(in, e, ii, list.neighbors(i), list.count(i), b);
+#else
+    if (interior)
+      collect<false>(in, L, H, ii, list.neighbors(i), list.count(i), b);
+    else
+      collect<true>(in, L, H, ii, list.neighbors(i), list.count(i), b);
+#endif
+    if (b.pairs >= TouchBatch::kTarget || b.owners == TouchBatch::kTarget) flush<Model, Observe>(in, prm, b, out, sums);
   }
+  flush<Model, Observe>(in, prm, b, out, sums);
 }
 
 }  // namespace

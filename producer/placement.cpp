@@ -1,7 +1,11 @@
 // placement: random start and the generator's state as text.
 #include "producer/placement.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <utility>
+#include <vector>
 #include <fmt/core.h>
 #include <numbers>
 #include <sstream>
@@ -23,6 +27,42 @@ void Random::set_state(const std::string& s) {
   engine_ = e;
 }
 
+namespace {
+
+/// Spreads the low 21 bits of v to every third bit (for a 63-bit Morton code).
+std::uint64_t spread3(std::uint64_t v) {
+  v &= 0x1fffff;
+  v = (v | v << 32) & 0x1f00000000ffffULL;
+  v = (v | v << 16) & 0x1f0000ff0000ffULL;
+  v = (v | v << 8) & 0x100f00f00f00f00fULL;
+  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+  v = (v | v << 2) & 0x1249249249249249ULL;
+  return v;
+}
+
+}  // namespace
+
+void sort_spatially(Particles& p, double edge) {
+  const std::size_t n = p.size();
+  const double q = static_cast<double>(1u << 21) / edge;
+  auto cell = [&](double x) {
+    const double c = std::floor(x * q);
+    return static_cast<std::uint64_t>(c < 0.0 ? 0.0 : (c > 2097151.0 ? 2097151.0 : c));
+  };
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> key(n);
+  for (std::size_t i = 0; i < n; ++i)
+    key[i] = {spread3(cell(p.x[i])) | spread3(cell(p.y[i])) << 1 | spread3(cell(p.z[i])) << 2,
+              static_cast<std::uint32_t>(i)};
+  // Within a species only: radii and masses stay where they are, positions move.
+  std::sort(key.begin(), key.begin() + static_cast<std::ptrdiff_t>(p.n_large));
+  std::sort(key.begin() + static_cast<std::ptrdiff_t>(p.n_large), key.end());
+  const std::vector<double> x = p.x, y = p.y, z = p.z;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t k = key[i].second;
+    p.x[i] = x[k], p.y[i] = y[k], p.z[i] = z[k];
+  }
+}
+
 Box place_randomly(Particles& p, const PlacementParams& params, Random& rng) {
   if (!(params.phi_ini > 0.0 && params.phi_ini < 1.0))
     throw std::invalid_argument(fmt::format("--phi-ini must be in (0, 1), got {}", params.phi_ini));
@@ -38,6 +78,7 @@ Box place_randomly(Particles& p, const PlacementParams& params, Random& rng) {
     p.y[i] = rng.uniform() * l;
     p.z[i] = rng.uniform() * l;
   }
+  sort_spatially(p, l);
   double px = 0.0, py = 0.0, pz = 0.0, m = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     p.vx[i] = params.v_ini * (2.0 * rng.uniform() - 1.0);

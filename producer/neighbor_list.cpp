@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <atomic>
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <fmt/core.h>
 #include <omp.h>
 #include <stdexcept>
@@ -70,29 +72,48 @@ void NeighborList::build(const Particles& p, const Box& box) {
 
 namespace {
 
+/// Splits an axis stencil (cells in order, periodic) into runs of consecutive cells:
+/// cells of one row are consecutive in the grid's slot order (x varies fastest), so a
+/// run of x cells is one contiguous range of slots. Returns the number of runs.
+int x_runs(const int* sx, int mx, int* lo, int* hi) {
+  int runs = 0;
+  for (int d = 0; d < mx; ++d) {
+    if (runs > 0 && sx[d] == hi[runs - 1] + 1) {
+      hi[runs - 1] = sx[d];
+    } else {
+      lo[runs] = hi[runs] = sx[d];
+      ++runs;
+    }
+  }
+  return runs;
+}
+
 /// Appends to out[c..] every particle j of grid g in the cells within reach of (xi, yi,
-/// zi) with |x_ij| < r_i + r_j + skin; with `below`, only j < i (ascending slots: stop at
-/// the first j >= i of a cell). Returns the new count (which may exceed `stride`: the
-/// caller grows the lists and tries again).
+/// zi) with |x_ij| < r_i + r_j + skin; with `below`, only j < i. Returns the new count
+/// (which may exceed `stride`: the caller grows the lists and tries again). Rows of x
+/// cells are scanned as one range of slots (a cell holds about one particle, so the
+/// per-cell bookkeeping cost more than the distance tests).
 std::size_t search(const CellGrid& g, const MinimumImage& mi, std::size_t i, double xi, double yi, double zi,
                    double ri, double reach_cut, double skin, bool below, std::uint32_t* out, std::size_t c,
                    std::size_t stride) {
   constexpr int kMaxReach = 8;
   int sx[2 * kMaxReach + 1], sy[2 * kMaxReach + 1], sz[2 * kMaxReach + 1];
+  int lo[2 * kMaxReach + 1], hi[2 * kMaxReach + 1];
   const int mx = g.axis_stencil(0, g.coord(0, xi), std::min(kMaxReach, g.reach(0, reach_cut)), sx);
   const int my = g.axis_stencil(1, g.coord(1, yi), std::min(kMaxReach, g.reach(1, reach_cut)), sy);
   const int mz = g.axis_stencil(2, g.coord(2, zi), std::min(kMaxReach, g.reach(2, reach_cut)), sz);
+  const int runs = x_runs(sx, mx, lo, hi);
+  const std::uint32_t limit = below ? static_cast<std::uint32_t>(i) : UINT32_MAX;
   for (int a = 0; a < mz; ++a)
     for (int b = 0; b < my; ++b)
-      for (int d = 0; d < mx; ++d) {
-        const std::uint32_t e = g.end_slot(sx[d], sy[b], sz[a]);
-        for (std::uint32_t q = g.first_slot(sx[d], sy[b], sz[a]); q < e; ++q) {
+      for (int u = 0; u < runs; ++u) {
+        const std::uint32_t e = g.end_slot(hi[u], sy[b], sz[a]);
+        for (std::uint32_t q = g.first_slot(lo[u], sy[b], sz[a]); q < e; ++q) {
           const std::uint32_t j = g.index(q);
-          if (below && j >= i) break;
           const double* pj = g.packed(q);
           const double dx = mi.x(xi - pj[0]), dy = mi.y(yi - pj[1]), dz = mi.z(zi - pj[2]);
           const double rc = ri + pj[3] + skin;
-          if (dx * dx + dy * dy + dz * dz < rc * rc) {
+          if (dx * dx + dy * dy + dz * dz < rc * rc && j < limit) {
             if (c < stride) out[c] = j;
             ++c;
           }
@@ -101,13 +122,23 @@ std::size_t search(const CellGrid& g, const MinimumImage& mi, std::size_t i, dou
   return c;
 }
 
-/// Insertion sort: lists are short (tens) and often nearly sorted.
+/// Sorts a short list of distinct indices by rank: each element's place is the number of
+/// elements below it. Branch-free and vectorised (an insertion sort of these lists, which
+/// are runs in cell order, mispredicted a branch for most elements and was 6 % of a run).
 void sort_short(std::uint32_t* a, std::size_t n) {
-  for (std::size_t k = 1; k < n; ++k) {
-    const std::uint32_t v = a[k];
-    std::size_t m = k;
-    for (; m > 0 && a[m - 1] > v; --m) a[m] = a[m - 1];
-    a[m] = v;
+  constexpr std::size_t kMax = 128;
+  if (n < 2) return;
+  if (n > kMax) {
+    std::sort(a, a + n);
+    return;
+  }
+  std::uint32_t tmp[kMax];
+  for (std::size_t k = 0; k < n; ++k) tmp[k] = a[k];
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint32_t v = tmp[k];
+    std::uint32_t rank = 0;
+    for (std::size_t m = 0; m < n; ++m) rank += tmp[m] < v ? 1u : 0u;
+    a[rank] = v;
   }
 }
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <atomic>
 #include <climits>
+#include <cstdlib>
 #include <cmath>
 #include <cstdint>
 #include <fmt/core.h>
@@ -36,21 +37,25 @@ void NeighborList::build(const Particles& p, const Box& box) {
   const double* r = p.radius.data();
   if (has_[0]) grid_[0].build(p.x.data(), p.y.data(), p.z.data(), r, 0, nl, box, 2.0 * rmax_[0] + skin_);
   if (has_[1]) grid_[1].build(p.x.data(), p.y.data(), p.z.data(), r, nl, n, box, 2.0 * rmax_[1] + skin_);
-  // Large-small pairs: search from the side with fewer candidates. From each small
+  // Large-small pairs: search from the cheaper side. From each small
   // particle, the 27 large cells around it; from each large particle, the small cells
   // within r_L + r_S + skin (many, but few large particles when delta is small).
   ls_from_large_ = false;
   if (has_[0] && has_[1]) {
     const double cut = rmax_[0] + rmax_[1] + skin_;
-    auto cells = [](const CellGrid& g, double c) {
+    // Cost in units of one candidate test from the small side, measured (bench of the
+    // build at N = 6000, delta = 0.15-0.73): a row of cells (one slot range) costs ~4, a
+    // candidate from the large side ~8 (it lands in another particle's list: an atomic
+    // count and a scattered write, and that list needs sorting).
+    auto stencil = [](const CellGrid& g, double c, int from_axis) {
       double m = 1.0;
-      for (int a = 0; a < 3; ++a) m *= std::min(2 * g.reach(a, c) + 1, g.cells(a));
+      for (int a = from_axis; a < 3; ++a) m *= std::min(2 * g.reach(a, c) + 1, g.cells(a));
       return m;
     };
     const double per_large = static_cast<double>(n - nl) / static_cast<double>(grid_[1].cell_count());
     const double per_small = static_cast<double>(nl) / static_cast<double>(grid_[0].cell_count());
-    const double c_large = static_cast<double>(nl) * cells(grid_[1], cut) * (1.0 + per_large);
-    const double c_small = static_cast<double>(n - nl) * cells(grid_[0], cut) * (1.0 + per_small);
+    const double c_large = static_cast<double>(nl) * (4.0 * stencil(grid_[1], cut, 1) + 8.0 * stencil(grid_[1], cut, 0) * per_large);
+    const double c_small = static_cast<double>(n - nl) * (4.0 * stencil(grid_[0], cut, 1) + stencil(grid_[0], cut, 0) * per_small);
     ls_from_large_ = c_large < c_small;
   }
   count_.resize(n);
@@ -113,10 +118,12 @@ std::size_t search(const CellGrid& g, const MinimumImage& mi, std::size_t i, dou
           const double* pj = g.packed(q);
           const double dx = mi.x(xi - pj[0]), dy = mi.y(yi - pj[1]), dz = mi.z(zi - pj[2]);
           const double rc = ri + pj[3] + skin;
-          if (dx * dx + dy * dy + dz * dz < rc * rc && j < limit) {
-            if (c < stride) out[c] = j;
-            ++c;
-          }
+          // Without a branch (about a third of the candidates are kept, so a branch was
+          // mispredicted often): the slot is written always and kept when it counts. Past
+          // the stride the last slot takes the writes; the caller grows the lists and
+          // searches again.
+          out[c < stride ? c : stride - 1] = j;
+          c += (dx * dx + dy * dy + dz * dz < rc * rc) & (j < limit) ? 1u : 0u;
         }
       }
   return c;

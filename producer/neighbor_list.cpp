@@ -109,6 +109,7 @@ std::size_t search(const CellGrid& g, const MinimumImage& mi, std::size_t i, dou
   const int mz = g.axis_stencil(2, g.coord(2, zi), std::min(kMaxReach, g.reach(2, reach_cut)), sz);
   const int runs = x_runs(sx, mx, lo, hi);
   const std::uint32_t limit = below ? static_cast<std::uint32_t>(i) : UINT32_MAX;
+  std::uint32_t scratch = 0;
   for (int a = 0; a < mz; ++a)
     for (int b = 0; b < my; ++b)
       for (int u = 0; u < runs; ++u) {
@@ -119,10 +120,11 @@ std::size_t search(const CellGrid& g, const MinimumImage& mi, std::size_t i, dou
           const double dx = mi.x(xi - pj[0]), dy = mi.y(yi - pj[1]), dz = mi.z(zi - pj[2]);
           const double rc = ri + pj[3] + skin;
           // Without a branch (about a third of the candidates are kept, so a branch was
-          // mispredicted often): the slot is written always and kept when it counts. Past
-          // the stride the last slot takes the writes; the caller grows the lists and
-          // searches again.
-          out[c < stride ? c : stride - 1] = j;
+          // mispredicted often): the next slot is written always and kept when it counts.
+          // A full list writes to a scratch word instead (the caller then grows the lists
+          // and searches again).
+          std::uint32_t* dst = c < stride ? out + c : &scratch;
+          *dst = j;
           c += (dx * dx + dy * dy + dz * dz < rc * rc) & (j < limit) ? 1u : 0u;
         }
       }

@@ -108,3 +108,37 @@ TEST(NeighborList, RejectsABoxTooSmallForTheMinimumImage) {
   EXPECT_THROW(list.build(p, Box::cubic(2.1)), std::invalid_argument);
   EXPECT_NO_THROW(list.build(p, Box::cubic(2.3)));
 }
+
+TEST(NeighborList, ListsThatFillTheirRowExactlyOrOverflowKeepEveryPair) {
+  // The last particle gets exactly k partners within the cutoff (the initial row holds
+  // 16), among many candidates just beyond it in the same cells: a full row must not be
+  // overwritten by the rejected candidates that follow, and a longer list must grow.
+  for (const int k : {15, 16, 17, 40}) {
+    const double skin = 0.1, cut = 1.0 + skin;
+    const int far = 60;
+    const std::size_t n = static_cast<std::size_t>(k + far + 1);
+    Particles p = Particles::custom(std::vector<double>(n, 0.5), std::vector<double>(n, 1.0), n);
+    const jamlines::Vec3 c{5.0, 5.0, 5.0};
+    // Partners on a sphere (golden-angle spiral) at 0.98 cut; the far ones at 1.05-1.6 cut.
+    auto on_sphere = [&](int m, int of, double r) {
+      const double zz = 1.0 - 2.0 * (m + 0.5) / of, rho = std::sqrt(1.0 - zz * zz), a = 2.399963 * m;
+      return jamlines::Vec3{c[0] + r * rho * std::cos(a), c[1] + r * rho * std::sin(a), c[2] + r * zz};
+    };
+    // Partners at even indices, so that accepted and rejected
+    // candidates mix in every cell.
+    for (int m = 0; m < k; ++m) p.set_position(static_cast<std::size_t>(2 * m), on_sphere(m, k, 0.98 * cut));
+    std::vector<bool> used(n - 1, false);
+    for (int m = 0; m < k; ++m) used[static_cast<std::size_t>(2 * m)] = true;
+    int f = 0;
+    for (std::size_t q = 0; q + 1 < n; ++q)
+      if (!used[q]) p.set_position(q, on_sphere(f, far, (1.05 + 0.55 * f / far) * cut)), ++f;
+    p.set_position(n - 1, c);
+    const Box box = Box::cubic(10.0);
+    NeighborList list(skin, 1);
+    list.build(p, box);
+    EXPECT_EQ(list.count(n - 1), static_cast<std::uint32_t>(k)) << "k = " << k;
+    const auto ref = touching_pairs(p, box, skin);
+    for (const auto& [i, j] : ref) EXPECT_TRUE(listed(list, i, j)) << "k = " << k << ": pair " << i << ", " << j;
+    EXPECT_EQ(list.pairs(), ref.size()) << "k = " << k;
+  }
+}

@@ -159,6 +159,25 @@ run_produce() {
 echo "run_bench.sh: $(date -u '+%Y-%m-%d %H:%M UTC'), N = $N, cycle = $CYCLE_STEPS steps, out = $OUT" >&2
 echo "run_bench.sh: load average before: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
 
+# jamlines_runs PASS: the full and the preparation-only run on each thread count, one
+# results row per thread count (uses the point's variables).
+jamlines_runs() {
+  local pass=$1
+  for t in $THREADS; do
+    common=(--n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" --threads "$t" --force
+            --trace-interval "$(kv "$sched" trace)")
+    run_produce "$OUT/${tag}_jamlines_t${t}_$pass"_full "${common[@]}" --dphi "$DPHI"
+    w_full=$RUN_WALL; s_full=$RUN_STEPS; b_full=$RUN_BUILDS; f_full=$RUN_FRAMES; rss=$RUN_RSS; o_full=$RUN_FOREIGN
+    run_produce "$OUT/${tag}_jamlines_t${t}_$pass"_prep "${common[@]}" --phimax "$(py "print($phi0 + 2e-4)")" \
+      --dphi 1e-4 --period "$(kv "$sched" short_period)"
+    w_prep=$RUN_WALL; s_prep=$RUN_STEPS; b_prep=$RUN_BUILDS; o_prep=$RUN_FOREIGN
+    ps=$(py "print($N * ($s_full - $s_prep) / ($w_full - $w_prep))")
+    note="cycle $((s_full - s_prep)) steps in $(py "print(round($w_full - $w_prep, 2))") s (runs of $(py "print(round($w_full, 2))") s and $(py "print(round($w_prep, 2))") s; others used $(py "print(round($o_full, 2))") and $(py "print(round($o_prep, 2))") cores), $((b_full - b_prep)) list builds, $f_full frames"
+    printf '%s\tjamlines\t%s\t%s\t%s\t%s\n' "$point" "$t" "$ps" "$rss" "$note" >> "$RESULTS"
+    echo "run_bench.sh:   jamlines ${t}T: $ps particle-steps/s, $rss MB ($note)" >&2
+  done
+}
+
 for point in $POINTS; do
   delta=${point%%:*}; xs=${point##*:}
   sc=$($PY "$UTIL" scene "$N" "$delta" "$xs")
@@ -182,22 +201,12 @@ EOF
   tag="d${delta}_x${xs}"
   POINT_FOREIGN=0
 
-  # ---- jamlines-produce: full protocol minus the same protocol with a 2-step cycle.
+  # ---- jamlines-produce: full protocol minus the same protocol with a 2-step cycle,
+  # measured before and after LAMMPS (the table keeps the fastest of all runs: the host's
+  # speed drifts over minutes, and LAMMPS's many settings are spread over the whole
+  # window, so one early set of jamlines runs alone would be the less lucky sample).
   if [ "$USE_JAMLINES" = 1 ]; then
-    for t in $THREADS; do
-      common=(--n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" --threads "$t" --force
-              --trace-interval "$(kv "$sched" trace)")
-      run_produce "$OUT/${tag}_jamlines_t${t}_full" "${common[@]}" --dphi "$DPHI"
-      w_full=$RUN_WALL; s_full=$RUN_STEPS; b_full=$RUN_BUILDS; f_full=$RUN_FRAMES; rss=$RUN_RSS; o_full=$RUN_FOREIGN
-      run_produce "$OUT/${tag}_jamlines_t${t}_prep" "${common[@]}" --phimax "$(py "print($phi0 + 2e-4)")" \
-        --dphi 1e-4 --period "$(kv "$sched" short_period)"
-      w_prep=$RUN_WALL; s_prep=$RUN_STEPS; b_prep=$RUN_BUILDS; o_prep=$RUN_FOREIGN
-      ps=$(py "print($N * ($s_full - $s_prep) / ($w_full - $w_prep))")
-      note="cycle $((s_full - s_prep)) steps in $(py "print(round($w_full - $w_prep, 2))") s (runs of $(py "print(round($w_full, 2))") s and $(py "print(round($w_prep, 2))") s; others used $(py "print(round($o_full, 2))") and $(py "print(round($o_prep, 2))") cores), $((b_full - b_prep)) list builds, $f_full frames"
-      printf '%s\tjamlines\t%s\t%s\t%s\t%s\n' "$point" "$t" "$ps" "$rss" "$note" >> "$RESULTS"
-      echo "run_bench.sh:   jamlines ${t}T: $ps particle-steps/s, $rss MB ($note)" >&2
-    done
-
+    jamlines_runs "a"
     # ---- floor and Dynamics::step (same schedule, same start)
     for t in $THREADS; do
       log="$OUT/${tag}_floor_t$t"
@@ -258,6 +267,7 @@ EOF
       echo "run_bench.sh:   LAMMPS 2 MPI ranks ($best): $(kv "$res" psps) particle-steps/s" >&2
     fi
   fi
+  [ "$USE_JAMLINES" = 1 ] && [ "$USE_LAMMPS" = 1 ] && jamlines_runs "b"
   printf '%s\tothers\t0\t%s\tNA\tlargest load of other processes during a measurement, cores\n' \
     "$point" "$POINT_FOREIGN" >> "$RESULTS"
 done

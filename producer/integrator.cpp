@@ -55,7 +55,7 @@ void Dynamics::restore(const Particles& state, double scale, double rate) {
   list_.build(p_, box_);
 }
 
-void Dynamics::compute_contact_forces(bool observe) {
+PairForceInput Dynamics::force_input() const {
   PairForceInput in;
   in.position = pos4_.data();
   in.velocity = vel4_.data();
@@ -64,7 +64,11 @@ void Dynamics::compute_contact_forces(bool observe) {
   in.box = box_;
   in.strain_rate = rate_;
   in.touch_margin = margin_;
-  contact_forces(in, list_, prm_.contact, prm_.threads, force_, observe ? &sums_ : nullptr);
+  return in;
+}
+
+void Dynamics::compute_contact_forces(bool observe) {
+  contact_forces(force_input(), list_, prm_.contact, prm_.threads, force_, observe ? &sums_ : nullptr);
 }
 
 inline void Dynamics::sum_forces(std::size_t i, double& fx, double& fy, double& fz) const {
@@ -144,14 +148,7 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
   // particles sums the chunk buffers in chunk order (reproducible for a thread count),
   // adds the background medium on the velocity relative to the affine flow, and kicks:
   // v(t+dt) = v' + dt/2 a(t+dt).
-  PairForceInput in;
-  in.position = pos4_.data();
-  in.velocity = vel4_.data();
-  in.n = n;
-  in.r_max = r_max_;
-  in.box = box_;
-  in.strain_rate = rate_;
-  in.touch_margin = margin_;
+  const PairForceInput in = force_input();
   prepare_force_buffers(n, prm_.threads, force_);
   const std::size_t nch = force_.size();
   part_sums_.assign(nch, ContactSums{});

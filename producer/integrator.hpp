@@ -73,6 +73,7 @@ class Dynamics {
   double dt() const { return prm_.contact.dt; }
 
  private:
+  PairForceInput force_input() const;                  // the pair loop's view of the current state
   void compute_contact_forces(bool observe = false);  // contacts at (x, v~) into force_
   void sum_forces(std::size_t i, double& fx, double& fy, double& fz) const;
   void pack_positions();

@@ -3,8 +3,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <climits>
-#include <cstdlib>
 #include <cmath>
 #include <cstdint>
 #include <fmt/core.h>
@@ -37,9 +35,9 @@ void NeighborList::build(const Particles& p, const Box& box) {
   const double* r = p.radius.data();
   if (has_[0]) grid_[0].build(p.x.data(), p.y.data(), p.z.data(), r, 0, nl, box, 2.0 * rmax_[0] + skin_);
   if (has_[1]) grid_[1].build(p.x.data(), p.y.data(), p.z.data(), r, nl, n, box, 2.0 * rmax_[1] + skin_);
-  // Large-small pairs: search from the cheaper side. From each small
-  // particle, the 27 large cells around it; from each large particle, the small cells
-  // within r_L + r_S + skin (many, but few large particles when delta is small).
+  // Large-small pairs: search from the cheaper side. From each small particle, the 27
+  // large cells around it; from each large particle, the small cells within
+  // r_L + r_S + skin (many, but few large particles when delta is small).
   ls_from_large_ = false;
   if (has_[0] && has_[1]) {
     const double cut = rmax_[0] + rmax_[1] + skin_;
@@ -132,8 +130,8 @@ std::size_t search(const CellGrid& g, const MinimumImage& mi, std::size_t i, dou
 }
 
 /// Sorts a short list of distinct indices by rank: each element's place is the number of
-/// elements below it. Branch-free and vectorised (an insertion sort of these lists, which
-/// are runs in cell order, mispredicted a branch for most elements and was 6 % of a run).
+/// elements below it. Branch-free (an insertion sort of these lists, which are runs in
+/// cell order, mispredicted a branch for most elements and took about 6 % of a run).
 void sort_short(std::uint32_t* a, std::size_t n) {
   constexpr std::size_t kMax = 128;
   if (n < 2) return;

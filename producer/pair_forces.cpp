@@ -39,7 +39,7 @@ struct TouchBatch {
     const std::size_t c = kTarget + stride + kLanes;  // a whole list always fits after a flush
     if (j.size() >= c) return;
     for (auto* col : {&dx, &dy, &dz, &rs, &r2, &fx, &fy, &fz, &alpha, &fn, &r}) col->assign(c, 0.0);
-    j.assign(c, 0u);  // always valid indices, also in the lanes past the last pair
+    j.assign(c, 0u);
     i.assign(c, 0u);
     owner.assign(kTarget + 1, 0u);
     owner_end.assign(kTarget + 1, 0u);
@@ -50,6 +50,16 @@ struct TouchBatch {
   std::vector<std::uint32_t> j, i;         // partner and owner of each pair
   std::vector<std::uint32_t> owner, owner_end;  // the batch's particles and the end of their pairs
   std::size_t pairs = 0, owners = 0;
+
+  /// Ends pass 1 of a particle whose touching pairs now end at m: records it as an owner
+  /// when it added any.
+  void close(std::uint32_t particle, std::size_t m) {
+    if (m == pairs) return;
+    pairs = m;
+    owner[owners] = particle;
+    owner_end[owners] = static_cast<std::uint32_t>(m);
+    ++owners;
+  }
 };
 
 /// Pass 1 for particle i: every listed separation (i, j < i); the touching pairs are
@@ -73,7 +83,6 @@ inline void collect(const PairForceInput& in, v4d L, v4d H, std::uint32_t i, con
   std::uint32_t* __restrict bj = b.j.data();
   std::uint32_t* __restrict bi = b.i.data();
   std::size_t m = b.pairs;
-  const std::size_t m0 = m;
   for (std::uint32_t k = 0; k < cnt; ++k) {
     const std::uint32_t j = nb[k];
     const v4d pj = load(P[j]);
@@ -89,12 +98,7 @@ inline void collect(const PairForceInput& in, v4d L, v4d H, std::uint32_t i, con
     bx[m] = d[0], by[m] = d[1], bz[m] = d[2], brs[m] = rsum, br2[m] = r2, bj[m] = j, bi[m] = i;
     m += r2 < cut * cut ? 1u : 0u;  // touching during this step: keep
   }
-  bj[m] = 0;  // the slot past the last pair may hold a stale j from this pass; keep it valid
-  if (m == m0) return;
-  b.pairs = m;
-  b.owner[b.owners] = i;
-  b.owner_end[b.owners] = static_cast<std::uint32_t>(m);
-  ++b.owners;
+  b.close(i, m);
 }
 
 #if defined(__AVX512F__) && defined(__AVX512VL__)
@@ -114,7 +118,6 @@ inline void collect_avx512(const PairForceInput& in, const Vec3& e, std::uint32_
   const __m512d nhx = _mm512_set1_pd(-(0.5 * e[0])), nhy = _mm512_set1_pd(-(0.5 * e[1])), nhz = _mm512_set1_pd(-(0.5 * e[2]));
   const __m256i owner = _mm256_set1_epi32(static_cast<int>(i));
   std::size_t m = b.pairs;
-  const std::size_t m0 = m;
   for (std::uint32_t k = 0; k < cnt; k += 8) {
     const std::uint32_t left = cnt - k;
     const __mmask8 live = left >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << left) - 1u);
@@ -148,11 +151,7 @@ inline void collect_avx512(const PairForceInput& in, const Vec3& e, std::uint32_
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(b.i.data() + m), owner);
     m += static_cast<std::size_t>(__builtin_popcount(touch));
   }
-  if (m == m0) return;
-  b.pairs = m;
-  b.owner[b.owners] = i;
-  b.owner_end[b.owners] = static_cast<std::uint32_t>(m);
-  ++b.owners;
+  b.close(i, m);
 }
 #endif
 

@@ -36,13 +36,15 @@ struct PlacementParams {
 
 /// Relabels the positions within each species (large, then small) in Morton (Z) order of
 /// a 2^21 grid on the cube of `edge`: particles close in space get close indices, so the
-/// pair loop finds a particle's partners in nearby memory (the packing keeps its
-/// neighbourhoods, so the order stays good for the whole run: no re-sorting needed).
-/// Radii, masses and velocities stay with their index.
+/// pair loop finds a particle's partners in nearby memory. Done once: particles move
+/// little relative to their neighbours once the packing is dense. At N = 6000 (all of it
+/// in one core's L2 cache) it made no measurable difference; it is meant for larger N,
+/// where it has not been measured. Radii and masses stay with their index.
 void sort_spatially(Particles& p, double edge);
 
 /// Places the particles uniformly in a cube of volume sum(4/3 pi r^3) / phi_ini and
-/// returns that box. Positions first (x, y, z per particle in order), then velocities.
+/// returns that box. Positions first (x, y, z per particle in order), relabelled by
+/// sort_spatially(), then velocities.
 Box place_randomly(Particles& p, const PlacementParams& params, Random& rng);
 
 }  // namespace jamlines::producer

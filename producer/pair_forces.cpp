@@ -102,8 +102,15 @@ inline void collect(const PairForceInput& in, v4d L, v4d H, std::uint32_t i, con
 }
 
 #if defined(__AVX512F__) && defined(__AVX512VL__)
-/// Pass 1 with AVX-512, 8 listed pairs at a time: gathers of the partners' (x, y, z, r),
-/// the same operations as collect() lane by lane (so the same bits), and the touching
+// GCC 12's own intrinsic headers pass _mm512_undefined_pd() (a variable initialised with
+// itself) as the unused source of insertf64x4 and unpack*_pd; inlined here, that warns
+// "may be used uninitialized" inside the header. Nothing of ours is uninitialised.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+/// Pass 1 with AVX-512, 8 listed pairs at a time: the partners' (x, y, z, r) loaded and
+/// transposed into lanes, the same operations as collect() lane by lane (so the same bits), and the touching
 /// pairs compressed into the batch's columns (in a register, then a plain store: the
 /// columns have a vector of room past the last pair).
 template <bool Periodic>
@@ -121,13 +128,25 @@ inline void collect_avx512(const PairForceInput& in, const Vec3& e, std::uint32_
   for (std::uint32_t k = 0; k < cnt; k += 8) {
     const std::uint32_t left = cnt - k;
     const __mmask8 live = left >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << left) - 1u);
-    const __m256i jj = _mm256_maskz_loadu_epi32(live, nb + k);
-    const __m256i at = _mm256_slli_epi32(jj, 2);  // 4 doubles per particle
-    const __m512d zero = _mm512_setzero_pd();
-    const __m512d px = _mm512_mask_i32gather_pd(zero, live, at, base + 0, 8);
-    const __m512d py = _mm512_mask_i32gather_pd(zero, live, at, base + 1, 8);
-    const __m512d pz = _mm512_mask_i32gather_pd(zero, live, at, base + 2, 8);
-    const __m512d pr = _mm512_mask_i32gather_pd(zero, live, at, base + 3, 8);
+    const __m256i jj = _mm256_maskz_loadu_epi32(live, nb + k);  // dead lanes: index 0, a valid particle
+    // The partners' (x, y, z, r) as eight 32-byte loads, transposed into four vectors of
+    // 8 lanes (lane l = partner k + l). Four gathers did the same and took ~14 % of a run
+    // (perf, delta = 0.41, 1 thread); with the loads the whole step is ~1.2x faster.
+    alignas(32) std::uint32_t idx[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(idx), jj);
+    const __m512d a01 = _mm512_insertf64x4(_mm512_zextpd256_pd512(_mm256_load_pd(base + 4 * idx[0])), _mm256_load_pd(base + 4 * idx[1]), 1);
+    const __m512d a23 = _mm512_insertf64x4(_mm512_zextpd256_pd512(_mm256_load_pd(base + 4 * idx[2])), _mm256_load_pd(base + 4 * idx[3]), 1);
+    const __m512d a45 = _mm512_insertf64x4(_mm512_zextpd256_pd512(_mm256_load_pd(base + 4 * idx[4])), _mm256_load_pd(base + 4 * idx[5]), 1);
+    const __m512d a67 = _mm512_insertf64x4(_mm512_zextpd256_pd512(_mm256_load_pd(base + 4 * idx[6])), _mm256_load_pd(base + 4 * idx[7]), 1);
+    const __m512d t0 = _mm512_unpacklo_pd(a01, a23);  // x0 x2 z0 z2 x1 x3 z1 z3
+    const __m512d t1 = _mm512_unpackhi_pd(a01, a23);  // y0 y2 r0 r2 y1 y3 r1 r3
+    const __m512d t2 = _mm512_unpacklo_pd(a45, a67);  // x4 x6 z4 z6 x5 x7 z5 z7
+    const __m512d t3 = _mm512_unpackhi_pd(a45, a67);  // y4 y6 r4 r6 y5 y7 r5 r7
+    const __m512i even = _mm512_setr_epi64(0, 4, 1, 5, 8, 12, 9, 13), odd = _mm512_setr_epi64(2, 6, 3, 7, 10, 14, 11, 15);
+    const __m512d px = _mm512_permutex2var_pd(t0, even, t2);
+    const __m512d pz = _mm512_permutex2var_pd(t0, odd, t2);
+    const __m512d py = _mm512_permutex2var_pd(t1, even, t3);
+    const __m512d pr = _mm512_permutex2var_pd(t1, odd, t3);
     __m512d dx = _mm512_sub_pd(pix, px), dy = _mm512_sub_pd(piy, py), dz = _mm512_sub_pd(piz, pz);
     if constexpr (Periodic) {  // d - (d > H ? L : 0), then d + (d < -H ? L : 0), as collect()
       dx = _mm512_sub_pd(dx, _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(dx, hx, _CMP_GT_OQ), lx));
@@ -153,6 +172,9 @@ inline void collect_avx512(const PairForceInput& in, const Vec3& e, std::uint32_
   }
   b.close(i, m);
 }
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 #endif
 
 /// Passes 2 and 3 over the batch, then empties it. 2: the force of each touching pair, a

@@ -11,6 +11,13 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/producer_floor.cpp AND TARGET jamlines::pr
   target_link_libraries(producer_floor PRIVATE jamlines::producer CLI11::CLI11 fmt::fmt jamlines_warnings)
 endif()
 
+# The cost of moving data between two cores (the limit of the producer's 2-thread speed-up).
+add_executable(core_transfer core_transfer.cpp)
+target_link_libraries(core_transfer PRIVATE OpenMP::OpenMP_CXX Threads::Threads jamlines_warnings)
+if(JAMLINES_NATIVE AND JAMLINES_HAS_MARCH_NATIVE)
+  target_compile_options(core_transfer PRIVATE -march=native)
+endif()
+
 # Analysis: contact search, k-core, partials and `jamlines series` against the Python
 # baseline bench/python/series_baseline.py; driven by bench/analysis_bench.sh.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/analysis_bench.cpp AND TARGET jamlines::analysis)

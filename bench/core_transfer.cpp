@@ -1,0 +1,117 @@
+// core_transfer: what moving data between two cores costs on this machine, the limit of
+// the producer's 2-thread speed-up (producer/README_producer.md, "Performance").
+//   1. ping-pong: two threads hand one atomic back and forth; the round trip is two
+//      cache-line transfers between the cores.
+//   2. the step's memory pattern on N = 6000 particles without the physics: each thread
+//      drifts its half of shared structure-of-arrays state (and packed copies), reads 6
+//      partners per particle from the packed copies, and kicks its half; a fraction
+//      `cross` of the partners lie in the other thread's half (0.16 is the fraction of
+//      pairs crossing between two spatial halves of the N = 6000 box at delta = 0.41).
+// Prints seconds for 1 and 2 threads (twice each: the VM's speed drifts).
+// Usage: core_transfer [steps=10000]
+#include <omp.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <initializer_list>
+#include <random>
+#include <thread>
+#include <vector>
+
+namespace {
+
+struct alignas(32) P4 {
+  double v[4];
+};
+
+double ping_pong_ns(int rounds) {
+  alignas(64) static std::atomic<int> flag{0};
+  flag.store(0);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::thread other([&] {
+    for (int i = 0; i < rounds; ++i) {
+      while (flag.load(std::memory_order_acquire) != 2 * i + 1) {
+      }
+      flag.store(2 * i + 2, std::memory_order_release);
+    }
+  });
+  for (int i = 0; i < rounds; ++i) {
+    flag.store(2 * i + 1, std::memory_order_release);
+    while (flag.load(std::memory_order_acquire) != 2 * i + 2) {
+    }
+  }
+  other.join();
+  return std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count() / rounds;
+}
+
+double step_pattern(int threads, double cross, int steps) {
+  const std::size_t n = 6000, per = 6;
+  std::vector<double> x(n, 1.0), y(n, 1.0), z(n, 1.0), vx(n, 0.0), vy(n, 0.0), vz(n, 0.0), fx(n, 0.0), fy(n, 0.0),
+      fz(n, 0.0), rad(n, 0.5);
+  std::vector<P4> P(n), W(n), F(n);
+  std::mt19937 g(1);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<unsigned> nb(n * per);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t k = 0; k < per; ++k) {
+      std::size_t half = i < n / 2 ? 0 : 1;
+      if (u(g) < cross) half = 1 - half;
+      nb[i * per + k] = static_cast<unsigned>(half * (n / 2) + g() % (n / 2));
+    }
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int s = 0; s < steps; ++s) {
+#pragma omp parallel num_threads(threads)
+    {
+      const std::size_t id = static_cast<std::size_t>(omp_get_thread_num());
+      const std::size_t b = threads == 1 ? 0 : id * n / 2, e = threads == 1 ? n : (id + 1) * n / 2;
+#pragma omp simd
+      for (std::size_t i = b; i < e; ++i) {
+        const double wx = vx[i] + 1e-3 * fx[i], wy = vy[i] + 1e-3 * fy[i], wz = vz[i] + 1e-3 * fz[i];
+        vx[i] = wx, vy[i] = wy, vz[i] = wz;
+        W[i] = P4{{wx, wy, wz, 0.0}};
+        x[i] += 1e-6 * wx, y[i] += 1e-6 * wy, z[i] += 1e-6 * wz;
+        P[i] = P4{{x[i], y[i], z[i], rad[i]}};
+      }
+#pragma omp barrier
+      for (std::size_t i = b; i < e; ++i) {
+        double s0 = 0.0, s1 = 0.0, s2 = 0.0;
+        for (std::size_t k = 0; k < per; ++k) {
+          const unsigned j = nb[i * per + k];
+          s0 += P[j].v[0] - P[i].v[0] + W[j].v[0];
+          s1 += P[j].v[1] - P[i].v[1];
+          s2 += P[j].v[2] * 1e-9;
+        }
+        F[i] = P4{{s0 * 1e-9, s1 * 1e-9, s2, 0.0}};
+      }
+#pragma omp barrier
+#pragma omp simd
+      for (std::size_t i = b; i < e; ++i) {
+        fx[i] = F[i].v[0] - 0.01 * W[i].v[0], fy[i] = F[i].v[1], fz[i] = F[i].v[2];
+        vx[i] += 1e-3 * fx[i], vy[i] += 1e-3 * fy[i], vz[i] += 1e-3 * fz[i];
+      }
+    }
+  }
+  const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  double check = 0.0;
+  for (std::size_t i = 0; i < n; ++i) check += x[i];
+  if (check != check) std::fprintf(stderr, "core_transfer: NaN\n");
+  return sec;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int steps = argc > 1 ? std::atoi(argv[1]) : 10000;
+  if (steps < 1) {
+    std::fprintf(stderr, "core_transfer: steps must be >= 1, got '%s'\n", argv[1]);
+    return 2;
+  }
+  std::printf("ping-pong round trip between two threads: %.0f ns\n", ping_pong_ns(200000));
+  for (const double cross : {0.0, 0.16})
+    for (int rep = 0; rep < 2; ++rep)
+      std::printf("step pattern, N = 6000, %d steps, partners in the other half %.2f: 1 thread %.3f s, 2 threads %.3f s\n",
+                  steps, cross, step_pattern(1, cross, steps), step_pattern(2, cross, steps));
+  return 0;
+}

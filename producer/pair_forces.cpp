@@ -110,9 +110,9 @@ inline void collect(const PairForceInput& in, v4d L, v4d H, std::uint32_t i, con
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #endif
 /// Pass 1 with AVX-512, 8 listed pairs at a time: the partners' (x, y, z, r) loaded and
-/// transposed into lanes, the same operations as collect() lane by lane (so the same bits), and the touching
-/// pairs compressed into the batch's columns (in a register, then a plain store: the
-/// columns have a vector of room past the last pair).
+/// transposed into lanes, the same operations as collect() lane by lane (so the same
+/// bits), and the touching pairs compressed into the batch's columns (in a register, then
+/// a plain store: the columns have a vector of room past the last pair).
 template <bool Periodic>
 inline void collect_avx512(const PairForceInput& in, const Vec3& e, std::uint32_t i, const std::uint32_t* __restrict nb,
                            std::uint32_t cnt, TouchBatch& b) {

@@ -7,6 +7,9 @@
 //      partners per particle from the packed copies, and kicks its half; a fraction
 //      `cross` of the partners lie in the other thread's half (0.16 is the fraction of
 //      pairs crossing between two spatial halves of the N = 6000 box at delta = 0.41).
+//   3. as 2, but the crossing partners come from a boundary layer (1/8 of each half, as
+//      in a spatial split), read either directly or from ghost copies that the owner
+//      writes once per step as one contiguous block (a halo exchange).
 // Prints seconds for 1 and 2 threads (twice each: the VM's speed drifts).
 // Usage: core_transfer [steps=10000]
 #include <omp.h>
@@ -46,7 +49,10 @@ double ping_pong_ns(int rounds) {
   return std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count() / rounds;
 }
 
-double step_pattern(int threads, double cross, int steps) {
+/// threads: 1 or 2; cross: fraction of partners in the other half; layer: the crossing
+/// partners are drawn from the first 1/8 of the other half instead of all of it; ghost:
+/// read them from per-step ghost copies (needs layer).
+double step_pattern(int threads, double cross, bool layer, bool ghost, int steps) {
   const std::size_t n = 6000, per = 6;
   std::vector<double> x(n, 1.0), y(n, 1.0), z(n, 1.0), vx(n, 0.0), vy(n, 0.0), vz(n, 0.0), fx(n, 0.0), fy(n, 0.0),
       fz(n, 0.0), rad(n, 0.5);
@@ -57,9 +63,32 @@ double step_pattern(int threads, double cross, int steps) {
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t k = 0; k < per; ++k) {
       std::size_t half = i < n / 2 ? 0 : 1;
-      if (u(g) < cross) half = 1 - half;
-      nb[i * per + k] = static_cast<unsigned>(half * (n / 2) + g() % (n / 2));
+      const bool crossing = u(g) < cross;
+      if (crossing) half = 1 - half;
+      nb[i * per + k] = static_cast<unsigned>(half * (n / 2) + g() % (crossing && layer ? n / 8 : n / 2));
     }
+  // Ghosts: export[t] = the particles of half t that the other half reads, in index order;
+  // a crossing partner j becomes n + its slot in the exporter's list.
+  std::vector<std::vector<unsigned>> exports(2);
+  std::vector<unsigned> local = nb;
+  if (ghost) {
+    std::vector<unsigned> slot(n, 0);
+    for (std::size_t t = 0; t < 2; ++t) {
+      std::vector<char> needed(n, 0);
+      for (std::size_t i = t * n / 2; i < (t + 1) * n / 2; ++i)
+        for (std::size_t k = 0; k < per; ++k)
+          if ((nb[i * per + k] < n / 2 ? 0u : 1u) != t) needed[nb[i * per + k]] = 1;
+      for (std::size_t j = 0; j < n; ++j)
+        if (needed[j]) slot[j] = static_cast<unsigned>(exports[1 - t].size()), exports[1 - t].push_back(static_cast<unsigned>(j));
+    }
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t k = 0; k < per; ++k) {
+        const unsigned j = nb[i * per + k];
+        if ((i < n / 2) != (j < n / 2)) local[i * per + k] = static_cast<unsigned>(n) + slot[j];
+      }
+  }
+  std::vector<P4> ghost_p[2], ghost_w[2];
+  for (std::size_t t = 0; t < 2; ++t) ghost_p[t].resize(exports[t].size()), ghost_w[t].resize(exports[t].size());
   const auto t0 = std::chrono::steady_clock::now();
   for (int s = 0; s < steps; ++s) {
 #pragma omp parallel num_threads(threads)
@@ -74,14 +103,22 @@ double step_pattern(int threads, double cross, int steps) {
         x[i] += 1e-6 * wx, y[i] += 1e-6 * wy, z[i] += 1e-6 * wz;
         P[i] = P4{{x[i], y[i], z[i], rad[i]}};
       }
+      if (ghost && threads == 2)
+        for (std::size_t q = 0; q < exports[id].size(); ++q) ghost_p[id][q] = P[exports[id][q]], ghost_w[id][q] = W[exports[id][q]];
 #pragma omp barrier
+      const bool via_ghost = ghost && threads == 2;
+      const P4* gp = via_ghost ? ghost_p[1 - id].data() : nullptr;
+      const P4* gw = via_ghost ? ghost_w[1 - id].data() : nullptr;
+      const unsigned* list = via_ghost ? local.data() : nb.data();
       for (std::size_t i = b; i < e; ++i) {
         double s0 = 0.0, s1 = 0.0, s2 = 0.0;
         for (std::size_t k = 0; k < per; ++k) {
-          const unsigned j = nb[i * per + k];
-          s0 += P[j].v[0] - P[i].v[0] + W[j].v[0];
-          s1 += P[j].v[1] - P[i].v[1];
-          s2 += P[j].v[2] * 1e-9;
+          const unsigned j = list[i * per + k];
+          const P4& pj = j < n ? P[j] : gp[j - n];
+          const P4& wj = j < n ? W[j] : gw[j - n];
+          s0 += pj.v[0] - P[i].v[0] + wj.v[0];
+          s1 += pj.v[1] - P[i].v[1];
+          s2 += pj.v[2] * 1e-9;
         }
         F[i] = P4{{s0 * 1e-9, s1 * 1e-9, s2, 0.0}};
       }
@@ -109,9 +146,17 @@ int main(int argc, char** argv) {
     return 2;
   }
   std::printf("ping-pong round trip between two threads: %.0f ns\n", ping_pong_ns(200000));
-  for (const double cross : {0.0, 0.16})
+  struct Case {
+    double cross;
+    bool layer, ghost;
+    const char* what;
+  };
+  for (const Case& c : {Case{0.0, false, false, "no partner in the other half"},
+                        Case{0.16, false, false, "16 % anywhere in the other half"},
+                        Case{0.16, true, false, "16 % in a boundary layer of the other half"},
+                        Case{0.16, true, true, "16 % in a boundary layer, read from ghost copies"}})
     for (int rep = 0; rep < 2; ++rep)
-      std::printf("step pattern, N = 6000, %d steps, partners in the other half %.2f: 1 thread %.3f s, 2 threads %.3f s\n",
-                  steps, cross, step_pattern(1, cross, steps), step_pattern(2, cross, steps));
+      std::printf("step pattern, N = 6000, %d steps, %s: 1 thread %.3f s, 2 threads %.3f s\n", steps, c.what,
+                  step_pattern(1, c.cross, c.layer, false, steps), step_pattern(2, c.cross, c.layer, c.ghost, steps));
   return 0;
 }

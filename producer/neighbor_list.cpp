@@ -96,9 +96,10 @@ int x_runs(const int* sx, int mx, int* lo, int* hi) {
 /// (which may exceed `stride`: the caller grows the lists and tries again). Rows of x
 /// cells are scanned as one range of slots (a cell holds about one particle, so the
 /// per-cell bookkeeping cost more than the distance tests).
-std::size_t search(const CellGrid& g, const MinimumImage& mi, std::size_t i, double xi, double yi, double zi,
-                   double ri, double reach_cut, double skin, bool below, std::uint32_t* out, std::size_t c,
-                   std::size_t stride) {
+template <bool Periodic>
+std::size_t search_in(const CellGrid& g, const MinimumImage& mi, std::size_t i, double xi, double yi, double zi,
+                      double ri, double reach_cut, double skin, bool below, std::uint32_t* out, std::size_t c,
+                      std::size_t stride) {
   constexpr int kMaxReach = 8;
   int sx[2 * kMaxReach + 1], sy[2 * kMaxReach + 1], sz[2 * kMaxReach + 1];
   int lo[2 * kMaxReach + 1], hi[2 * kMaxReach + 1];
@@ -115,7 +116,8 @@ std::size_t search(const CellGrid& g, const MinimumImage& mi, std::size_t i, dou
         for (std::uint32_t q = g.first_slot(lo[u], sy[b], sz[a]); q < e; ++q) {
           const std::uint32_t j = g.index(q);
           const double* pj = g.packed(q);
-          const double dx = mi.x(xi - pj[0]), dy = mi.y(yi - pj[1]), dz = mi.z(zi - pj[2]);
+          double dx = xi - pj[0], dy = yi - pj[1], dz = zi - pj[2];
+          if constexpr (Periodic) dx = mi.x(dx), dy = mi.y(dy), dz = mi.z(dz);
           const double rc = ri + pj[3] + skin;
           // Without a branch (about a third of the candidates are kept, so a branch was
           // mispredicted often): the next slot is written always and kept when it counts.
@@ -127,6 +129,19 @@ std::size_t search(const CellGrid& g, const MinimumImage& mi, std::size_t i, dou
         }
       }
   return c;
+}
+
+/// search_in() without the minimum image when i lies at least reach_cut from every face:
+/// then every candidate within its cutoff (<= reach_cut) is its own nearest image, and any
+/// other image is farther than the cutoff either way, so the list is the same (the
+/// minimum image took ~8 % of a run).
+std::size_t search(const CellGrid& g, const MinimumImage& mi, std::size_t i, double xi, double yi, double zi,
+                   double ri, double reach_cut, double skin, bool below, std::uint32_t* out, std::size_t c,
+                   std::size_t stride) {
+  const bool interior = xi >= reach_cut && xi <= mi.lx - reach_cut && yi >= reach_cut && yi <= mi.ly - reach_cut &&
+                        zi >= reach_cut && zi <= mi.lz - reach_cut;
+  return interior ? search_in<false>(g, mi, i, xi, yi, zi, ri, reach_cut, skin, below, out, c, stride)
+                  : search_in<true>(g, mi, i, xi, yi, zi, ri, reach_cut, skin, below, out, c, stride);
 }
 
 /// Sorts a short list of distinct indices by rank: each element's place is the number of

@@ -42,6 +42,7 @@ class CellGrid {
   /// candidates are read contiguously.
   std::uint32_t index(std::uint32_t slot) const { return items_[slot]; }
   const double* packed(std::uint32_t slot) const { return pos_.data() + 4 * static_cast<std::size_t>(slot); }
+  const std::uint32_t* indices() const { return items_.data(); }  ///< index(slot) for every slot
   /// Number of cells and particles per cell (for the search-cost estimate).
   std::size_t cell_count() const { return start_.size() - 1; }
   double cell_volume() const { return edge_[0] * edge_[1] * edge_[2]; }

@@ -8,6 +8,9 @@
 #include <fmt/core.h>
 #include <omp.h>
 #include <stdexcept>
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+#include <immintrin.h>
+#endif
 
 #include "producer/periodic.hpp"
 
@@ -96,6 +99,72 @@ int x_runs(const int* sx, int mx, int* lo, int* hi) {
 /// (which may exceed `stride`: the caller grows the lists and tries again). Rows of x
 /// cells are scanned as one range of slots (a cell holds about one particle, so the
 /// per-cell bookkeeping cost more than the distance tests).
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+// GCC 12's intrinsic headers warn "may be used uninitialized" about their own
+// _mm512_undefined_pd() in unpack*_pd (see pair_forces.cpp).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+/// The candidates in slots [q, e) of g, 8 at a time with AVX-512: their packed (x, y, z,
+/// r) (two slots per 64-byte load) transposed into lanes, the same tests as the scalar
+/// loop, and the kept indices compressed into out[c..] (a masked store that never writes
+/// at or past `stride`). Returns the new count, which may exceed `stride` like the scalar
+/// loop's.
+template <bool Periodic>
+inline std::size_t scan_slots_avx512(const CellGrid& g, const MinimumImage& mi, std::uint32_t q, std::uint32_t e,
+                                     double xi, double yi, double zi, double ri, double skin, std::uint32_t limit,
+                                     std::uint32_t* out, std::size_t c, std::size_t stride) {
+  static constexpr __mmask8 kHalves[4] = {0x00, 0x0f, 0xf0, 0xff};
+  const __m512d pix = _mm512_set1_pd(xi), piy = _mm512_set1_pd(yi), piz = _mm512_set1_pd(zi);
+  const __m512d ris = _mm512_set1_pd(ri), sk = _mm512_set1_pd(skin);
+  const __m256i lim = _mm256_set1_epi32(static_cast<int>(limit));
+  const __m512i even = _mm512_setr_epi64(0, 4, 1, 5, 8, 12, 9, 13), odd = _mm512_setr_epi64(2, 6, 3, 7, 10, 14, 11, 15);
+  const double* pos = g.packed(0);
+  const std::uint32_t* idx = g.indices();
+  for (; q < e; q += 8) {
+    const std::uint32_t left = e - q;
+    const __mmask8 live = left >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << left) - 1u);
+    const double* p = pos + 4 * static_cast<std::size_t>(q);
+    const __m512d a01 = _mm512_maskz_loadu_pd(kHalves[live & 3u], p);
+    const __m512d a23 = _mm512_maskz_loadu_pd(kHalves[(live >> 2) & 3u], p + 8);
+    const __m512d a45 = _mm512_maskz_loadu_pd(kHalves[(live >> 4) & 3u], p + 16);
+    const __m512d a67 = _mm512_maskz_loadu_pd(kHalves[(live >> 6) & 3u], p + 24);
+    const __m512d t0 = _mm512_unpacklo_pd(a01, a23), t1 = _mm512_unpackhi_pd(a01, a23);
+    const __m512d t2 = _mm512_unpacklo_pd(a45, a67), t3 = _mm512_unpackhi_pd(a45, a67);
+    __m512d dx = _mm512_sub_pd(pix, _mm512_permutex2var_pd(t0, even, t2));
+    __m512d dy = _mm512_sub_pd(piy, _mm512_permutex2var_pd(t1, even, t3));
+    __m512d dz = _mm512_sub_pd(piz, _mm512_permutex2var_pd(t0, odd, t2));
+    const __m512d rj = _mm512_permutex2var_pd(t1, odd, t3);
+    if constexpr (Periodic) {  // MinimumImage::shift: d > h ? d - l : d, then d < -h ? d + l : d
+      const __m512d lx = _mm512_set1_pd(mi.lx), ly = _mm512_set1_pd(mi.ly), lz = _mm512_set1_pd(mi.lz);
+      dx = _mm512_mask_sub_pd(dx, _mm512_cmp_pd_mask(dx, _mm512_set1_pd(mi.hx), _CMP_GT_OQ), dx, lx);
+      dy = _mm512_mask_sub_pd(dy, _mm512_cmp_pd_mask(dy, _mm512_set1_pd(mi.hy), _CMP_GT_OQ), dy, ly);
+      dz = _mm512_mask_sub_pd(dz, _mm512_cmp_pd_mask(dz, _mm512_set1_pd(mi.hz), _CMP_GT_OQ), dz, lz);
+      dx = _mm512_mask_add_pd(dx, _mm512_cmp_pd_mask(dx, _mm512_set1_pd(-mi.hx), _CMP_LT_OQ), dx, lx);
+      dy = _mm512_mask_add_pd(dy, _mm512_cmp_pd_mask(dy, _mm512_set1_pd(-mi.hy), _CMP_LT_OQ), dy, ly);
+      dz = _mm512_mask_add_pd(dz, _mm512_cmp_pd_mask(dz, _mm512_set1_pd(-mi.hz), _CMP_LT_OQ), dz, lz);
+    }
+    const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+    const __m512d rc = _mm512_add_pd(_mm512_add_pd(ris, rj), sk);
+    const __m256i jj = _mm256_maskz_loadu_epi32(live, idx + q);
+    const __mmask8 keep = _mm512_mask_cmp_pd_mask(live, d2, _mm512_mul_pd(rc, rc), _CMP_LT_OQ) &
+                          _mm256_cmplt_epu32_mask(jj, lim);
+    const auto kept = static_cast<std::size_t>(__builtin_popcount(keep));
+    if (c < stride) {
+      const std::size_t room = stride - c;
+      const std::size_t w = kept < room ? kept : room;
+      _mm256_mask_storeu_epi32(out + c, static_cast<__mmask8>((1u << w) - 1u), _mm256_maskz_compress_epi32(keep, jj));
+    }
+    c += kept;
+  }
+  return c;
+}
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+#endif
+
 template <bool Periodic>
 std::size_t search_in(const CellGrid& g, const MinimumImage& mi, std::size_t i, double xi, double yi, double zi,
                       double ri, double reach_cut, double skin, bool below, std::uint32_t* out, std::size_t c,
@@ -108,11 +177,17 @@ std::size_t search_in(const CellGrid& g, const MinimumImage& mi, std::size_t i, 
   const int mz = g.axis_stencil(2, g.coord(2, zi), std::min(kMaxReach, g.reach(2, reach_cut)), sz);
   const int runs = x_runs(sx, mx, lo, hi);
   const std::uint32_t limit = below ? static_cast<std::uint32_t>(i) : UINT32_MAX;
+#if !(defined(__AVX512F__) && defined(__AVX512VL__))
   std::uint32_t scratch = 0;
+#endif
   for (int a = 0; a < mz; ++a)
     for (int b = 0; b < my; ++b)
       for (int u = 0; u < runs; ++u) {
         const std::uint32_t e = g.end_slot(hi[u], sy[b], sz[a]);
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+        c = scan_slots_avx512<Periodic>(g, mi, g.first_slot(lo[u], sy[b], sz[a]), e, xi, yi, zi, ri, skin, limit, out, c,
+                                        stride);
+#else
         for (std::uint32_t q = g.first_slot(lo[u], sy[b], sz[a]); q < e; ++q) {
           const std::uint32_t j = g.index(q);
           const double* pj = g.packed(q);
@@ -127,6 +202,7 @@ std::size_t search_in(const CellGrid& g, const MinimumImage& mi, std::size_t i, 
           *dst = j;
           c += (dx * dx + dy * dy + dz * dz < rc * rc) & (j < limit) ? 1u : 0u;
         }
+#endif
       }
   return c;
 }

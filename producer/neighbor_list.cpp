@@ -8,10 +8,8 @@
 #include <fmt/core.h>
 #include <omp.h>
 #include <stdexcept>
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-#include <immintrin.h>
-#endif
 
+#include "producer/avx512_lanes.hpp"
 #include "producer/periodic.hpp"
 
 namespace jamlines::producer {
@@ -94,18 +92,8 @@ int x_runs(const int* sx, int mx, int* lo, int* hi) {
   return runs;
 }
 
-/// Appends to out[c..] every particle j of grid g in the cells within reach of (xi, yi,
-/// zi) with |x_ij| < r_i + r_j + skin; with `below`, only j < i. Returns the new count
-/// (which may exceed `stride`: the caller grows the lists and tries again). Rows of x
-/// cells are scanned as one range of slots (a cell holds about one particle, so the
-/// per-cell bookkeeping cost more than the distance tests).
 #if defined(__AVX512F__) && defined(__AVX512VL__)
-// GCC 12's intrinsic headers warn "may be used uninitialized" about their own
-// _mm512_undefined_pd() in unpack*_pd (see pair_forces.cpp).
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
+JAMLINES_AVX512_BEGIN  // GCC 12 header warnings (avx512_lanes.hpp)
 /// The candidates in slots [q, e) of g, 8 at a time with AVX-512: their packed (x, y, z,
 /// r) (two slots per 64-byte load) transposed into lanes, the same tests as the scalar
 /// loop, and the kept indices compressed into out[c..] (a masked store that never writes
@@ -119,7 +107,6 @@ inline std::size_t scan_slots_avx512(const CellGrid& g, const MinimumImage& mi, 
   const __m512d pix = _mm512_set1_pd(xi), piy = _mm512_set1_pd(yi), piz = _mm512_set1_pd(zi);
   const __m512d ris = _mm512_set1_pd(ri), sk = _mm512_set1_pd(skin);
   const __m256i lim = _mm256_set1_epi32(static_cast<int>(limit));
-  const __m512i even = _mm512_setr_epi64(0, 4, 1, 5, 8, 12, 9, 13), odd = _mm512_setr_epi64(2, 6, 3, 7, 10, 14, 11, 15);
   const double* pos = g.packed(0);
   const std::uint32_t* idx = g.indices();
   for (; q < e; q += 8) {
@@ -130,23 +117,15 @@ inline std::size_t scan_slots_avx512(const CellGrid& g, const MinimumImage& mi, 
     const __m512d a23 = _mm512_maskz_loadu_pd(kHalves[(live >> 2) & 3u], p + 8);
     const __m512d a45 = _mm512_maskz_loadu_pd(kHalves[(live >> 4) & 3u], p + 16);
     const __m512d a67 = _mm512_maskz_loadu_pd(kHalves[(live >> 6) & 3u], p + 24);
-    const __m512d t0 = _mm512_unpacklo_pd(a01, a23), t1 = _mm512_unpackhi_pd(a01, a23);
-    const __m512d t2 = _mm512_unpacklo_pd(a45, a67), t3 = _mm512_unpackhi_pd(a45, a67);
-    __m512d dx = _mm512_sub_pd(pix, _mm512_permutex2var_pd(t0, even, t2));
-    __m512d dy = _mm512_sub_pd(piy, _mm512_permutex2var_pd(t1, even, t3));
-    __m512d dz = _mm512_sub_pd(piz, _mm512_permutex2var_pd(t0, odd, t2));
-    const __m512d rj = _mm512_permutex2var_pd(t1, odd, t3);
-    if constexpr (Periodic) {  // MinimumImage::shift: d > h ? d - l : d, then d < -h ? d + l : d
-      const __m512d lx = _mm512_set1_pd(mi.lx), ly = _mm512_set1_pd(mi.ly), lz = _mm512_set1_pd(mi.lz);
-      dx = _mm512_mask_sub_pd(dx, _mm512_cmp_pd_mask(dx, _mm512_set1_pd(mi.hx), _CMP_GT_OQ), dx, lx);
-      dy = _mm512_mask_sub_pd(dy, _mm512_cmp_pd_mask(dy, _mm512_set1_pd(mi.hy), _CMP_GT_OQ), dy, ly);
-      dz = _mm512_mask_sub_pd(dz, _mm512_cmp_pd_mask(dz, _mm512_set1_pd(mi.hz), _CMP_GT_OQ), dz, lz);
-      dx = _mm512_mask_add_pd(dx, _mm512_cmp_pd_mask(dx, _mm512_set1_pd(-mi.hx), _CMP_LT_OQ), dx, lx);
-      dy = _mm512_mask_add_pd(dy, _mm512_cmp_pd_mask(dy, _mm512_set1_pd(-mi.hy), _CMP_LT_OQ), dy, ly);
-      dz = _mm512_mask_add_pd(dz, _mm512_cmp_pd_mask(dz, _mm512_set1_pd(-mi.hz), _CMP_LT_OQ), dz, lz);
+    const lanes::Records pj = lanes::transpose(a01, a23, a45, a67);
+    __m512d dx = _mm512_sub_pd(pix, pj.x), dy = _mm512_sub_pd(piy, pj.y), dz = _mm512_sub_pd(piz, pj.z);
+    if constexpr (Periodic) {
+      dx = lanes::min_image(dx, _mm512_set1_pd(mi.lx), _mm512_set1_pd(mi.hx), _mm512_set1_pd(-mi.hx));
+      dy = lanes::min_image(dy, _mm512_set1_pd(mi.ly), _mm512_set1_pd(mi.hy), _mm512_set1_pd(-mi.hy));
+      dz = lanes::min_image(dz, _mm512_set1_pd(mi.lz), _mm512_set1_pd(mi.hz), _mm512_set1_pd(-mi.hz));
     }
     const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
-    const __m512d rc = _mm512_add_pd(_mm512_add_pd(ris, rj), sk);
+    const __m512d rc = _mm512_add_pd(_mm512_add_pd(ris, pj.r), sk);
     const __m256i jj = _mm256_maskz_loadu_epi32(live, idx + q);
     const __mmask8 keep = _mm512_mask_cmp_pd_mask(live, d2, _mm512_mul_pd(rc, rc), _CMP_LT_OQ) &
                           _mm256_cmplt_epu32_mask(jj, lim);
@@ -160,11 +139,14 @@ inline std::size_t scan_slots_avx512(const CellGrid& g, const MinimumImage& mi, 
   }
   return c;
 }
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
+JAMLINES_AVX512_END
 #endif
 
+/// Appends to out[c..] every particle j of grid g in the cells within reach of (xi, yi,
+/// zi) with |x_ij| < r_i + r_j + skin; with `below`, only j < i. Returns the new count
+/// (which may exceed `stride`: the caller grows the lists and tries again). Rows of x
+/// cells are scanned as one range of slots (a cell holds about one particle, so the
+/// per-cell bookkeeping cost more than the distance tests).
 template <bool Periodic>
 std::size_t search_in(const CellGrid& g, const MinimumImage& mi, std::size_t i, double xi, double yi, double zi,
                       double ri, double reach_cut, double skin, bool below, std::uint32_t* out, std::size_t c,

@@ -4,10 +4,8 @@
 #include <cmath>
 #include <cstring>
 #include <omp.h>
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-#include <immintrin.h>
-#endif
 
+#include "producer/avx512_lanes.hpp"
 #include "producer/periodic.hpp"
 
 namespace jamlines::producer {
@@ -102,13 +100,7 @@ inline void collect(const PairForceInput& in, v4d L, v4d H, std::uint32_t i, con
 }
 
 #if defined(__AVX512F__) && defined(__AVX512VL__)
-// GCC 12's own intrinsic headers pass _mm512_undefined_pd() (a variable initialised with
-// itself) as the unused source of insertf64x4 and unpack*_pd; inlined here, that warns
-// "may be used uninitialized" inside the header. Nothing of ours is uninitialised.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#endif
+JAMLINES_AVX512_BEGIN  // GCC 12 header warnings (avx512_lanes.hpp)
 /// Pass 1 with AVX-512, 8 listed pairs at a time: the partners' (x, y, z, r) loaded and
 /// transposed into lanes, the same operations as collect() lane by lane (so the same
 /// bits), and the touching pairs compressed into the batch's columns (in a register, then
@@ -138,26 +130,13 @@ inline void collect_avx512(const PairForceInput& in, const Vec3& e, std::uint32_
     const __m512d a23 = _mm512_insertf64x4(_mm512_zextpd256_pd512(_mm256_load_pd(base + 4 * idx[2])), _mm256_load_pd(base + 4 * idx[3]), 1);
     const __m512d a45 = _mm512_insertf64x4(_mm512_zextpd256_pd512(_mm256_load_pd(base + 4 * idx[4])), _mm256_load_pd(base + 4 * idx[5]), 1);
     const __m512d a67 = _mm512_insertf64x4(_mm512_zextpd256_pd512(_mm256_load_pd(base + 4 * idx[6])), _mm256_load_pd(base + 4 * idx[7]), 1);
-    const __m512d t0 = _mm512_unpacklo_pd(a01, a23);  // x0 x2 z0 z2 x1 x3 z1 z3
-    const __m512d t1 = _mm512_unpackhi_pd(a01, a23);  // y0 y2 r0 r2 y1 y3 r1 r3
-    const __m512d t2 = _mm512_unpacklo_pd(a45, a67);  // x4 x6 z4 z6 x5 x7 z5 z7
-    const __m512d t3 = _mm512_unpackhi_pd(a45, a67);  // y4 y6 r4 r6 y5 y7 r5 r7
-    const __m512i even = _mm512_setr_epi64(0, 4, 1, 5, 8, 12, 9, 13), odd = _mm512_setr_epi64(2, 6, 3, 7, 10, 14, 11, 15);
-    const __m512d px = _mm512_permutex2var_pd(t0, even, t2);
-    const __m512d pz = _mm512_permutex2var_pd(t0, odd, t2);
-    const __m512d py = _mm512_permutex2var_pd(t1, even, t3);
-    const __m512d pr = _mm512_permutex2var_pd(t1, odd, t3);
-    __m512d dx = _mm512_sub_pd(pix, px), dy = _mm512_sub_pd(piy, py), dz = _mm512_sub_pd(piz, pz);
-    if constexpr (Periodic) {  // d - (d > H ? L : 0), then d + (d < -H ? L : 0), as collect()
-      dx = _mm512_sub_pd(dx, _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(dx, hx, _CMP_GT_OQ), lx));
-      dy = _mm512_sub_pd(dy, _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(dy, hy, _CMP_GT_OQ), ly));
-      dz = _mm512_sub_pd(dz, _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(dz, hz, _CMP_GT_OQ), lz));
-      dx = _mm512_add_pd(dx, _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(dx, nhx, _CMP_LT_OQ), lx));
-      dy = _mm512_add_pd(dy, _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(dy, nhy, _CMP_LT_OQ), ly));
-      dz = _mm512_add_pd(dz, _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(dz, nhz, _CMP_LT_OQ), lz));
+    const lanes::Records pj = lanes::transpose(a01, a23, a45, a67);
+    __m512d dx = _mm512_sub_pd(pix, pj.x), dy = _mm512_sub_pd(piy, pj.y), dz = _mm512_sub_pd(piz, pj.z);
+    if constexpr (Periodic) {  // as collect()
+      dx = lanes::min_image(dx, lx, hx, nhx), dy = lanes::min_image(dy, ly, hy, nhy), dz = lanes::min_image(dz, lz, hz, nhz);
     }
     const __m512d r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
-    const __m512d rsum = _mm512_add_pd(pir, pr);
+    const __m512d rsum = _mm512_add_pd(pir, pj.r);
     const __m512d cut = _mm512_add_pd(rsum, margin);
     const __mmask8 touch = _mm512_mask_cmp_pd_mask(live, r2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
     if (touch == 0) continue;
@@ -172,9 +151,7 @@ inline void collect_avx512(const PairForceInput& in, const Vec3& e, std::uint32_
   }
   b.close(i, m);
 }
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
+JAMLINES_AVX512_END
 #endif
 
 /// Passes 2 and 3 over the batch, then empties it. 2: the force of each touching pair, a

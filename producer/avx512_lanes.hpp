@@ -1,0 +1,52 @@
+// avx512_lanes: AVX-512 pieces shared by the pair loop (pair_forces.cpp) and the list
+// search (neighbor_list.cpp): eight packed (x, y, z, r) records transposed into lanes, and
+// the minimum image per lane. Only with AVX-512F and VL (JAMLINES_NATIVE on such a machine).
+#pragma once
+
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+#include <immintrin.h>
+
+// GCC 12's own intrinsic headers pass _mm512_undefined_pd() (a variable initialised with
+// itself) as the unused source of insertf64x4 and unpack*_pd; inlined into our code, that
+// warns "may be used uninitialized" inside the header. Nothing of ours is uninitialised.
+// Files that include this header keep the warning off around their AVX-512 functions.
+#if defined(__GNUC__) && !defined(__clang__)
+#define JAMLINES_AVX512_BEGIN _Pragma("GCC diagnostic push") _Pragma("GCC diagnostic ignored \"-Wmaybe-uninitialized\"")
+#define JAMLINES_AVX512_END _Pragma("GCC diagnostic pop")
+#else
+#define JAMLINES_AVX512_BEGIN
+#define JAMLINES_AVX512_END
+#endif
+
+JAMLINES_AVX512_BEGIN
+namespace jamlines::producer::lanes {
+
+/// Eight records as lanes: lane l holds record l.
+struct Records {
+  __m512d x, y, z, r;
+};
+
+/// a01 holds records 0 and 1 (x0 y0 z0 r0 x1 y1 z1 r1), a23 records 2 and 3, and so on.
+/// Four unpacks and four two-source permutes; loading the records and transposing them is
+/// ~2x cheaper on this machine than four gathers (producer/README_producer.md).
+inline Records transpose(__m512d a01, __m512d a23, __m512d a45, __m512d a67) {
+  const __m512d t0 = _mm512_unpacklo_pd(a01, a23);  // x0 x2 z0 z2 x1 x3 z1 z3
+  const __m512d t1 = _mm512_unpackhi_pd(a01, a23);  // y0 y2 r0 r2 y1 y3 r1 r3
+  const __m512d t2 = _mm512_unpacklo_pd(a45, a67);  // x4 x6 z4 z6 x5 x7 z5 z7
+  const __m512d t3 = _mm512_unpackhi_pd(a45, a67);  // y4 y6 r4 r6 y5 y7 r5 r7
+  const __m512i even = _mm512_setr_epi64(0, 4, 1, 5, 8, 12, 9, 13), odd = _mm512_setr_epi64(2, 6, 3, 7, 10, 14, 11, 15);
+  return Records{_mm512_permutex2var_pd(t0, even, t2), _mm512_permutex2var_pd(t1, even, t3),
+                 _mm512_permutex2var_pd(t0, odd, t2), _mm512_permutex2var_pd(t1, odd, t3)};
+}
+
+/// MinimumImage::shift (periodic.hpp) in every lane, with the same bits: d > h ? d - l : d,
+/// then d < -h ? d + l : d. neg_h = -h.
+inline __m512d min_image(__m512d d, __m512d l, __m512d h, __m512d neg_h) {
+  d = _mm512_mask_sub_pd(d, _mm512_cmp_pd_mask(d, h, _CMP_GT_OQ), d, l);
+  return _mm512_mask_add_pd(d, _mm512_cmp_pd_mask(d, neg_h, _CMP_LT_OQ), d, l);
+}
+
+}  // namespace jamlines::producer::lanes
+JAMLINES_AVX512_END
+
+#endif

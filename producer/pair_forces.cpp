@@ -36,14 +36,17 @@ struct TouchBatch {
   void reserve(std::size_t stride) {
     const std::size_t c = kTarget + stride + kLanes;  // a whole list always fits after a flush
     if (j.size() >= c) return;
-    for (auto* col : {&dx, &dy, &dz, &rs, &r2, &fx, &fy, &fz, &alpha, &fn, &r}) col->assign(c, 0.0);
+    for (auto* col : {&dx, &dy, &dz, &rs, &r2, &dvx, &dvy, &dvz, &fx, &fy, &fz, &alpha, &fn, &r}) col->assign(c, 0.0);
+    f4.assign(c, Packed4{});
     j.assign(c, 0u);
     i.assign(c, 0u);
     owner.assign(kTarget + 1, 0u);
     owner_end.assign(kTarget + 1, 0u);
   }
   std::vector<double> dx, dy, dz, rs, r2;  // separation x_i - x_j (minimum image), r_i + r_j, |x_ij|^2
+  std::vector<double> dvx, dvy, dvz;       // v~_i - v~_j
   std::vector<double> fx, fy, fz;          // force on i
+  Packed4Array f4;                         // the same as records (fx, fy, fz, 0), for pass 3
   std::vector<double> alpha, fn, r;        // for the trace sums
   std::vector<std::uint32_t> j, i;         // partner and owner of each pair
   std::vector<std::uint32_t> owner, owner_end;  // the batch's particles and the end of their pairs
@@ -154,28 +157,103 @@ inline void collect_avx512(const PairForceInput& in, const Vec3& e, std::uint32_
 JAMLINES_AVX512_END
 #endif
 
+/// Pass 2's inputs that need the partners' records: dv = v~_i - v~_j of the batch's pairs
+/// [0, m), as columns. With AVX-512, 8 pairs at a time: both velocities loaded as 32-byte
+/// records and subtracted as 4-vectors, the 8 differences transposed into lanes (GCC
+/// vectorised pass 2's indexed loads as 6 scalar loads and inserts per pair, ~3x the
+/// instructions). The same subtraction either way, so the same bits.
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+JAMLINES_AVX512_BEGIN
+inline void relative_velocities(const Packed4* __restrict V, TouchBatch& b, std::size_t m) {
+  const std::uint32_t* __restrict bi = b.i.data();
+  const std::uint32_t* __restrict bj = b.j.data();
+  double* __restrict dvx = b.dvx.data();
+  double* __restrict dvy = b.dvy.data();
+  double* __restrict dvz = b.dvz.data();
+  std::size_t q = 0;
+  for (; q + 8 <= m; q += 8) {
+    __m256d d[8];
+    for (int l = 0; l < 8; ++l) d[l] = _mm256_sub_pd(_mm256_load_pd(V[bi[q + l]].v), _mm256_load_pd(V[bj[q + l]].v));
+    const lanes::Records t = lanes::transpose(_mm512_insertf64x4(_mm512_castpd256_pd512(d[0]), d[1], 1),
+                                              _mm512_insertf64x4(_mm512_castpd256_pd512(d[2]), d[3], 1),
+                                              _mm512_insertf64x4(_mm512_castpd256_pd512(d[4]), d[5], 1),
+                                              _mm512_insertf64x4(_mm512_castpd256_pd512(d[6]), d[7], 1));
+    _mm512_storeu_pd(dvx + q, t.x);
+    _mm512_storeu_pd(dvy + q, t.y);
+    _mm512_storeu_pd(dvz + q, t.z);
+  }
+  for (; q < m; ++q) {  // the last < 8 pairs (lanes past m hold stale indices: not read)
+    const Packed4& vi = V[bi[q]];
+    const Packed4& vj = V[bj[q]];
+    dvx[q] = vi.v[0] - vj.v[0], dvy[q] = vi.v[1] - vj.v[1], dvz[q] = vi.v[2] - vj.v[2];
+  }
+}
+
+/// Pass 2's force columns as records (fx, fy, fz, 0) for pass 3: one 32-byte load per
+/// pair there instead of three scalar loads and two inserts. 8 pairs at a time: unpacks
+/// and 128-bit shuffles (the inverse of lanes::transpose without the 4th component).
+inline void pack_forces(TouchBatch& b, std::size_t m) {
+  const double* __restrict fx = b.fx.data();
+  const double* __restrict fy = b.fy.data();
+  const double* __restrict fz = b.fz.data();
+  double* __restrict out = b.f4.data()->v;
+  const __m512d zero = _mm512_setzero_pd();
+  std::size_t q = 0;
+  for (; q + 8 <= m; q += 8) {
+    const __m512d x = _mm512_loadu_pd(fx + q), y = _mm512_loadu_pd(fy + q), z = _mm512_loadu_pd(fz + q);
+    // 128-bit chunks: t0 = [x0 y0 | x2 y2 | x4 y4 | x6 y6], t1 = the same of 1, 3, 5, 7;
+    // t2 = [z0 0 | z2 0 | ...], t3 = [z1 0 | ...]. Record k = [xy_k | z_k 0].
+    const __m512d t0 = _mm512_unpacklo_pd(x, y), t1 = _mm512_unpackhi_pd(x, y);
+    const __m512d t2 = _mm512_unpacklo_pd(z, zero), t3 = _mm512_unpackhi_pd(z, zero);
+    const __m512d p04 = _mm512_shuffle_f64x2(t0, t2, 0x88), q15 = _mm512_shuffle_f64x2(t1, t3, 0x88);  // [xy0 xy4 z0 z4], [xy1 xy5 z1 z5]
+    const __m512d p26 = _mm512_shuffle_f64x2(t0, t2, 0xdd), q37 = _mm512_shuffle_f64x2(t1, t3, 0xdd);  // [xy2 xy6 z2 z6], [xy3 xy7 z3 z7]
+    _mm512_storeu_pd(out + 4 * q, _mm512_shuffle_f64x2(p04, q15, 0x88));       // records 0, 1
+    _mm512_storeu_pd(out + 4 * q + 8, _mm512_shuffle_f64x2(p26, q37, 0x88));   // 2, 3
+    _mm512_storeu_pd(out + 4 * q + 16, _mm512_shuffle_f64x2(p04, q15, 0xdd));  // 4, 5
+    _mm512_storeu_pd(out + 4 * q + 24, _mm512_shuffle_f64x2(p26, q37, 0xdd));  // 6, 7
+  }
+  for (; q < m; ++q) out[4 * q] = fx[q], out[4 * q + 1] = fy[q], out[4 * q + 2] = fz[q], out[4 * q + 3] = 0.0;
+}
+JAMLINES_AVX512_END
+#else
+inline void relative_velocities(const Packed4* __restrict V, TouchBatch& b, std::size_t m) {
+  for (std::size_t q = 0; q < m; ++q) {
+    const Packed4& vi = V[b.i[q]];
+    const Packed4& vj = V[b.j[q]];
+    b.dvx[q] = vi.v[0] - vj.v[0], b.dvy[q] = vi.v[1] - vj.v[1], b.dvz[q] = vi.v[2] - vj.v[2];
+  }
+}
+inline void pack_forces(TouchBatch& b, std::size_t m) {
+  for (std::size_t q = 0; q < m; ++q) b.f4[q] = Packed4{{b.fx[q], b.fy[q], b.fz[q], 0.0}};
+}
+#endif
+
 /// Passes 2 and 3 over the batch, then empties it. 2: the force of each touching pair, a
 /// loop without dependences between pairs that the compiler turns into vector code (sqrt
 /// and division, the expensive part, 8 pairs at a time with AVX-512); each lane does
 /// exactly the scalar operations, so the result does not depend on the vector width.
-/// 3: the sums, particle by particle in the order of pass 1 and each particle's pairs in
-/// list order (ascending j): the same sequence of additions as a loop over one pair at a
-/// time, which depends only on which pairs touch. Forces on i are summed in registers and
-/// added to out[i]; each is subtracted from out[j].
+/// Coincident centres (possible in the random start) get a fixed, antisymmetric direction
+/// (1, 0, 0) by selects, so that pass 3 has no branch. 3: the sums, particle by particle
+/// in the order of pass 1 and each particle's pairs in list order (ascending j): the same
+/// sequence of additions as a loop over one pair at a time, which depends only on which
+/// pairs touch. Forces on i are summed in registers and added to out[i]; each is
+/// subtracted from out[j].
 template <class Model, bool Observe>
 inline void flush(const PairForceInput& in, const typename Model::Params& prm, TouchBatch& b, Packed4* __restrict out,
                   ContactSums& sums) {
   const std::size_t m = b.pairs;
   if (m == 0) return;
-  const Packed4* __restrict V = in.velocity;
+  relative_velocities(in.velocity, b, m);
   const double rate = in.strain_rate;
   const double* __restrict bx = b.dx.data();
   const double* __restrict by = b.dy.data();
   const double* __restrict bz = b.dz.data();
   const double* __restrict brs = b.rs.data();
   const double* __restrict br2 = b.r2.data();
+  const double* __restrict dvx = b.dvx.data();
+  const double* __restrict dvy = b.dvy.data();
+  const double* __restrict dvz = b.dvz.data();
   const std::uint32_t* __restrict bj = b.j.data();
-  const std::uint32_t* __restrict bi = b.i.data();
   double* __restrict ofx = b.fx.data();
   double* __restrict ofy = b.fy.data();
   double* __restrict ofz = b.fz.data();
@@ -184,20 +262,24 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
   double* __restrict orr = b.r.data();
 #pragma omp simd
   for (std::size_t q = 0; q < m; ++q) {
-    const std::uint32_t i = bi[q], j = bj[q];
+    const bool coincident = br2[q] == 0.0;
     const double r = std::sqrt(br2[q]);
-    const double inv = 1.0 / r;
-    const double wx = (V[i].v[0] - V[j].v[0]) * bx[q];
-    const double wy = (V[i].v[1] - V[j].v[1]) * by[q];
-    const double wz = (V[i].v[2] - V[j].v[2]) * bz[q];
-    const double vn = ((wx + wy) + wz) * inv;  // (v_i - v_j) . n_ij
-    const double alpha = brs[q] - r;           // overlap, SPEC.md 2
-    const double alpha_dot = -vn - rate * r;   // affine relative velocity rate x_ij along n: rate r
+    const double inv = coincident ? 1.0 : 1.0 / r;
+    const double wx = dvx[q] * bx[q];
+    const double wy = dvy[q] * by[q];
+    const double wz = dvz[q] * bz[q];
+    const double vn = ((wx + wy) + wz) * inv;                     // (v_i - v_j) . n_ij
+    const double alpha = brs[q] - r;                              // overlap, SPEC.md 2
+    const double alpha_dot = coincident ? -dvx[q] : -vn - rate * r;  // affine relative velocity rate x_ij along n: rate r
     const double fn = Model::normal_force_select(prm, alpha, alpha_dot);
     const double s = fn * inv;
-    ofx[q] = bx[q] * s, ofy[q] = by[q] * s, ofz[q] = bz[q] * s;
-    if constexpr (Observe) oal[q] = alpha, ofn[q] = fn, orr[q] = r;
+    ofx[q] = coincident ? fn : bx[q] * s;
+    ofy[q] = coincident ? 0.0 : by[q] * s;
+    ofz[q] = coincident ? 0.0 : bz[q] * s;
+    if constexpr (Observe) oal[q] = coincident ? 0.0 : alpha, ofn[q] = fn, orr[q] = r;  // coincident: not in the sums
   }
+  pack_forces(b, m);
+  const Packed4* __restrict F = b.f4.data();
   std::size_t q = 0;
   for (std::size_t o = 0; o < b.owners; ++o) {
     const std::uint32_t i = b.owner[o];
@@ -205,10 +287,8 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
     v4d fi = {0.0, 0.0, 0.0, 0.0};
     for (; q < qe; ++q) {
       const std::uint32_t j = bj[q];
-      v4d f = {ofx[q], ofy[q], ofz[q], 0.0};
-      if (br2[q] == 0.0) {  // coincident centres (random start): a fixed, antisymmetric direction
-        f = v4d{Model::normal_force(prm, brs[q], -(V[i].v[0] - V[j].v[0])), 0.0, 0.0, 0.0};
-      } else if constexpr (Observe) {
+      const v4d f = load(F[q]);
+      if constexpr (Observe) {
         const double alpha = oal[q];
         if (alpha > 0.0) {
           const double elastic = prm.kappa_n * alpha;

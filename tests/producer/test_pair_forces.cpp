@@ -149,6 +149,52 @@ INSTANTIATE_TEST_SUITE_P(Deltas, PairForcesVsBruteForce,
                                            std::make_tuple(0.73, 0.3), std::make_tuple(1.0, 0.0),
                                            std::make_tuple(0.41, 1.0)));
 
+TEST(PairForces, CoincidentCentresGetAFixedAntisymmetricForceAlongX) {
+  // A random start can put two centres on the same point: the pair then gets the force
+  // normal_force(r_i + r_j, -(v_i - v_j)_x) along +x on i (the larger index) and its
+  // opposite on j, never NaN. Eleven such pairs, isolated from everything else in a
+  // dilute box, fill more than one 8-lane vector of the pair loop and a partial one.
+  auto [p, box] = random_start(400, 0.5, 0.3, 0.02, 11);
+  const auto m = model_params(0.002);
+  const MinimumImage mi(box);
+  auto isolated = [&](std::size_t i) {  // no other particle within 3 r_max of i
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      if (k == i) continue;
+      const double d[3] = {mi.x(p.x[i] - p.x[k]), mi.y(p.y[i] - p.y[k]), mi.z(p.z[i] - p.z[k])};
+      if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < 9.0 * 0.25) return false;
+    }
+    return true;
+  };
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;  // (on top, moved), both isolated before the move
+  std::vector<char> used(p.size(), 0);
+  for (std::size_t i = 0; i < p.size() && pairs.size() < 11; ++i) {
+    if (used[i] || !isolated(i)) continue;
+    for (std::size_t j = i + 1; j < p.size(); ++j)
+      if (!used[j] && isolated(j)) {
+        pairs.emplace_back(i, j);
+        used[i] = used[j] = 1;
+        break;
+      }
+  }
+  ASSERT_EQ(pairs.size(), 11u) << "too few isolated particles to test";
+  const Forces before = library_forces(p, box, m, 0.1, 0.0, 1e-3, 1);
+  for (auto [a, b] : pairs) p.x[b] = p.x[a], p.y[b] = p.y[a], p.z[b] = p.z[a];
+  const Forces lib = library_forces(p, box, m, 0.1, 0.0, 1e-3, 1);
+  for (double v : lib.f) ASSERT_TRUE(std::isfinite(v));
+  EXPECT_EQ(lib.sums.contacts, before.sums.contacts) << "coincident pairs are left out of the sums";
+  for (auto [a, b] : pairs) {
+    const std::size_t i = std::max(a, b), j = std::min(a, b);
+    const double fn = ContactModel::normal_force(m, p.radius[i] + p.radius[j], -(p.vx[i] - p.vx[j]));
+    ASSERT_GT(fn, 0.0);
+    EXPECT_EQ(lib.f[3 * i], fn) << "pair " << i << ", " << j;
+    EXPECT_EQ(lib.f[3 * i + 1], 0.0);
+    EXPECT_EQ(lib.f[3 * i + 2], 0.0);
+    EXPECT_EQ(lib.f[3 * j], -fn);
+    EXPECT_EQ(lib.f[3 * j + 1], 0.0);
+    EXPECT_EQ(lib.f[3 * j + 2], 0.0);
+  }
+}
+
 TEST(ContactModel, SelectFormIsBitIdenticalToTheBranchingForm) {
   // The vectorised loop uses normal_force_select(); every case of normal_force() (whole
   // step in contact, contact beginning or ending within the step, no contact, zero

@@ -9,10 +9,19 @@
 //      pairs crossing between two spatial halves of the N = 6000 box at delta = 0.41).
 //   3. as 2, but the crossing partners come from a boundary layer (1/8 of each half, as
 //      in a spatial split), read either directly or from ghost copies that the owner
-//      writes once per step as one contiguous block (a halo exchange).
+//      writes once per step as one contiguous block (a halo exchange), with plain or
+//      with non-temporal stores (which skip the read-for-ownership of lines the other
+//      core holds).
+//   4. an OpenMP barrier between the two threads, and a block of 24 or 64 KB handed from
+//      one core to the other and back (written by one, read by the other, alternately;
+//      plain or non-temporal stores): what a halo exchange costs at best per step.
 // Prints seconds for 1 and 2 threads (twice each: the VM's speed drifts).
 // Usage: core_transfer [steps=10000]
 #include <omp.h>
+
+#if defined(__AVX__)
+#include <immintrin.h>
+#endif
 
 #include <atomic>
 #include <chrono>
@@ -52,7 +61,23 @@ double ping_pong_ns(int rounds) {
 /// threads: 1 or 2; cross: fraction of partners in the other half; layer: the crossing
 /// partners are drawn from the first 1/8 of the other half instead of all of it; ghost:
 /// read them from per-step ghost copies (needs layer).
-double step_pattern(int threads, double cross, bool layer, bool ghost, int steps) {
+/// Copies a 32-byte record, with a non-temporal store when `nt` (and AVX is there).
+inline void copy_record(P4& dst, const P4& src, bool nt) {
+#if defined(__AVX__)
+  if (nt) {
+    _mm256_stream_pd(dst.v, _mm256_load_pd(src.v));
+    return;
+  }
+#endif
+  dst = src;
+}
+inline void store_fence() {
+#if defined(__AVX__)
+  _mm_sfence();
+#endif
+}
+
+double step_pattern(int threads, double cross, bool layer, bool ghost, int steps, bool nt = false) {
   const std::size_t n = 6000, per = 6;
   std::vector<double> x(n, 1.0), y(n, 1.0), z(n, 1.0), vx(n, 0.0), vy(n, 0.0), vz(n, 0.0), fx(n, 0.0), fy(n, 0.0),
       fz(n, 0.0), rad(n, 0.5);
@@ -104,7 +129,11 @@ double step_pattern(int threads, double cross, bool layer, bool ghost, int steps
         P[i] = P4{{x[i], y[i], z[i], rad[i]}};
       }
       if (ghost && threads == 2)
-        for (std::size_t q = 0; q < exports[id].size(); ++q) ghost_p[id][q] = P[exports[id][q]], ghost_w[id][q] = W[exports[id][q]];
+      {
+        for (std::size_t q = 0; q < exports[id].size(); ++q)
+          copy_record(ghost_p[id][q], P[exports[id][q]], nt), copy_record(ghost_w[id][q], W[exports[id][q]], nt);
+        if (nt) store_fence();
+      }
 #pragma omp barrier
       const bool via_ghost = ghost && threads == 2;
       const P4* gp = via_ghost ? ghost_p[1 - id].data() : nullptr;
@@ -137,6 +166,50 @@ double step_pattern(int threads, double cross, bool layer, bool ghost, int steps
   return sec;
 }
 
+/// Microseconds per OpenMP barrier between two threads.
+double barrier_us(int rounds) {
+  const auto t0 = std::chrono::steady_clock::now();
+#pragma omp parallel num_threads(2)
+  for (int r = 0; r < rounds; ++r) {
+#pragma omp barrier
+  }
+  return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / rounds;
+}
+
+/// Microseconds per round of a block of `bytes` written by one thread and then read by
+/// the other (a flag hands it over and back): one direction of a halo exchange.
+double handoff_us(std::size_t bytes, bool nt, int rounds) {
+  const std::size_t nrec = bytes / sizeof(P4);
+  std::vector<P4> block(nrec), src(nrec);
+  for (std::size_t k = 0; k < nrec; ++k) src[k] = P4{{1.0 * k, 2.0, 3.0, 4.0}};
+  alignas(64) static std::atomic<int> flag{0};
+  flag.store(0);
+  double sink = 0.0;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::thread reader([&] {
+    double s = 0.0;
+    for (int r = 0; r < rounds; ++r) {
+      while (flag.load(std::memory_order_acquire) != 2 * r + 1) {
+      }
+      for (std::size_t k = 0; k < nrec; ++k) s += block[k].v[0] + block[k].v[3];
+      flag.store(2 * r + 2, std::memory_order_release);
+    }
+    sink = s;
+  });
+  for (int r = 0; r < rounds; ++r) {
+    src[0].v[1] = r;
+    for (std::size_t k = 0; k < nrec; ++k) copy_record(block[k], src[k], nt);
+    if (nt) store_fence();
+    flag.store(2 * r + 1, std::memory_order_release);
+    while (flag.load(std::memory_order_acquire) != 2 * r + 2) {
+    }
+  }
+  reader.join();
+  const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / rounds;
+  if (sink != sink) std::fprintf(stderr, "core_transfer: NaN\n");
+  return us;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -146,6 +219,11 @@ int main(int argc, char** argv) {
     return 2;
   }
   std::printf("ping-pong round trip between two threads: %.0f ns\n", ping_pong_ns(200000));
+  std::printf("OpenMP barrier of two threads: %.2f us\n", barrier_us(100000));
+  for (const std::size_t kb : {24u, 64u})
+    for (const bool nt : {false, true})
+      std::printf("a %zu KB block written by one core, then read by the other, %s stores: %.2f us per round\n", kb,
+                  nt ? "non-temporal" : "plain", handoff_us(kb * 1024, nt, 20000));
   struct Case {
     double cross;
     bool layer, ghost;
@@ -155,8 +233,15 @@ int main(int argc, char** argv) {
                         Case{0.16, false, false, "16 % anywhere in the other half"},
                         Case{0.16, true, false, "16 % in a boundary layer of the other half"},
                         Case{0.16, true, true, "16 % in a boundary layer, read from ghost copies"}})
-    for (int rep = 0; rep < 2; ++rep)
-      std::printf("step pattern, N = 6000, %d steps, %s: 1 thread %.3f s, 2 threads %.3f s\n", steps, c.what,
-                  step_pattern(1, c.cross, c.layer, false, steps), step_pattern(2, c.cross, c.layer, c.ghost, steps));
+    for (int rep = 0; rep < 2; ++rep) {
+      const double one = step_pattern(1, c.cross, c.layer, false, steps);
+      const double two = step_pattern(2, c.cross, c.layer, c.ghost, steps);
+      if (c.ghost)
+        std::printf("step pattern, N = 6000, %d steps, %s: 1 thread %.3f s, 2 threads %.3f s (%.3f s with "
+                    "non-temporal stores of the copies)\n",
+                    steps, c.what, one, two, step_pattern(2, c.cross, c.layer, true, steps, true));
+      else
+        std::printf("step pattern, N = 6000, %d steps, %s: 1 thread %.3f s, 2 threads %.3f s\n", steps, c.what, one, two);
+    }
   return 0;
 }

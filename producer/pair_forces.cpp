@@ -158,9 +158,23 @@ JAMLINES_AVX512_END
 #endif
 
 /// Pass 2's inputs that need the partners' records: dv = v~_i - v~_j of the batch's pairs
-/// [0, m), as columns. With AVX-512, 8 pairs at a time: both velocities loaded as 32-byte
-/// records and subtracted as 4-vectors, the 8 differences transposed into lanes (GCC
-/// vectorised pass 2's indexed loads as 6 scalar loads and inserts per pair, ~3x the
+/// [q, m), as columns (one pair at a time; relative_velocities() below does 8).
+inline void relative_velocities_from(const Packed4* __restrict V, TouchBatch& b, std::size_t q, std::size_t m) {
+  for (; q < m; ++q) {
+    const Packed4& vi = V[b.i[q]];
+    const Packed4& vj = V[b.j[q]];
+    b.dvx[q] = vi.v[0] - vj.v[0], b.dvy[q] = vi.v[1] - vj.v[1], b.dvz[q] = vi.v[2] - vj.v[2];
+  }
+}
+/// Pass 2's force columns of pairs [q, m) as records (fx, fy, fz, 0) for pass 3 (one
+/// 32-byte load per pair there instead of three scalar loads and two inserts).
+inline void pack_forces_from(TouchBatch& b, std::size_t q, std::size_t m) {
+  for (; q < m; ++q) b.f4[q] = Packed4{{b.fx[q], b.fy[q], b.fz[q], 0.0}};
+}
+
+/// relative_velocities_from(0, m); with AVX-512 8 pairs at a time: both velocities loaded
+/// as 32-byte records and subtracted as 4-vectors, the 8 differences transposed into lanes
+/// (GCC vectorised pass 2's indexed loads as 6 scalar loads and inserts per pair, ~3x the
 /// instructions). The same subtraction either way, so the same bits.
 #if defined(__AVX512F__) && defined(__AVX512VL__)
 JAMLINES_AVX512_BEGIN
@@ -182,16 +196,11 @@ inline void relative_velocities(const Packed4* __restrict V, TouchBatch& b, std:
     _mm512_storeu_pd(dvy + q, t.y);
     _mm512_storeu_pd(dvz + q, t.z);
   }
-  for (; q < m; ++q) {  // the last < 8 pairs (lanes past m hold stale indices: not read)
-    const Packed4& vi = V[bi[q]];
-    const Packed4& vj = V[bj[q]];
-    dvx[q] = vi.v[0] - vj.v[0], dvy[q] = vi.v[1] - vj.v[1], dvz[q] = vi.v[2] - vj.v[2];
-  }
+  relative_velocities_from(V, b, q, m);  // the last < 8 (lanes past m hold stale indices: not read)
 }
 
-/// Pass 2's force columns as records (fx, fy, fz, 0) for pass 3: one 32-byte load per
-/// pair there instead of three scalar loads and two inserts. 8 pairs at a time: unpacks
-/// and 128-bit shuffles (the inverse of lanes::transpose without the 4th component).
+/// pack_forces_from(0, m); with AVX-512 8 pairs at a time: unpacks and 128-bit shuffles
+/// (the inverse of lanes::transpose without the 4th component).
 inline void pack_forces(TouchBatch& b, std::size_t m) {
   const double* __restrict fx = b.fx.data();
   const double* __restrict fy = b.fy.data();
@@ -212,20 +221,14 @@ inline void pack_forces(TouchBatch& b, std::size_t m) {
     _mm512_storeu_pd(out + 4 * q + 16, _mm512_shuffle_f64x2(p04, q15, 0xdd));  // 4, 5
     _mm512_storeu_pd(out + 4 * q + 24, _mm512_shuffle_f64x2(p26, q37, 0xdd));  // 6, 7
   }
-  for (; q < m; ++q) out[4 * q] = fx[q], out[4 * q + 1] = fy[q], out[4 * q + 2] = fz[q], out[4 * q + 3] = 0.0;
+  pack_forces_from(b, q, m);
 }
 JAMLINES_AVX512_END
 #else
 inline void relative_velocities(const Packed4* __restrict V, TouchBatch& b, std::size_t m) {
-  for (std::size_t q = 0; q < m; ++q) {
-    const Packed4& vi = V[b.i[q]];
-    const Packed4& vj = V[b.j[q]];
-    b.dvx[q] = vi.v[0] - vj.v[0], b.dvy[q] = vi.v[1] - vj.v[1], b.dvz[q] = vi.v[2] - vj.v[2];
-  }
+  relative_velocities_from(V, b, 0, m);
 }
-inline void pack_forces(TouchBatch& b, std::size_t m) {
-  for (std::size_t q = 0; q < m; ++q) b.f4[q] = Packed4{{b.fx[q], b.fy[q], b.fz[q], 0.0}};
-}
+inline void pack_forces(TouchBatch& b, std::size_t m) { pack_forces_from(b, 0, m); }
 #endif
 
 /// Passes 2 and 3 over the batch, then empties it. 2: the force of each touching pair, a

@@ -15,7 +15,8 @@
 //   4. an OpenMP barrier between the two threads, and a block of 24 or 64 KB handed from
 //      one core to the other and back (written by one, read by the other, alternately;
 //      plain or non-temporal stores): what a halo exchange costs at best per step.
-// Prints seconds for 1 and 2 threads (twice each: the VM's speed drifts).
+// Prints the round trip, the barrier and the block hand-offs, then seconds of each step
+// pattern on 1 and 2 threads (twice each: the VM's speed drifts).
 // Usage: core_transfer [steps=10000]
 #include <omp.h>
 
@@ -38,29 +39,30 @@ struct alignas(32) P4 {
   double v[4];
 };
 
+/// Waits until `flag` holds `value` (the other thread's release).
+inline void spin_until(const std::atomic<int>& flag, int value) {
+  while (flag.load(std::memory_order_acquire) != value) {
+  }
+}
+
 double ping_pong_ns(int rounds) {
   alignas(64) static std::atomic<int> flag{0};
   flag.store(0);
   const auto t0 = std::chrono::steady_clock::now();
   std::thread other([&] {
     for (int i = 0; i < rounds; ++i) {
-      while (flag.load(std::memory_order_acquire) != 2 * i + 1) {
-      }
+      spin_until(flag, 2 * i + 1);
       flag.store(2 * i + 2, std::memory_order_release);
     }
   });
   for (int i = 0; i < rounds; ++i) {
     flag.store(2 * i + 1, std::memory_order_release);
-    while (flag.load(std::memory_order_acquire) != 2 * i + 2) {
-    }
+    spin_until(flag, 2 * i + 2);
   }
   other.join();
   return std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count() / rounds;
 }
 
-/// threads: 1 or 2; cross: fraction of partners in the other half; layer: the crossing
-/// partners are drawn from the first 1/8 of the other half instead of all of it; ghost:
-/// read them from per-step ghost copies (needs layer).
 /// Copies a 32-byte record, with a non-temporal store when `nt` (and AVX is there).
 inline void copy_record(P4& dst, const P4& src, bool nt) {
 #if defined(__AVX__)
@@ -77,6 +79,10 @@ inline void store_fence() {
 #endif
 }
 
+/// threads: 1 or 2; cross: fraction of partners in the other half; layer: the crossing
+/// partners are drawn from the first 1/8 of the other half instead of all of it; ghost:
+/// read them from per-step ghost copies (needs layer); nt: write those copies with
+/// non-temporal stores.
 double step_pattern(int threads, double cross, bool layer, bool ghost, int steps, bool nt = false) {
   const std::size_t n = 6000, per = 6;
   std::vector<double> x(n, 1.0), y(n, 1.0), z(n, 1.0), vx(n, 0.0), vy(n, 0.0), vz(n, 0.0), fx(n, 0.0), fy(n, 0.0),
@@ -189,20 +195,17 @@ double handoff_us(std::size_t bytes, bool nt, int rounds) {
   std::thread reader([&] {
     double s = 0.0;
     for (int r = 0; r < rounds; ++r) {
-      while (flag.load(std::memory_order_acquire) != 2 * r + 1) {
-      }
+      spin_until(flag, 2 * r + 1);
       for (std::size_t k = 0; k < nrec; ++k) s += block[k].v[0] + block[k].v[3];
       flag.store(2 * r + 2, std::memory_order_release);
     }
     sink = s;
   });
   for (int r = 0; r < rounds; ++r) {
-    src[0].v[1] = r;
     for (std::size_t k = 0; k < nrec; ++k) copy_record(block[k], src[k], nt);
     if (nt) store_fence();
     flag.store(2 * r + 1, std::memory_order_release);
-    while (flag.load(std::memory_order_acquire) != 2 * r + 2) {
-    }
+    spin_until(flag, 2 * r + 2);
   }
   reader.join();
   const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / rounds;

@@ -26,6 +26,9 @@ struct Records {
   __m512d x, y, z, r;
 };
 
+/// Two 4-double records as one 8-lane vector (lo in lanes 0-3, hi in 4-7).
+inline __m512d join(__m256d lo, __m256d hi) { return _mm512_insertf64x4(_mm512_castpd256_pd512(lo), hi, 1); }
+
 /// a01 holds records 0 and 1 (x0 y0 z0 r0 x1 y1 z1 r1), a23 records 2 and 3, and so on.
 /// Four unpacks and four two-source permutes; loading the records and transposing them is
 /// ~2x cheaper on this machine than four gathers (producer/README_producer.md).

@@ -147,7 +147,8 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
   // step): each thread runs its force chunks, then, after the barrier, its share of
   // particles sums the chunk buffers in chunk order (reproducible for a thread count),
   // adds the background medium on the velocity relative to the affine flow, and kicks:
-  // v(t+dt) = v' + dt/2 a(t+dt).
+  // v(t+dt) = v' + dt/2 a(t+dt). The kick loops end without their own barrier (nowait):
+  // the end of the region is one.
   const PairForceInput in = force_input();
   prepare_force_buffers(n, prm_.threads, force_);
   const std::size_t nch = force_.size();
@@ -162,7 +163,7 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
       contact_forces_chunk(in, list_, prm_.contact, c, nch, force_[c], observe ? &part_sums_[c] : nullptr);
 #pragma omp barrier
     if (nch == 1) {
-#pragma omp for simd schedule(static)
+#pragma omp for simd schedule(static) nowait
       for (std::size_t i = 0; i < n; ++i) {
         const double tx = F0[i].v[0] - gb * W[i].v[0], ty = F0[i].v[1] - gb * W[i].v[1];
         const double tz = F0[i].v[2] - gb * W[i].v[2];
@@ -171,7 +172,7 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
         vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
       }
     } else if (nch == 2) {
-#pragma omp for simd schedule(static)
+#pragma omp for simd schedule(static) nowait
       for (std::size_t i = 0; i < n; ++i) {
         const double tx = (F0[i].v[0] + F1[i].v[0]) - gb * W[i].v[0];
         const double ty = (F0[i].v[1] + F1[i].v[1]) - gb * W[i].v[1];
@@ -181,7 +182,7 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
         vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
       }
     } else {
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) nowait
       for (std::size_t i = 0; i < n; ++i) {
         double tx = F0[i].v[0] + F1[i].v[0], ty = F0[i].v[1] + F1[i].v[1], tz = F0[i].v[2] + F1[i].v[2];
         for (std::size_t c = 2; c < nch; ++c) tx += force_[c][i].v[0], ty += force_[c][i].v[1], tz += force_[c][i].v[2];

@@ -129,11 +129,9 @@ inline void collect_avx512(const PairForceInput& in, const Vec3& e, std::uint32_
     // (perf, delta = 0.41, 1 thread); with the loads the whole step is ~1.2x faster.
     alignas(32) std::uint32_t idx[8];
     _mm256_store_si256(reinterpret_cast<__m256i*>(idx), jj);
-    const __m512d a01 = _mm512_insertf64x4(_mm512_zextpd256_pd512(_mm256_load_pd(base + 4 * idx[0])), _mm256_load_pd(base + 4 * idx[1]), 1);
-    const __m512d a23 = _mm512_insertf64x4(_mm512_zextpd256_pd512(_mm256_load_pd(base + 4 * idx[2])), _mm256_load_pd(base + 4 * idx[3]), 1);
-    const __m512d a45 = _mm512_insertf64x4(_mm512_zextpd256_pd512(_mm256_load_pd(base + 4 * idx[4])), _mm256_load_pd(base + 4 * idx[5]), 1);
-    const __m512d a67 = _mm512_insertf64x4(_mm512_zextpd256_pd512(_mm256_load_pd(base + 4 * idx[6])), _mm256_load_pd(base + 4 * idx[7]), 1);
-    const lanes::Records pj = lanes::transpose(a01, a23, a45, a67);
+    auto rec = [&](int l) { return _mm256_load_pd(base + 4 * idx[l]); };
+    const lanes::Records pj = lanes::transpose(lanes::join(rec(0), rec(1)), lanes::join(rec(2), rec(3)),
+                                               lanes::join(rec(4), rec(5)), lanes::join(rec(6), rec(7)));
     __m512d dx = _mm512_sub_pd(pix, pj.x), dy = _mm512_sub_pd(piy, pj.y), dz = _mm512_sub_pd(piz, pj.z);
     if constexpr (Periodic) {  // as collect()
       dx = lanes::min_image(dx, lx, hx, nhx), dy = lanes::min_image(dy, ly, hy, nhy), dz = lanes::min_image(dz, lz, hz, nhz);
@@ -188,10 +186,8 @@ inline void relative_velocities(const Packed4* __restrict V, TouchBatch& b, std:
   for (; q + 8 <= m; q += 8) {
     __m256d d[8];
     for (int l = 0; l < 8; ++l) d[l] = _mm256_sub_pd(_mm256_load_pd(V[bi[q + l]].v), _mm256_load_pd(V[bj[q + l]].v));
-    const lanes::Records t = lanes::transpose(_mm512_insertf64x4(_mm512_castpd256_pd512(d[0]), d[1], 1),
-                                              _mm512_insertf64x4(_mm512_castpd256_pd512(d[2]), d[3], 1),
-                                              _mm512_insertf64x4(_mm512_castpd256_pd512(d[4]), d[5], 1),
-                                              _mm512_insertf64x4(_mm512_castpd256_pd512(d[6]), d[7], 1));
+    const lanes::Records t = lanes::transpose(lanes::join(d[0], d[1]), lanes::join(d[2], d[3]),
+                                              lanes::join(d[4], d[5]), lanes::join(d[6], d[7]));
     _mm512_storeu_pd(dvx + q, t.x);
     _mm512_storeu_pd(dvy + q, t.y);
     _mm512_storeu_pd(dvz + q, t.z);
@@ -267,7 +263,7 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
   for (std::size_t q = 0; q < m; ++q) {
     const bool coincident = br2[q] == 0.0;
     const double r = std::sqrt(br2[q]);
-    const double inv = coincident ? 1.0 : 1.0 / r;
+    const double inv = 1.0 / r;  // inf for coincident centres: everything it feeds is selected away
     const double wx = dvx[q] * bx[q];
     const double wy = dvy[q] * by[q];
     const double wz = dvz[q] * bz[q];

@@ -9,6 +9,9 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/producer_floor.cpp AND TARGET jamlines::pr
    AND EXISTS ${PROJECT_SOURCE_DIR}/producer/placement.hpp)
   add_executable(producer_floor producer_floor.cpp)
   target_link_libraries(producer_floor PRIVATE jamlines::producer CLI11::CLI11 fmt::fmt jamlines_warnings)
+  # Dynamics::step at a fixed box from a checkpoint, fastest of many blocks (A/B of kernels).
+  add_executable(step_from_checkpoint step_from_checkpoint.cpp)
+  target_link_libraries(step_from_checkpoint PRIVATE jamlines::producer CLI11::CLI11 jamlines_warnings)
 endif()
 
 # The cost of moving data between two cores (the limit of the producer's 2-thread speed-up).

@@ -1,0 +1,74 @@
+// step_from_checkpoint: Dynamics::step at a fixed box from the state of a jamlines-produce
+// checkpoint (OUTPUT.ckpt, e.g. left by interrupting a run with SIGINT in the cycle), timed
+// as the minimum over many short blocks: the host's speed drifts by more than the changes
+// being measured, and a slow stretch only makes blocks slower, so the fastest block is the
+// most repeatable figure. For A/B comparisons of the pair loop and the integrator
+// (producer/README_producer.md, "Performance"); not a test.
+//
+// Usage: step_from_checkpoint CKPT --n N --delta D --xs X [--threads T] [--blocks B]
+//          [--steps S] [--skin F] [--dt-factor F]
+// The scene flags must be those of the run that wrote CKPT (the particle count is checked).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <exception>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "producer/checkpoint.hpp"
+#include "producer/contact_model.hpp"
+#include "producer/integrator.hpp"
+#include "producer/run.hpp"
+#include "producer/scene.hpp"
+
+int main(int argc, char** argv) {
+  using namespace jamlines::producer;
+  std::string path;
+  SceneParams sp;
+  int threads = 1, blocks = 40, steps = 100, warm = 200;
+  double skin = RunOptions{}.skin, dt_factor = RunOptions{}.dt_factor;
+  CLI::App app{"step_from_checkpoint: minimum time per Dynamics::step at a fixed box from a checkpoint's state"};
+  app.add_option("checkpoint", path, "a jamlines-produce checkpoint (OUTPUT.ckpt)")->required();
+  app.add_option("--n", sp.n, "N of the run that wrote it")->required();
+  app.add_option("--delta", sp.delta, "delta of that run")->required();
+  app.add_option("--xs", sp.x_s, "X_S of that run")->required();
+  app.add_option("--threads", threads, "OpenMP threads")->capture_default_str()->check(CLI::Range(1, 1024));
+  app.add_option("--blocks", blocks, "timed blocks (the minimum is reported)")->capture_default_str()->check(CLI::Range(1, 100000));
+  app.add_option("--steps", steps, "steps per block")->capture_default_str()->check(CLI::Range(1, 100000000));
+  app.add_option("--warm", warm, "untimed steps first")->capture_default_str()->check(CLI::Range(0, 100000000));
+  app.add_option("--skin", skin, "Verlet skin, units of the smallest diameter present (as jamlines-produce)")
+      ->capture_default_str();
+  app.add_option("--dt-factor", dt_factor, "dt = t_c / dt-factor (as jamlines-produce)")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  try {
+    const Checkpoint c = load_checkpoint(path);
+    const Scene scene = make_scene(sp);
+    Particles p = Particles::of_scene(scene);
+    load_particles(c, p);  // throws if N differs
+    DynamicsParams dp;
+    dp.contact = make_contact_params(scene, ContactMaterial{}, dt_factor);
+    dp.gamma_b = ContactMaterial{}.gamma_n;  // jamlines-produce's default: gamma_b = gamma_n
+    dp.skin = skin * (scene.n_small > 0 ? 2.0 * scene.r_small : 2.0 * scene.r_large);
+    dp.threads = threads;
+    const jamlines::Box box({c.ref_edges[0] * c.scale, c.ref_edges[1] * c.scale, c.ref_edges[2] * c.scale});
+    Dynamics d(p, box, dp);
+    for (int s = 0; s < warm; ++s) d.step();
+    double best = INFINITY;
+    for (int b = 0; b < blocks; ++b) {
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int s = 0; s < steps; ++s) d.step();
+      best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / steps);
+    }
+    if (!std::isfinite(d.particles().x[0])) throw std::runtime_error("the dynamics became non-finite");
+    std::printf("%s: %d thread(s): %.1f us per step (fastest of %d blocks of %d), %.3e particle-steps/s, %lld list builds\n",
+                path.c_str(), threads, best * 1e6, blocks, steps, static_cast<double>(sp.n) / best,
+                static_cast<long long>(d.list().builds()));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "step_from_checkpoint: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

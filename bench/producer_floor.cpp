@@ -27,6 +27,8 @@
 #include <string>
 #include <vector>
 
+#include <omp.h>
+
 #include "producer/contact_model.hpp"
 #include "producer/integrator.hpp"
 #include "producer/neighbor_list.hpp"
@@ -79,6 +81,8 @@ double time_floor(Particles p, const Box& box, const NeighborList& list, const D
     vel4[i] = Packed4{{p.vx[i], p.vy[i], p.vz[i], 0.0}};
     r_max = std::max(r_max, p.radius[i]);
   }
+  fill_ghosts(list, n, pos4);  // room for the list's ghost slots (thread domains)
+  fill_ghosts(list, n, vel4);
   PairForceInput in;
   in.position = pos4.data();
   in.velocity = vel4.data();
@@ -101,38 +105,62 @@ double time_floor(Particles p, const Box& box, const NeighborList& list, const D
   Packed4* __restrict W = vel4.data();
   const int nt = prm.threads;
 
+  const std::size_t nd = list.domains(), nl = p.n_large;
+  prepare_force_buffers(n + list.ghosts(), nd, force);
+
   const auto t0 = Clock::now();
   for (int s = 0; s < steps; ++s) {
     double max_p2 = 0.0;
-#pragma omp parallel for num_threads(nt) schedule(static) reduction(max : max_p2)
-    for (std::size_t i = 0; i < n; ++i) {
-      const double h = hdt * im[i];
-      const double ax = h * fx[i], ay = h * fy[i], az = h * fz[i];
-      const double wx = vx[i] + ax, wy = vy[i] + ay, wz = vz[i] + az;
-      vx[i] = wx, vy[i] = wy, vz[i] = wz;
-      const double qx = wx + ax, qy = wy + ay, qz = wz + az;
-      W[i] = Packed4{{qx, qy, qz, 0.0}};
-      const double nx = wrap_once(x[i] + dt * wx, lx);
-      const double ny = wrap_once(y[i] + dt * wy, ly);
-      const double nz = wrap_once(z[i] + dt * wz, lz);
-      x[i] = nx, y[i] = ny, z[i] = nz;
-      P[i] = Packed4{{nx, ny, nz, rad[i]}};
-      max_p2 = std::max(max_p2, qx * qx + qy * qy + qz * qz);
+#pragma omp parallel num_threads(nt) reduction(max : max_p2)
+    {
+      const auto tn = static_cast<std::size_t>(omp_get_num_threads());
+      for (std::size_t d = static_cast<std::size_t>(omp_get_thread_num()); d < nd; d += tn)
+        for (int sp = 0; sp < 2; ++sp) {
+          std::size_t begin, end;
+          domain_range(d, nd, n, nl, sp, begin, end);
+#pragma omp simd reduction(max : max_p2)
+          for (std::size_t i = begin; i < end; ++i) {
+            const double h = hdt * im[i];
+            const double ax = h * fx[i], ay = h * fy[i], az = h * fz[i];
+            const double wx = vx[i] + ax, wy = vy[i] + ay, wz = vz[i] + az;
+            vx[i] = wx, vy[i] = wy, vz[i] = wz;
+            const double qx = wx + ax, qy = wy + ay, qz = wz + az;
+            W[i] = Packed4{{qx, qy, qz, 0.0}};
+            const double nx = wrap_once(x[i] + dt * wx, lx);
+            const double ny = wrap_once(y[i] + dt * wy, ly);
+            const double nz = wrap_once(z[i] + dt * wz, lz);
+            x[i] = nx, y[i] = ny, z[i] = nz;
+            P[i] = Packed4{{nx, ny, nz, rad[i]}};
+            max_p2 = std::max(max_p2, qx * qx + qy * qy + qz * qz);
+          }
+        }
     }
     // The integrator's touch margin (integrator.cpp): |alpha_dot| dt / 2 at a fixed box.
     in.touch_margin = 1.01 * std::sqrt(max_p2) * dt;
-    contact_forces(in, list, prm.contact, nt, force);
-    const std::size_t nch = force.size();
-#pragma omp parallel for num_threads(nt) schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      double tx = 0.0, ty = 0.0, tz = 0.0;
-      for (std::size_t c = 0; c < nch; ++c) tx += force[c][i].v[0], ty += force[c][i].v[1], tz += force[c][i].v[2];
-      tx -= gb * W[i].v[0], ty -= gb * W[i].v[1], tz -= gb * W[i].v[2];
-      fx[i] = tx, fy[i] = ty, fz[i] = tz;
-      const double h = hdt * im[i];
-      vx[i] += h * tx;
-      vy[i] += h * ty;
-      vz[i] += h * tz;
+#pragma omp parallel num_threads(nt)
+    {
+      const auto tn = static_cast<std::size_t>(omp_get_num_threads());
+      const auto tid = static_cast<std::size_t>(omp_get_thread_num());
+      if (nd > 1) {
+        for (std::size_t d = tid; d < nd; d += tn) copy_ghosts(list, d, n, P), copy_ghosts(list, d, n, W);
+#pragma omp barrier
+      }
+      for (std::size_t d = tid; d < nd; d += tn) {
+        contact_forces_domain(in, list, prm.contact, d, force[d], nullptr);
+        const Packed4* F = force[d].data();
+        for (int sp = 0; sp < 2; ++sp) {
+          std::size_t begin, end;
+          domain_range(d, nd, n, nl, sp, begin, end);
+#pragma omp simd
+          for (std::size_t i = begin; i < end; ++i) {
+            const double tx = F[i].v[0] - gb * W[i].v[0], ty = F[i].v[1] - gb * W[i].v[1];
+            const double tz = F[i].v[2] - gb * W[i].v[2];
+            fx[i] = tx, fy[i] = ty, fz[i] = tz;
+            const double h = hdt * im[i];
+            vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
+          }
+        }
+      }
     }
   }
   const double sec = seconds_since(t0);
@@ -189,7 +217,7 @@ int run(const FloorOptions& o) {
     rebuilds += rep.rebuilt ? 1 : 0;
     if (next < sample_at.size() && k == sample_at[next]) {
       ++next;
-      const Particles& state = dyn.particles();
+      const Particles& state = dyn.state();  // internal order: the thread domains are slabs
       NeighborList touching(1e-9, o.threads);  // the list needs skin > 0: 1e-9 keeps the touching pairs
       touching.build(state, dyn.box());
       NeighborList padded(prm.skin, o.threads);

@@ -250,7 +250,7 @@ void H5mdReader::Impl::open_file() {
     // A writer in SWMR mode that was killed (or is still running) leaves the file marked
     // as open for writing; SWMR read access opens it as it is on disk.
     const std::string first = hdf5::last_error();
-    file = File(H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT));
+    file = File(hdf5::open_swmr_read(path));
     if (!file) {
       hdf5::last_error();
       throw FormatError(path, "cannot open HDF5 file (HDF5: " + first + ")");

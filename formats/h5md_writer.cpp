@@ -535,7 +535,7 @@ FileTraits traits_of(const std::string& path) {
   File file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
   if (!file) {
     hdf5::last_error();
-    file = File(H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT));
+    file = File(hdf5::open_swmr_read(path));
   }
   if (!file) fail(path, "cannot open");
   FileTraits t;

@@ -23,6 +23,12 @@ std::string last_error() {
   return msg;
 }
 
+hid_t open_swmr_read(const std::string& path) {
+  const PropList fapl(H5Pcreate(H5P_FILE_ACCESS));
+  if (!fapl || H5Pset_metadata_read_attempts(fapl.get(), 16) < 0) return H5I_INVALID_HID;
+  return H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl.get());
+}
+
 bool exists(hid_t loc, const std::string& path) {
   // H5Lexists fails (rather than returning false) when an intermediate link is missing.
   std::size_t pos = 0;

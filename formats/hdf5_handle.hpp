@@ -57,6 +57,13 @@ void silence_errors();
 /// not found" ("" when the stack is empty); clears the stack.
 std::string last_error();
 
+/// Opens `path` read-only with SWMR read access (a file a SWMR writer left open: killed or
+/// still writing), with few metadata read attempts: HDF5 retries a block whose checksum
+/// fails with a sleep that doubles each time, which with the default 100 SWMR attempts
+/// never ends for a block that is really damaged (seen once after a SIGKILL in the kill
+/// test); 16 attempts sleep at most ~65 us, enough for a writer that is mid-flush.
+hid_t open_swmr_read(const std::string& path);
+
 /// True when `path` (relative to `loc`, "a/b/c") names an existing object; checks every
 /// component so that a missing intermediate group is not an HDF5 failure.
 bool exists(hid_t loc, const std::string& path);

@@ -33,9 +33,10 @@ class Out {
     pod<std::uint64_t>(s.size());
     buf_ += s;
   }
-  void vec(const std::vector<double>& v) {
+  template <class T>
+  void vec(const std::vector<T>& v) {
     pod<std::uint64_t>(v.size());
-    buf_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double));
+    buf_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
   }
   std::string& data() { return buf_; }
 
@@ -61,12 +62,13 @@ class In {
     at_ += n;
     return s;
   }
-  std::vector<double> vec() {
+  template <class T = double>
+  std::vector<T> vec() {
     const auto n = pod<std::uint64_t>();
-    if (n > (d_.size() - at_) / sizeof(double)) fail();
-    std::vector<double> v(n);
-    std::memcpy(v.data(), d_.data() + at_, n * sizeof(double));
-    at_ += n * sizeof(double);
+    if (n > (d_.size() - at_) / sizeof(T)) fail();
+    std::vector<T> v(n);
+    std::memcpy(v.data(), d_.data() + at_, n * sizeof(T));
+    at_ += n * sizeof(T);
     return v;
   }
   bool done() const { return at_ == d_.size(); }
@@ -108,6 +110,8 @@ void save_checkpoint(const std::string& path, const Checkpoint& c) {
   o.pod(c.energy_max);
   o.pod(c.list_builds);
   for (const auto* v : {&c.x, &c.y, &c.z, &c.vx, &c.vy, &c.vz, &c.fx, &c.fy, &c.fz}) o.vec(*v);
+  o.pod(c.dynamics_steps);
+  o.vec(c.order);
   const std::uint64_t sum = fnv1a(o.data());
 
   const std::string tmp = path + ".tmp";
@@ -164,6 +168,8 @@ Checkpoint load_checkpoint(const std::string& path) {
   c.energy_max = in.pod<double>();
   c.list_builds = in.pod<std::int64_t>();
   for (auto* v : {&c.x, &c.y, &c.z, &c.vx, &c.vy, &c.vz, &c.fx, &c.fy, &c.fz}) *v = in.vec();
+  c.dynamics_steps = in.pod<std::int64_t>();
+  c.order = in.vec<std::uint32_t>();
   if (!in.done()) throw std::runtime_error(fmt::format("{}: checkpoint has trailing data", path));
   return c;
 }

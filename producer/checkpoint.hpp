@@ -24,7 +24,7 @@ struct TraceSample {
 /// prediction), box scale and rate, step, the random generator, the output bookkeeping and
 /// a fingerprint of the run's parameters (a resume with other parameters is refused).
 struct Checkpoint {
-  static constexpr std::uint32_t kVersion = 1;
+  static constexpr std::uint32_t kVersion = 2;  // 2: the dynamics' step count and particle order
   std::string fingerprint;  ///< canonical text of the run's parameters, threads included
   std::int64_t step = 0;
   double scale = 1.0;  ///< box edges = scale * reference edges
@@ -37,8 +37,14 @@ struct Checkpoint {
   double wall_seconds = 0.0;                   ///< run time so far (for the statistics)
   double energy_max = 0.0;                     ///< largest E_kin + E_pot seen (blow-up test)
   std::int64_t list_builds = 0;
-  // Particle state; radii, masses and species are rebuilt from the scene.
+  // Particle state, in the particles' own order; radii, masses and species are rebuilt
+  // from the scene.
   std::vector<double> x, y, z, vx, vy, vz, fx, fy, fz;
+  // The integrator's internal order and its step count (Dynamics::order(), steps()):
+  // with threads > 1 a resumed run needs both to repartition the thread domains exactly
+  // as the uninterrupted one (empty order: one thread).
+  std::int64_t dynamics_steps = 0;
+  std::vector<std::uint32_t> order;
 };
 
 /// Writes `path` atomically (a temporary file renamed over it), so a kill during the write

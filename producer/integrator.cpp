@@ -4,11 +4,14 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <utility>
 
+#include <fmt/core.h>
 #include <omp.h>
 
 #include "producer/periodic.hpp"
+#include "producer/thread_domains.hpp"
 
 namespace jamlines::producer {
 
@@ -25,10 +28,16 @@ Dynamics::Dynamics(Particles particles, const Box& box, const DynamicsParams& pa
     p_.z[i] = wrap_once(p_.z[i], box_.edge(2));
     r_max_ = std::max(r_max_, p_.radius[i]);
   }
+  if (list_.domains() > 1) {  // slabs, one per thread (integrator.hpp)
+    order_ = slab_order(p_, box_, list_.domains());
+    p_ = p_.permuted(order_);
+    inverse_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) inverse_[order_[k]] = static_cast<std::uint32_t>(k);
+  }
   pack_positions();
   vel4_.resize(n);
   for (std::size_t i = 0; i < n; ++i) vel4_[i] = Packed4{{p_.vx[i], p_.vy[i], p_.vz[i], 0.0}};  // v~ = v
-  list_.build(p_, box_);
+  build_list();
   compute_contact_forces();
   for (std::size_t i = 0; i < n; ++i) {
     double fx, fy, fz;
@@ -39,20 +48,75 @@ Dynamics::Dynamics(Particles particles, const Box& box, const DynamicsParams& pa
   }
 }
 
+void Dynamics::build_list() {
+  list_.build(p_, box_);
+  // Room for the ghost copies after the n particles (filled in every force evaluation).
+  const std::size_t records = p_.size() + list_.ghosts();
+  pos4_.resize(records);
+  vel4_.resize(records);
+}
+
 void Dynamics::pack_positions() {
   const std::size_t n = p_.size();
   pos4_.resize(n);
   for (std::size_t i = 0; i < n; ++i) pos4_[i] = Packed4{{p_.x[i], p_.y[i], p_.z[i], p_.radius[i]}};
 }
 
-void Dynamics::restore(const Particles& state, double scale, double rate) {
-  p_ = state;
+void Dynamics::repartition() {
+  const std::vector<std::uint32_t> from = slab_order(p_, box_, list_.domains());
+  p_ = p_.permuted(from);
+  std::vector<std::uint32_t> order(from.size());
+  for (std::size_t k = 0; k < from.size(); ++k) order[k] = order_[from[k]];
+  order_ = std::move(order);
+  for (std::size_t k = 0; k < order_.size(); ++k) inverse_[order_[k]] = static_cast<std::uint32_t>(k);
+  build_list();
+}
+
+const Particles& Dynamics::particles() const {
+  if (order_.empty()) return p_;
+  if (!own_order_valid_) {
+    own_order_ = p_.permuted(inverse_);
+    own_order_valid_ = true;
+  }
+  return own_order_;
+}
+
+void Dynamics::restore(const Particles& state, double scale, double rate, const std::vector<std::uint32_t>& order,
+                       std::int64_t steps) {
+  const std::size_t n = state.size();
+  own_order_valid_ = false;
+  steps_ = steps;
   scale_ = scale;
   rate_ = rate;
   box_ = Box({ref_edges_[0] * scale, ref_edges_[1] * scale, ref_edges_[2] * scale});
+  if (list_.domains() == 1) {
+    p_ = state;
+  } else if (order.empty()) {
+    order_ = slab_order(state, box_, list_.domains());
+    p_ = state.permuted(order_);
+  } else {
+    // A permutation that keeps the large particles first, or the checkpoint is not ours.
+    std::vector<char> seen(n, 0);
+    bool ok = order.size() == n;
+    for (std::size_t k = 0; ok && k < n; ++k) {
+      const std::uint32_t i = order[k];
+      ok = i < n && seen[i] == 0 && (k < state.n_large) == (i < state.n_large);
+      if (ok) seen[i] = 1;
+    }
+    if (!ok)
+      throw std::invalid_argument(fmt::format("the particle order to restore is not a permutation of the {} particles "
+                                              "that keeps the {} large ones first",
+                                              n, state.n_large));
+    order_ = order;
+    p_ = state.permuted(order_);
+  }
+  if (!order_.empty()) {
+    inverse_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) inverse_[order_[k]] = static_cast<std::uint32_t>(k);
+  }
   pack_positions();
   vel4_.resize(p_.size());
-  list_.build(p_, box_);
+  build_list();
 }
 
 PairForceInput Dynamics::force_input() const {
@@ -68,16 +132,25 @@ PairForceInput Dynamics::force_input() const {
 }
 
 void Dynamics::compute_contact_forces(bool observe) {
-  contact_forces(force_input(), list_, prm_.contact, prm_.threads, force_, observe ? &sums_ : nullptr);
+  const std::size_t n = p_.size();
+  for (std::size_t d = 0; d < list_.domains(); ++d) {
+    copy_ghosts(list_, d, n, pos4_.data());
+    copy_ghosts(list_, d, n, vel4_.data());
+  }
+  contact_forces(force_input(), list_, prm_.contact, force_, observe ? &sums_ : nullptr);
 }
 
 inline void Dynamics::sum_forces(std::size_t i, double& fx, double& fy, double& fz) const {
-  // Chunk buffers in chunk order: a fixed order, reproducible for a fixed thread count.
+  // Domain buffers in domain order; each particle's force is in its own domain's buffer
+  // (the others hold zero there).
   fx = force_[0][i].v[0], fy = force_[0][i].v[1], fz = force_[0][i].v[2];
   for (std::size_t c = 1; c < force_.size(); ++c) fx += force_[c][i].v[0], fy += force_[c][i].v[1], fz += force_[c][i].v[2];
 }
 
 StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, bool observe) {
+  if (list_.domains() > 1 && steps_ > 0 && steps_ % kRepartitionSteps == 0) repartition();
+  ++steps_;
+  own_order_valid_ = false;
   StepReport rep;
   const std::size_t n = p_.size();
   const double dt = prm_.contact.dt, hdt = 0.5 * dt;
@@ -109,27 +182,38 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
 
   double max_u2 = 0.0, max_d2 = 0.0, max_p2 = 0.0;
   double probe = 0.0;  // a sum only to catch NaN or inf (any order gives a finite sum of finite terms)
-#pragma omp parallel for simd num_threads(prm_.threads) schedule(static) reduction(max : max_u2, max_d2, max_p2) \
-    reduction(+ : probe)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double h = hdt * im[i];
-    const double ax = h * fx[i], ay = h * fy[i], az = h * fz[i];
-    const double wx = vx[i] + ax, wy = vy[i] + ay, wz = vz[i] + az;  // v' = v(t) + dt/2 a(t)
-    vx[i] = wx, vy[i] = wy, vz[i] = wz;
-    const double px = wx + ax, py = wy + ay, pz = wz + az;  // v~ = v' + dt/2 a(t)
-    W[i] = Packed4{{px, py, pz, 0.0}};
-    const double nx = wrap_once(s * x[i] + dts2 * wx, lx);
-    const double ny = wrap_once(s * y[i] + dts2 * wy, ly);
-    const double nz = wrap_once(s * z[i] + dts2 * wz, lz);
-    x[i] = nx, y[i] = ny, z[i] = nz;
-    P[i] = Packed4{{nx, ny, nz, rad[i]}};
-    const double ux = mi.x(nx - sx0 * x0[i]), uy = mi.y(ny - sy0 * y0[i]), uz = mi.z(nz - sz0 * z0[i]);
-    const double u2 = ux * ux + uy * uy + uz * uz;
-    const double d2 = (wx * wx + wy * wy + wz * wz) * (dts2 * dts2);
-    probe += d2 + u2;
-    max_u2 = std::max(max_u2, u2);
-    max_d2 = std::max(max_d2, d2);
-    max_p2 = std::max(max_p2, px * px + py * py + pz * pz);
+  // Each thread drifts the particles of its domains (neighbor_list.hpp), whose forces it
+  // computes and whose records it writes: they stay in its core's cache.
+  const std::size_t nd = list_.domains(), nl = p_.n_large;
+#pragma omp parallel num_threads(prm_.threads) reduction(max : max_u2, max_d2, max_p2) reduction(+ : probe)
+  {
+    const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+    for (std::size_t d = static_cast<std::size_t>(omp_get_thread_num()); d < nd; d += nt)
+      for (int sp = 0; sp < 2; ++sp) {
+        std::size_t begin, end;
+        domain_range(d, nd, n, nl, sp, begin, end);
+#pragma omp simd reduction(max : max_u2, max_d2, max_p2) reduction(+ : probe)
+        for (std::size_t i = begin; i < end; ++i) {
+          const double h = hdt * im[i];
+          const double ax = h * fx[i], ay = h * fy[i], az = h * fz[i];
+          const double wx = vx[i] + ax, wy = vy[i] + ay, wz = vz[i] + az;  // v' = v(t) + dt/2 a(t)
+          vx[i] = wx, vy[i] = wy, vz[i] = wz;
+          const double px = wx + ax, py = wy + ay, pz = wz + az;  // v~ = v' + dt/2 a(t)
+          W[i] = Packed4{{px, py, pz, 0.0}};
+          const double nx = wrap_once(s * x[i] + dts2 * wx, lx);
+          const double ny = wrap_once(s * y[i] + dts2 * wy, ly);
+          const double nz = wrap_once(s * z[i] + dts2 * wz, lz);
+          x[i] = nx, y[i] = ny, z[i] = nz;
+          P[i] = Packed4{{nx, ny, nz, rad[i]}};
+          const double ux = mi.x(nx - sx0 * x0[i]), uy = mi.y(ny - sy0 * y0[i]), uz = mi.z(nz - sz0 * z0[i]);
+          const double u2 = ux * ux + uy * uy + uz * uz;
+          const double d2 = (wx * wx + wy * wy + wz * wz) * (dts2 * dts2);
+          probe += d2 + u2;
+          max_u2 = std::max(max_u2, u2);
+          max_d2 = std::max(max_d2, d2);
+          max_p2 = std::max(max_p2, px * px + py * py + pz * pz);
+        }
+      }
   }
   scale_ = scale_new;
   rate_ = rate_new;
@@ -140,56 +224,46 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
   // |alpha_dot| dt/2 <= (2 max|v~| + |rate| 2 r_max) dt/2, with a little headroom.
   margin_ = 1.01 * (std::sqrt(max_p2) + std::abs(rate_) * r_max_) * dt;
   if (!(std::sqrt(max_u2) < list_.allowed_displacement(box_, margin_))) {
-    list_.build(p_, box_);
+    build_list();
     rep.rebuilt = true;
   }
   // One parallel region for the force loop and the final kick (one fork/join less per
-  // step): each thread runs its force chunks, then, after the barrier, its share of
-  // particles sums the chunk buffers in chunk order (reproducible for a thread count),
-  // adds the background medium on the velocity relative to the affine flow, and kicks:
-  // v(t+dt) = v' + dt/2 a(t+dt). The kick loops end without their own barrier (nowait):
-  // the end of the region is one.
+  // step): each thread copies the records other domains read into their ghost slots, and
+  // after the one barrier computes the forces on its domains' particles and kicks them
+  // right away (no other thread writes those forces): background medium on the velocity
+  // relative to the affine flow, v(t+dt) = v' + dt/2 a(t+dt).
   const PairForceInput in = force_input();
-  prepare_force_buffers(n, prm_.threads, force_);
-  const std::size_t nch = force_.size();
-  part_sums_.assign(nch, ContactSums{});
+  prepare_force_buffers(n + list_.ghosts(), nd, force_);
+  part_sums_.assign(nd, ContactSums{});
   const double gb = prm_.gamma_b;
-  const Packed4* __restrict F0 = force_[0].data();
-  const Packed4* __restrict F1 = nch > 1 ? force_[1].data() : nullptr;
+  Packed4* pos_records = pos4_.data();
+  Packed4* vel_records = vel4_.data();
+  const Packed4* __restrict Wk = vel4_.data();
 #pragma omp parallel num_threads(prm_.threads)
   {
     const auto nt = static_cast<std::size_t>(omp_get_num_threads());
-    for (std::size_t c = static_cast<std::size_t>(omp_get_thread_num()); c < nch; c += nt)
-      contact_forces_chunk(in, list_, prm_.contact, c, nch, force_[c], observe ? &part_sums_[c] : nullptr);
+    const auto tid = static_cast<std::size_t>(omp_get_thread_num());
+    if (nd > 1) {
+      for (std::size_t d = tid; d < nd; d += nt) {
+        copy_ghosts(list_, d, n, pos_records);
+        copy_ghosts(list_, d, n, vel_records);
+      }
 #pragma omp barrier
-    if (nch == 1) {
-#pragma omp for simd schedule(static) nowait
-      for (std::size_t i = 0; i < n; ++i) {
-        const double tx = F0[i].v[0] - gb * W[i].v[0], ty = F0[i].v[1] - gb * W[i].v[1];
-        const double tz = F0[i].v[2] - gb * W[i].v[2];
-        fx[i] = tx, fy[i] = ty, fz[i] = tz;
-        const double h = hdt * im[i];
-        vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
-      }
-    } else if (nch == 2) {
-#pragma omp for simd schedule(static) nowait
-      for (std::size_t i = 0; i < n; ++i) {
-        const double tx = (F0[i].v[0] + F1[i].v[0]) - gb * W[i].v[0];
-        const double ty = (F0[i].v[1] + F1[i].v[1]) - gb * W[i].v[1];
-        const double tz = (F0[i].v[2] + F1[i].v[2]) - gb * W[i].v[2];
-        fx[i] = tx, fy[i] = ty, fz[i] = tz;
-        const double h = hdt * im[i];
-        vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
-      }
-    } else {
-#pragma omp for schedule(static) nowait
-      for (std::size_t i = 0; i < n; ++i) {
-        double tx = F0[i].v[0] + F1[i].v[0], ty = F0[i].v[1] + F1[i].v[1], tz = F0[i].v[2] + F1[i].v[2];
-        for (std::size_t c = 2; c < nch; ++c) tx += force_[c][i].v[0], ty += force_[c][i].v[1], tz += force_[c][i].v[2];
-        tx -= gb * W[i].v[0], ty -= gb * W[i].v[1], tz -= gb * W[i].v[2];
-        fx[i] = tx, fy[i] = ty, fz[i] = tz;
-        const double h = hdt * im[i];
-        vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
+    }
+    for (std::size_t d = tid; d < nd; d += nt) {
+      contact_forces_domain(in, list_, prm_.contact, d, force_[d], observe ? &part_sums_[d] : nullptr);
+      const Packed4* __restrict F = force_[d].data();
+      for (int sp = 0; sp < 2; ++sp) {
+        std::size_t begin, end;
+        domain_range(d, nd, n, nl, sp, begin, end);
+#pragma omp simd
+        for (std::size_t i = begin; i < end; ++i) {
+          const double tx = F[i].v[0] - gb * Wk[i].v[0], ty = F[i].v[1] - gb * Wk[i].v[1];
+          const double tz = F[i].v[2] - gb * Wk[i].v[2];
+          fx[i] = tx, fy[i] = ty, fz[i] = tz;
+          const double h = hdt * im[i];
+          vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
+        }
       }
     }
   }

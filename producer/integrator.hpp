@@ -16,7 +16,7 @@ struct DynamicsParams {
   ContactModel::Params contact;  ///< includes dt (units of t_u)
   double gamma_b = 0.0136;       ///< background damping, absolute, units of m_u / t_u
   double skin = 0.045;           ///< Verlet skin, units of 2 r_L
-  int threads = 1;               ///< OpenMP threads; also the number of force chunks
+  int threads = 1;               ///< OpenMP threads; also the number of thread domains (neighbor_list.hpp)
 };
 
 /// What one step saw, for the instability test and the statistics.
@@ -59,11 +59,27 @@ class Dynamics {
   double last_kinetic_energy() const { return ekin_; }
 
   /// Replaces the whole dynamical state (checkpoint restore): positions, velocities and
-  /// forces exactly as saved, the box scale and rate. Rebuilds the neighbour list; the
-  /// forces are not recomputed (they depend on the previous step's prediction).
-  void restore(const Particles& state, double scale, double rate);
+  /// forces exactly as saved (in the particles' own order), the box scale and rate, and,
+  /// with threads > 1, the internal order and the step count as order() and steps() gave
+  /// them (an empty order: a new slab partition of `state`). Rebuilds the neighbour list;
+  /// the forces are not recomputed (they depend on the previous step's prediction).
+  /// Throws std::invalid_argument for an order that is not a permutation keeping the
+  /// large particles first.
+  void restore(const Particles& state, double scale, double rate, const std::vector<std::uint32_t>& order = {},
+               std::int64_t steps = 0);
 
-  const Particles& particles() const { return p_; }
+  /// With threads > 1 the particles are kept in an internal order in which every thread
+  /// domain is a contiguous slab (thread_domains.hpp), made at construction and every
+  /// kRepartitionSteps steps counted from it (a step count, not a list rebuild, so that a
+  /// resumed run repartitions at the same steps). One thread: the given order, always.
+  static constexpr std::int64_t kRepartitionSteps = 2000;
+  /// The particles in their own order (the order given to the constructor).
+  const Particles& particles() const;
+  /// The particles in the internal order, which list() indexes; order()[k] is the index
+  /// (in particles()) of internal particle k; empty: the same order.
+  const Particles& state() const { return p_; }
+  const std::vector<std::uint32_t>& order() const { return order_; }
+  std::int64_t steps() const { return steps_; }
   const Box& box() const { return box_; }
   const Vec3& ref_edges() const { return ref_edges_; }
   double scale() const { return scale_; }
@@ -77,8 +93,14 @@ class Dynamics {
   void compute_contact_forces(bool observe = false);  // contacts at (x, v~) into force_
   void sum_forces(std::size_t i, double& fx, double& fy, double& fz) const;
   void pack_positions();
+  void build_list();  // the list, and room for its ghost slots in the packed records
+  void repartition();  // a new slab order of the current positions, and the list
 
-  Particles p_;
+  Particles p_;  // internal order
+  std::vector<std::uint32_t> order_, inverse_;  // internal -> own index and back (empty: identity)
+  std::int64_t steps_ = 0;
+  mutable Particles own_order_;  // particles() in their own order, gathered when asked
+  mutable bool own_order_valid_ = false;
   DynamicsParams prm_;
   Vec3 ref_edges_;
   double scale_ = 1.0, rate_ = 0.0;
@@ -89,9 +111,9 @@ class Dynamics {
   double ekin_ = 0.0;
   Box box_;
   NeighborList list_;
-  Packed4Array pos4_;              // (x, y, z, r): the pair loop's copy of the positions
-  Packed4Array vel4_;              // (v~, 0): predicted velocities
-  std::vector<Packed4Array> force_;  // per-chunk contact forces
+  Packed4Array pos4_;              // (x, y, z, r): the pair loop's copy of the positions, then ghost slots
+  Packed4Array vel4_;              // (v~, 0): predicted velocities, then ghost slots
+  std::vector<Packed4Array> force_;  // per-domain contact forces (n + ghost slots each)
 };
 
 }  // namespace jamlines::producer

@@ -21,6 +21,7 @@ NeighborList::NeighborList(double skin, int threads) : skin_(skin), threads_(std
 void NeighborList::build(const Particles& p, const Box& box) {
   const std::size_t n = p.size();
   const std::size_t nl = p.n_large;
+  n_large_ = nl;
   has_[0] = nl > 0;
   has_[1] = n > nl;
   rmax_[0] = rmax_[1] = 0.0;
@@ -67,6 +68,7 @@ void NeighborList::build(const Particles& p, const Box& box) {
   }
   pairs_ = 0;
   for (std::size_t i = 0; i < n; ++i) pairs_ += count_[i];
+  if (threads_ > 1) build_domains(n, nl);
   x0_ = p.x;
   y0_ = p.y;
   z0_ = p.z;
@@ -289,6 +291,74 @@ std::size_t NeighborList::fill(const Particles& p, const Box& box) {
     need = std::max(need, c);
   }
   return need;
+}
+
+void NeighborList::build_domains(std::size_t n, std::size_t n_large) {
+  // A few passes over the ~5 n pairs, serial: ~1 % of a build at N = 6000.
+  const std::size_t nd = domains();
+  domain_of_.resize(n);
+  for (std::size_t d = 0; d < nd; ++d)
+    for (int sp = 0; sp < 2; ++sp) {
+      std::size_t b, e;
+      domain_range(d, nd, n, n_large, sp, b, e);
+      for (std::size_t i = b; i < e; ++i) domain_of_[i] = static_cast<std::uint32_t>(d);
+    }
+  const std::uint32_t* dom = domain_of_.data();
+  // A half-list pair (i, j < i) across two domains is also stored at j.
+  dcount_.assign(n, 0u);
+  for (std::size_t i = 0; i < n; ++i) {
+    dcount_[i] += count_[i];
+    const std::uint32_t* nb = neighbors(i);
+    for (std::uint32_t k = 0; k < count_[i]; ++k)
+      if (dom[nb[k]] != dom[i]) ++dcount_[nb[k]];
+  }
+  std::size_t need = 1;
+  for (std::size_t i = 0; i < n; ++i) need = std::max<std::size_t>(need, dcount_[i]);
+  dstride_ = (need + 7) / 8 * 8;
+  if (dnb_.size() < n * dstride_) dnb_.resize(n * dstride_);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::copy(neighbors(i), neighbors(i) + count_[i], dnb_.data() + i * dstride_);
+    dcount_[i] = count_[i];
+  }
+  // Ascending i: the entries appended at j (all > j) follow its own (all < j) in order,
+  // so every domain list stays sorted by partner.
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t* nb = neighbors(i);
+    for (std::uint32_t k = 0; k < count_[i]; ++k) {
+      const std::uint32_t j = nb[k];
+      if (dom[j] != dom[i]) dnb_[j * dstride_ + dcount_[j]++] = static_cast<std::uint32_t>(i);
+    }
+  }
+  // Every particle with a pair across domains is read by the other side: exported.
+  slot_.assign(n, 0u);  // 1 = exported, until the slots are numbered below
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t* nb = neighbors(i);
+    for (std::uint32_t k = 0; k < count_[i]; ++k)
+      if (dom[nb[k]] != dom[i]) slot_[i] = slot_[nb[k]] = 1u;
+  }
+  exports_.resize(nd);
+  goff_.assign(nd, 0);
+  ghost_of_.clear();
+  for (std::size_t d = 0; d < nd; ++d) {
+    exports_[d].clear();
+    goff_[d] = ghost_of_.size();
+    for (int sp = 0; sp < 2; ++sp) {
+      std::size_t b, e;
+      domain_range(d, nd, n, n_large, sp, b, e);
+      for (std::size_t i = b; i < e; ++i)
+        if (slot_[i] != 0u) {
+          slot_[i] = static_cast<std::uint32_t>(ghost_of_.size());
+          exports_[d].push_back(static_cast<std::uint32_t>(i));
+          ghost_of_.push_back(static_cast<std::uint32_t>(i));
+        }
+    }
+  }
+  const auto n32 = static_cast<std::uint32_t>(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t* row = dnb_.data() + i * dstride_;
+    for (std::uint32_t k = 0; k < dcount_[i]; ++k)
+      if (dom[row[k]] != dom[i]) row[k] = n32 + slot_[row[k]];
+  }
 }
 
 double NeighborList::allowed_displacement(const Box& box, double touch_margin) const {

@@ -9,6 +9,7 @@
 #include "formats/box.hpp"
 #include "producer/neighbor_grid.hpp"
 #include "producer/particles.hpp"
+#include "producer/thread_domains.hpp"
 
 namespace jamlines::producer {
 
@@ -26,6 +27,18 @@ namespace jamlines::producer {
 /// large particle, the small cells within r_L + r_S + skin (delta = 0.15: 9^3 cells of
 /// ~0.2 around each of ~80 large particles, instead of ~35 large candidates around each
 /// of ~5900 small ones), writing into the small particles' lists (LAMMPS "neighbor multi").
+///
+/// Thread domains (threads > 1): domain d owns the index slice domain_range(d) of each
+/// species (thread_domains.hpp; the integrator orders the particles so that a slice is a
+/// slab of the box). Each domain gets lists of its own (domain_neighbors()):
+/// the half-list pairs inside the domain, plus every pair with a partner in another domain,
+/// stored on both sides, so that a thread computes all the forces on its particles and
+/// writes no other domain's. Such a partner is read from a ghost copy, not from the other
+/// domain's record: the list holds n + slot, and the owner of the partner copies its
+/// record there each step (pair_forces: copy_ghosts), one sequential stream instead of
+/// random reads of cache lines the other core has just written. Domain lists are sorted by
+/// the partner's index (the slot replaces it in place), so the force sums depend only on
+/// which pairs touch, as with the half list.
 class NeighborList {
  public:
   /// skin: extra distance beyond contact (units of 2 r_L); threads: OpenMP threads.
@@ -54,8 +67,27 @@ class NeighborList {
   const std::vector<double>& ref_z() const { return z0_; }
   const Vec3& ref_edges() const { return edges0_; }
 
+  /// Thread domains: threads (1: one domain, whose lists are the half list).
+  std::size_t domains() const { return static_cast<std::size_t>(threads_); }
+  std::size_t n_large() const { return n_large_; }  ///< of the last build
+  /// Domain lists (see above); one domain: the half list.
+  std::uint32_t domain_count(std::size_t i) const { return domains() > 1 ? dcount_[i] : count_[i]; }
+  const std::uint32_t* domain_neighbors(std::size_t i) const {
+    return domains() > 1 ? dnb_.data() + i * dstride_ : neighbors(i);
+  }
+  std::size_t domain_stride() const { return domains() > 1 ? dstride_ : stride_; }
+  /// Ghost slots in all (records n .. n + ghosts() - 1 of the packed arrays).
+  std::size_t ghosts() const { return ghost_of_.size(); }
+  /// The particle whose copy ghost slot s (record n + s) holds.
+  const std::uint32_t* ghost_particles() const { return ghost_of_.data(); }
+  /// Domain d's particles that other domains read, in index order; particle exports(d)[k]
+  /// is copied into slot ghost_offset(d) + k.
+  const std::vector<std::uint32_t>& exports(std::size_t d) const { return exports_[d]; }
+  std::size_t ghost_offset(std::size_t d) const { return goff_[d]; }
+
  private:
   std::size_t fill(const Particles& p, const Box& box);  // returns the largest count found
+  void build_domains(std::size_t n, std::size_t n_large);  // the domain lists from the half list
 
   double skin_;
   int threads_;
@@ -70,6 +102,15 @@ class NeighborList {
   std::vector<std::uint32_t> nb_;
   std::vector<double> x0_, y0_, z0_;
   Vec3 edges0_{0.0, 0.0, 0.0};
+  // Thread domains (threads_ > 1).
+  std::size_t n_large_ = 0;
+  std::size_t dstride_ = 0;
+  std::vector<std::uint32_t> dcount_, dnb_;
+  std::vector<std::uint32_t> domain_of_;  // per particle
+  std::vector<std::vector<std::uint32_t>> exports_;
+  std::vector<std::size_t> goff_;
+  std::vector<std::uint32_t> ghost_of_;
+  std::vector<std::uint32_t> slot_;  // per particle: its ghost slot, if exported
 };
 
 }  // namespace jamlines::producer

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <cstring>
 #include <omp.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "producer/avx512_lanes.hpp"
 #include "producer/periodic.hpp"
@@ -239,9 +242,10 @@ inline void pack_forces(TouchBatch& b, std::size_t m) { pack_forces_from(b, 0, m
 /// subtracted from out[j].
 template <class Model, bool Observe>
 inline void flush(const PairForceInput& in, const typename Model::Params& prm, TouchBatch& b, Packed4* __restrict out,
-                  ContactSums& sums) {
+                  ContactSums& sums, const std::uint32_t* ghost_of) {
   const std::size_t m = b.pairs;
   if (m == 0) return;
+  const std::size_t n = in.n;
   relative_velocities(in.velocity, b, m);
   const double rate = in.strain_rate;
   const double* __restrict bx = b.dx.data();
@@ -259,9 +263,11 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
   double* __restrict oal = b.alpha.data();
   double* __restrict ofn = b.fn.data();
   double* __restrict orr = b.r.data();
-#pragma omp simd
+  int any_coincident = 0;
+#pragma omp simd reduction(| : any_coincident)
   for (std::size_t q = 0; q < m; ++q) {
     const bool coincident = br2[q] == 0.0;
+    any_coincident |= coincident ? 1 : 0;
     const double r = std::sqrt(br2[q]);
     const double inv = 1.0 / r;  // inf for coincident centres: everything it feeds is selected away
     const double wx = dvx[q] * bx[q];
@@ -277,6 +283,18 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
     ofz[q] = coincident ? 0.0 : bz[q] * s;
     if constexpr (Observe) oal[q] = coincident ? 0.0 : alpha, ofn[q] = fn, orr[q] = r;  // coincident: not in the sums
   }
+  if (any_coincident != 0) {
+    // The direction (1, 0, 0) above is from the smaller index to the larger. A pair across
+    // two thread domains is also computed from its smaller index (the partner a ghost
+    // slot): there the direction, and with it alpha_dot, flips, so that both sides agree.
+    for (std::size_t q = 0; q < m; ++q) {
+      const std::uint32_t j = bj[q];
+      if (br2[q] != 0.0 || j < n || ghost_of[j - n] < b.i[q]) continue;
+      const double fn = Model::normal_force_select(prm, brs[q], dvx[q]);
+      ofx[q] = -fn;
+      if constexpr (Observe) ofn[q] = fn;
+    }
+  }
   pack_forces(b, m);
   const Packed4* __restrict F = b.f4.data();
   std::size_t q = 0;
@@ -288,8 +306,11 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
       const std::uint32_t j = bj[q];
       const v4d f = load(F[q]);
       if constexpr (Observe) {
+        // A pair across domains is in both lists: counted at the larger index, as in the
+        // half list (a ghost slot names its particle in ghost_of).
         const double alpha = oal[q];
-        if (alpha > 0.0) {
+        const bool once = j < n || ghost_of[j - n] < i;
+        if (alpha > 0.0 && once) {
           const double elastic = prm.kappa_n * alpha;
           ++sums.contacts;
           sums.potential_energy += 0.5 * elastic * alpha;
@@ -306,67 +327,76 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
   b.owners = 0;
 }
 
-/// The particles begin, begin + step, begin + 2 step, ... (one chunk).
+/// Domain d's particles: its slice of the large ones, then of the small ones, each over
+/// its domain list.
 template <class Model, bool Observe>
-void pair_loop(const PairForceInput& in, const NeighborList& list, const typename Model::Params& prm,
-               std::size_t begin, std::size_t step, Packed4* __restrict out, ContactSums& sums) {
-  const std::size_t end = in.n;
+void pair_loop(const PairForceInput& in, const NeighborList& list, const typename Model::Params& prm, std::size_t d,
+               std::size_t n_large, Packed4* __restrict out, ContactSums& sums) {
   thread_local TouchBatch batch;
   TouchBatch& b = batch;
-  b.reserve(list.stride());
+  b.reserve(list.domain_stride());
   b.pairs = b.owners = 0;
   const Vec3& e = in.box.edges();
   const v4d L = {e[0], e[1], e[2], 0.0};
   const v4d H = {0.5 * e[0], 0.5 * e[1], 0.5 * e[2], 1e300};
   const Packed4* __restrict P = in.position;
-  for (std::size_t i = begin; i < end; i += step) {
-    // Interior particles (most of them) need no minimum image.
-    const double c = P[i].v[3] + in.r_max + in.touch_margin;
-    const double* x = P[i].v;
-    const bool interior = x[0] >= c && x[0] <= e[0] - c && x[1] >= c && x[1] <= e[1] - c && x[2] >= c &&
-                          x[2] <= e[2] - c;
-    const auto ii = static_cast<std::uint32_t>(i);
+  const std::uint32_t* ghost_of = list.ghost_particles();
+  for (int sp = 0; sp < 2; ++sp) {
+    std::size_t begin, end;
+    domain_range(d, list.domains(), in.n, n_large, sp, begin, end);
+    for (std::size_t i = begin; i < end; ++i) {
+      // Interior particles (most of them) need no minimum image.
+      const double c = P[i].v[3] + in.r_max + in.touch_margin;
+      const double* x = P[i].v;
+      const bool interior = x[0] >= c && x[0] <= e[0] - c && x[1] >= c && x[1] <= e[1] - c && x[2] >= c &&
+                            x[2] <= e[2] - c;
+      const auto ii = static_cast<std::uint32_t>(i);
 #if defined(__AVX512F__) && defined(__AVX512VL__)
-    (void)L, (void)H;
-    if (interior)
-      collect_avx512<false>(in, e, ii, list.neighbors(i), list.count(i), b);
-    else
-      collect_avx512<true>(in, e, ii, list.neighbors(i), list.count(i), b);
+      (void)L, (void)H;
+      if (interior)
+        collect_avx512<false>(in, e, ii, list.domain_neighbors(i), list.domain_count(i), b);
+      else
+        collect_avx512<true>(in, e, ii, list.domain_neighbors(i), list.domain_count(i), b);
 #else
-    if (interior)
-      collect<false>(in, L, H, ii, list.neighbors(i), list.count(i), b);
-    else
-      collect<true>(in, L, H, ii, list.neighbors(i), list.count(i), b);
+      if (interior)
+        collect<false>(in, L, H, ii, list.domain_neighbors(i), list.domain_count(i), b);
+      else
+        collect<true>(in, L, H, ii, list.domain_neighbors(i), list.domain_count(i), b);
 #endif
-    if (b.pairs >= TouchBatch::kTarget || b.owners == TouchBatch::kTarget) flush<Model, Observe>(in, prm, b, out, sums);
+      if (b.pairs >= TouchBatch::kTarget || b.owners == TouchBatch::kTarget)
+        flush<Model, Observe>(in, prm, b, out, sums, ghost_of);
+    }
   }
-  flush<Model, Observe>(in, prm, b, out, sums);
+  flush<Model, Observe>(in, prm, b, out, sums, ghost_of);
 }
 
 }  // namespace
 
-void contact_forces_chunk(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
-                          std::size_t chunk, std::size_t chunks, Packed4Array& out, ContactSums* sums) {
-  std::memset(static_cast<void*>(out.data()), 0, in.n * sizeof(Packed4));
-  // Chunk c takes every chunks-th particle from c: a half list stored at the larger index
-  // has lists growing with the index, so contiguous ranges would give the last chunk
-  // three times the pairs of the first.
+void contact_forces_domain(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
+                           std::size_t d, Packed4Array& out, ContactSums* sums) {
+  const std::size_t nl = list.n_large();
+  for (int sp = 0; sp < 2; ++sp) {
+    std::size_t begin, end;
+    domain_range(d, list.domains(), in.n, nl, sp, begin, end);
+    std::memset(static_cast<void*>(out.data() + begin), 0, (end - begin) * sizeof(Packed4));
+  }
+  std::memset(static_cast<void*>(out.data() + in.n), 0, list.ghosts() * sizeof(Packed4));
   // Sums in a local (stack) object, copied once: chunk buffers of several threads side by
   // side in one vector would share cache lines, and every contact would move them.
   ContactSums local;
   if (sums) {
-    pair_loop<ContactModel, true>(in, list, model, chunk, chunks, out.data(), local);
+    pair_loop<ContactModel, true>(in, list, model, d, nl, out.data(), local);
     *sums = local;
   } else {
-    pair_loop<ContactModel, false>(in, list, model, chunk, chunks, out.data(), local);
+    pair_loop<ContactModel, false>(in, list, model, d, nl, out.data(), local);
   }
 }
 
-void prepare_force_buffers(std::size_t n, int chunks, std::vector<Packed4Array>& out) {
-  const auto nch = static_cast<std::size_t>(chunks < 1 ? 1 : chunks);
-  if (out.size() != nch) out.resize(nch);
+void prepare_force_buffers(std::size_t records, std::size_t domains, std::vector<Packed4Array>& out) {
+  const std::size_t nd = domains < 1 ? 1 : domains;
+  if (out.size() != nd) out.resize(nd);
   for (auto& o : out)
-    if (o.size() != n) o.assign(n, Packed4{});
+    if (o.size() != records) o.assign(records, Packed4{});
 }
 
 void add_sums(const std::vector<ContactSums>& part, ContactSums& sums) {
@@ -380,21 +410,46 @@ void add_sums(const std::vector<ContactSums>& part, ContactSums& sums) {
 }
 
 void contact_forces(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
-                    int chunks, std::vector<Packed4Array>& out, ContactSums* sums) {
-  prepare_force_buffers(in.n, chunks, out);
-  const std::size_t nch = out.size();
-  std::vector<ContactSums> part(nch);
-  if (nch == 1) {
-    contact_forces_chunk(in, list, model, 0, 1, out[0], sums ? &part[0] : nullptr);
+                    std::vector<Packed4Array>& out, ContactSums* sums) {
+  const std::size_t nd = list.domains();
+  prepare_force_buffers(in.n + list.ghosts(), nd, out);
+  for (auto& o : out) std::fill(o.begin(), o.end(), Packed4{});  // zero on the other domains' particles
+  std::vector<ContactSums> part(nd);
+  if (nd == 1) {
+    contact_forces_domain(in, list, model, 0, out[0], sums ? &part[0] : nullptr);
   } else {
-#pragma omp parallel num_threads(static_cast<int>(nch))
+#pragma omp parallel num_threads(static_cast<int>(nd))
     {
       const auto nt = static_cast<std::size_t>(omp_get_num_threads());
-      for (std::size_t c = static_cast<std::size_t>(omp_get_thread_num()); c < nch; c += nt)
-        contact_forces_chunk(in, list, model, c, nch, out[c], sums ? &part[c] : nullptr);
+      for (std::size_t d = static_cast<std::size_t>(omp_get_thread_num()); d < nd; d += nt)
+        contact_forces_domain(in, list, model, d, out[d], sums ? &part[d] : nullptr);
     }
   }
   if (sums) add_sums(part, *sums);
+}
+
+void copy_ghosts(const NeighborList& list, std::size_t d, std::size_t n, Packed4* records) {
+  if (list.domains() < 2) return;  // one domain: no ghosts
+  const std::vector<std::uint32_t>& ex = list.exports(d);
+  Packed4* __restrict dst = records + n + list.ghost_offset(d);
+  const Packed4* __restrict src = records;
+  const std::size_t m = ex.size();
+#if defined(__SSE2__)
+  for (std::size_t k = 0; k < m; ++k) {
+    const double* a = src[ex[k]].v;
+    double* b = dst[k].v;
+    _mm_stream_pd(b, _mm_load_pd(a));
+    _mm_stream_pd(b + 2, _mm_load_pd(a + 2));
+  }
+  _mm_sfence();
+#else
+  for (std::size_t k = 0; k < m; ++k) dst[k] = src[ex[k]];
+#endif
+}
+
+void fill_ghosts(const NeighborList& list, std::size_t n, Packed4Array& records) {
+  records.resize(n + list.ghosts());
+  for (std::size_t d = 0; d < list.domains(); ++d) copy_ghosts(list, d, n, records.data());
 }
 
 }  // namespace jamlines::producer

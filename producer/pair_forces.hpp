@@ -44,22 +44,37 @@ struct ContactSums {
   std::size_t contacts = 0;
 };
 
-/// Contact forces (no background damping), cut into `chunks` fixed sets of particles
-/// (chunk c owns the lists of particles c, c + chunks, c + 2 chunks, ...); chunk c accumulates into out[c]
-/// (resized to N as needed). The caller sums out[0] + out[1] + ... in that order: the
-/// result is bit-identical for the same chunk count whatever OpenMP does, and depends
-/// only on the set of touching pairs, not on which extra pairs the list holds (lists are
-/// sorted by partner). d(alpha)/dt includes the affine part: -(v_i - v_j + rate x_ij) . n.
-/// With `sums` (not null), also the ContactSums of the touching pairs, added in chunk order.
+/// Contact forces (no background damping) over the thread domains of `list` (one per
+/// thread, neighbor_list.hpp; one domain: the half list). in.position and in.velocity hold
+/// n + list.ghosts() records with the ghost slots filled (copy_ghosts / fill_ghosts).
+/// out[d] (resized to n + ghosts records) gets the forces on domain d's particles and zero
+/// on every other particle (scratch in the ghost slots): particle i's force is
+/// out[domain of i][i], or the sum over all out[d][i] in domain order. Each force is
+/// accumulated in list order over the touching pairs only, so it is bit-identical for the
+/// same domain count whatever OpenMP does, and depends only on the set of touching pairs,
+/// not on which extra pairs the list holds. d(alpha)/dt includes the affine part:
+/// -(v_i - v_j + rate x_ij) . n. With `sums` (not null), also the ContactSums of the
+/// touching pairs (each pair once), added in domain order.
 void contact_forces(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
-                    int chunks, std::vector<Packed4Array>& out, ContactSums* sums = nullptr);
+                    std::vector<Packed4Array>& out, ContactSums* sums = nullptr);
 
 /// The pieces of contact_forces() for a caller that runs them inside its own parallel
-/// region: size the buffers (outside the region), one chunk (into out = its buffer,
-/// zeroed here; sums of that chunk when not null), and the sums of all chunks in order.
-void prepare_force_buffers(std::size_t n, int chunks, std::vector<Packed4Array>& out);
-void contact_forces_chunk(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
-                          std::size_t chunk, std::size_t chunks, Packed4Array& out, ContactSums* sums);
+/// region: size the buffers (outside the region), one domain (its particles' records and
+/// the ghost slots of out zeroed first, nothing else touched; its sums when not null),
+/// and the sums of all domains in order.
+void prepare_force_buffers(std::size_t records, std::size_t domains, std::vector<Packed4Array>& out);
+void contact_forces_domain(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
+                           std::size_t domain, Packed4Array& out, ContactSums* sums);
 void add_sums(const std::vector<ContactSums>& part, ContactSums& sums);
+
+/// Copies domain d's exported records (list.exports(d)) of `records` (n particles, then
+/// the ghost slots) into their ghost slots. Run by the thread that owns domain d, after it
+/// wrote the records and before a barrier: the other domains read the copies. Streaming
+/// (non-temporal) stores where the target has them, then a store fence: a block handed to
+/// the other core that way costs 1/3 of plain stores on this VM (bench/core_transfer).
+void copy_ghosts(const NeighborList& list, std::size_t d, std::size_t n, Packed4* records);
+/// Resizes records (n particles) to n + list.ghosts() and copies every domain's ghosts
+/// (set-up and tests; the step loop calls copy_ghosts per thread).
+void fill_ghosts(const NeighborList& list, std::size_t n, Packed4Array& records);
 
 }  // namespace jamlines::producer

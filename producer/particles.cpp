@@ -36,4 +36,18 @@ Particles Particles::of_scene(const Scene& scene) {
   return custom(radius, mass, nl);
 }
 
+Particles Particles::permuted(const std::vector<std::uint32_t>& from) const {
+  Particles q;
+  q.n_large = n_large;
+  auto gather = [&](const auto& a, auto& b) {
+    b.resize(from.size());
+    for (std::size_t k = 0; k < from.size(); ++k) b[k] = a[from[k]];
+  };
+  gather(x, q.x), gather(y, q.y), gather(z, q.z);
+  gather(vx, q.vx), gather(vy, q.vy), gather(vz, q.vz);
+  gather(fx, q.fx), gather(fy, q.fy), gather(fz, q.fz);
+  gather(radius, q.radius), gather(mass, q.mass), gather(inv_mass, q.inv_mass), gather(species, q.species);
+  return q;
+}
+
 }  // namespace jamlines::producer

@@ -30,6 +30,9 @@ struct Particles {
   static Particles of_scene(const Scene& scene);
   /// Particles with the given radii/masses (tests): the caller keeps large ones first.
   static Particles custom(const std::vector<double>& radius, const std::vector<double>& mass, std::size_t n_large);
+  /// The particles in another order: particle k of the result is particle from[k] of this
+  /// one (from must be a permutation that keeps the large ones first).
+  Particles permuted(const std::vector<std::uint32_t>& from) const;
   Vec3 position(std::size_t i) const { return {x[i], y[i], z[i]}; }
   Vec3 velocity(std::size_t i) const { return {vx[i], vy[i], vz[i]}; }
   void set_position(std::size_t i, const Vec3& p) { x[i] = p[0], y[i] = p[1], z[i] = p[2]; }

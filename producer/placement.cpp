@@ -11,6 +11,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "producer/morton.hpp"
+
 namespace jamlines::producer {
 
 std::string Random::state() const {
@@ -27,32 +29,10 @@ void Random::set_state(const std::string& s) {
   engine_ = e;
 }
 
-namespace {
-
-/// Spreads the low 21 bits of v to every third bit (for a 63-bit Morton code).
-std::uint64_t spread3(std::uint64_t v) {
-  v &= 0x1fffff;
-  v = (v | v << 32) & 0x1f00000000ffffULL;
-  v = (v | v << 16) & 0x1f0000ff0000ffULL;
-  v = (v | v << 8) & 0x100f00f00f00f00fULL;
-  v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
-  v = (v | v << 2) & 0x1249249249249249ULL;
-  return v;
-}
-
-}  // namespace
-
 void sort_spatially(Particles& p, double edge) {
   const std::size_t n = p.size();
-  const double q = static_cast<double>(1u << 21) / edge;
-  auto cell = [&](double x) {
-    const double c = std::floor(x * q);
-    return static_cast<std::uint64_t>(c < 0.0 ? 0.0 : (c > 2097151.0 ? 2097151.0 : c));
-  };
   std::vector<std::pair<std::uint64_t, std::uint32_t>> key(n);
-  for (std::size_t i = 0; i < n; ++i)
-    key[i] = {spread3(cell(p.x[i])) | spread3(cell(p.y[i])) << 1 | spread3(cell(p.z[i])) << 2,
-              static_cast<std::uint32_t>(i)};
+  for (std::size_t i = 0; i < n; ++i) key[i] = {morton_key(p.x[i], p.y[i], p.z[i], edge, edge, edge), static_cast<std::uint32_t>(i)};
   // Within a species only: radii and masses stay where they are, positions move.
   std::sort(key.begin(), key.begin() + static_cast<std::ptrdiff_t>(p.n_large));
   std::sort(key.begin() + static_cast<std::ptrdiff_t>(p.n_large), key.end());

@@ -200,6 +200,17 @@ struct Snapshot {
       velocity[i] = p.velocity(i);
     }
   }
+  /// The filled state in the particles' own order: order[k] is the own index of entry k
+  /// (Dynamics::order(); empty: the same order).
+  void in_own_order(const std::vector<std::uint32_t>& order, std::vector<Vec3>& pos, std::vector<Vec3>& vel) const {
+    if (order.empty()) {
+      pos = position, vel = velocity;
+      return;
+    }
+    pos.resize(position.size());
+    vel.resize(velocity.size());
+    for (std::size_t k = 0; k < order.size(); ++k) pos[order[k]] = position[k], vel[order[k]] = velocity[k];
+  }
 };
 
 }  // namespace
@@ -257,7 +268,7 @@ void run(const RunOptions& o) {
     load_particles(c, particles);
     Particles state = particles;
     dyn = std::make_unique<Dynamics>(std::move(particles), Box(c.ref_edges), dp);
-    dyn->restore(state, c.scale, c.rate);
+    dyn->restore(state, c.scale, c.rate, c.order, c.dynamics_steps);
     writer = H5mdWriter::reopen(o.output, c.frames_written);
     for (const auto& t : c.trace_since_frame) writer->append_trace(t.step, t.time, t.values);
     writer->flush();
@@ -307,9 +318,12 @@ void run(const RunOptions& o) {
       ob.contacts = cs.contacts;
       return ob;
     }
-    snap.fill(dyn->particles(), dyn->box());
-    return compute_observables(dyn->box(), snap.position, snap.velocity, info.radius, dyn->particles().mass,
-                               dyn->list(), s.contact, dyn->rate(), o.threads);
+    // In the integrator's internal order, which its list indexes; the frame is written
+    // in the particles' own order (Snapshot::in_own_order).
+    const Particles& st = dyn->state();
+    snap.fill(st, dyn->box());
+    return compute_observables(dyn->box(), snap.position, snap.velocity, st.radius, st.mass, dyn->list(), s.contact,
+                               dyn->rate(), o.threads);
   };
   auto write_checkpoint = [&](std::int64_t k) {
     writer->flush();
@@ -327,6 +341,8 @@ void run(const RunOptions& o) {
     c.energy_max = energy_max;
     c.list_builds = builds_before + dyn->list().builds();
     store_particles(dyn->particles(), c);
+    c.dynamics_steps = dyn->steps();
+    c.order = dyn->order();
     save_checkpoint(ckpt, c);
   };
   auto end_progress_line = [&] {
@@ -372,8 +388,7 @@ void run(const RunOptions& o) {
       f.time = static_cast<double>(k) * dt;
       f.phase = pr.phase_of(k);
       f.box = dyn->box();
-      f.position = snap.position;
-      f.velocity = snap.velocity;
+      snap.in_own_order(dyn->order(), f.position, f.velocity);
       f.observables = values;
       // L'/L at this step: the analysis adds the affine part rate * l to d(alpha)/dt of
       // the dashpot pressure, as the force loop does (velocities are peculiar).

@@ -107,30 +107,63 @@ TEST(Checkpoint, DamagedFilesGiveAnErrorNamingTheFile) {
 }
 
 TEST(Checkpoint, RestoredDynamicsContinuesBitIdentically) {
-  // Run 100 steps, save, run 150 more; restore a fresh Dynamics from the save (its
-  // neighbour list is rebuilt at another moment) and run the same 150: identical bits (two force chunks).
+  // Run, save (through the file), run on across a repartition of the thread domains;
+  // restore a fresh Dynamics from the save (its neighbour list is rebuilt at another
+  // moment) and run the same steps: identical bits (two thread domains).
   auto [p, box] = random_start(300, 0.41, 0.3, 0.5, 9, 0.3);
   const Scene scene = scene_of(300, 0.41, 0.3);
   DynamicsParams dp;
   dp.contact = make_contact_params(scene, {}, 50.0);
   dp.skin = 0.12;
   dp.threads = 2;
+  const int saved_at = static_cast<int>(Dynamics::kRepartitionSteps) - 100, end = saved_at + 250;
+  auto step = [&](Dynamics& d, int k) { d.step(1.0 - 1e-6 * k, 1.0 - 1e-6 * (k - 0.5), -1e-6 / dp.contact.dt); };
   Particles start = p;
   Dynamics a(std::move(p), box, dp);
-  for (int k = 0; k < 100; ++k) a.step(1.0 - 1e-5 * k, 1.0 - 1e-5 * (k - 0.5), -1e-5 / dp.contact.dt);
+  ASSERT_FALSE(a.order().empty());
+  for (int k = 0; k < saved_at; ++k) step(a, k);
+  const std::vector<std::uint32_t> order_before = a.order();
   Checkpoint c;
   store_particles(a.particles(), c);
+  c.order = a.order();
+  c.dynamics_steps = a.steps();
+  const std::string path = (std::filesystem::temp_directory_path() / "jamlines_restore_test.ckpt").string();
+  save_checkpoint(path, c);
   const double scale = a.scale(), rate = a.rate();
-  for (int k = 100; k < 250; ++k) a.step(1.0 - 1e-5 * k, 1.0 - 1e-5 * (k - 0.5), -1e-5 / dp.contact.dt);
+  for (int k = saved_at; k < end; ++k) step(a, k);
+  EXPECT_NE(a.order(), order_before) << "no repartition between the save and the end";
 
+  const Checkpoint r = load_checkpoint(path);
+  std::filesystem::remove(path);
   Dynamics b(std::move(start), box, dp);
   Particles state = b.particles();
-  load_particles(c, state);
-  b.restore(state, scale, rate);
-  for (int k = 100; k < 250; ++k) b.step(1.0 - 1e-5 * k, 1.0 - 1e-5 * (k - 0.5), -1e-5 / dp.contact.dt);
+  load_particles(r, state);
+  b.restore(state, scale, rate, r.order, r.dynamics_steps);
+  for (int k = saved_at; k < end; ++k) step(b, k);
   for (std::size_t i = 0; i < 300; ++i) {
     ASSERT_EQ(a.particles().x[i], b.particles().x[i]) << i;
     ASSERT_EQ(a.particles().vy[i], b.particles().vy[i]) << i;
     ASSERT_EQ(a.particles().fz[i], b.particles().fz[i]) << i;
   }
+}
+
+TEST(Checkpoint, RestoreRefusesAnOrderThatIsNotAPermutationKeepingLargeFirst) {
+  auto [p, box] = random_start(200, 0.41, 0.3, 0.5, 3, 0.3);
+  const Scene scene = scene_of(200, 0.41, 0.3);
+  DynamicsParams dp;
+  dp.contact = make_contact_params(scene, {}, 50.0);
+  dp.skin = 0.12;
+  dp.threads = 2;
+  Dynamics d(p, box, dp);
+  const Particles state = d.particles();
+  std::vector<std::uint32_t> order = d.order();
+  ASSERT_EQ(order.size(), 200u);
+  std::vector<std::uint32_t> twice = order;
+  twice[1] = twice[0];
+  EXPECT_THROW(d.restore(state, 1.0, 0.0, twice), std::invalid_argument);
+  std::vector<std::uint32_t> mixed(200);
+  for (std::uint32_t k = 0; k < 200; ++k) mixed[k] = 199 - k;  // small particles first
+  EXPECT_THROW(d.restore(state, 1.0, 0.0, mixed), std::invalid_argument);
+  EXPECT_THROW(d.restore(state, 1.0, 0.0, std::vector<std::uint32_t>(10, 0)), std::invalid_argument);
+  EXPECT_NO_THROW(d.restore(state, 1.0, 0.0, order));
 }

@@ -200,10 +200,21 @@ TEST(Cli, ShortProtocolHasBothBranchesAndUnjamsOnUnloading) {
   EXPECT_FALSE(fs::exists(out + ".ckpt"));  // removed once the run is complete
 }
 
-TEST(Cli, ResumeAfterSigkillGivesTheIdenticalFile) {
+/// One thread, and two: the thread domains are repartitioned every
+/// Dynamics::kRepartitionSteps steps (the run has ~13 of them), and the resumed run must
+/// repartition at the same steps from the checkpoint's order.
+class ResumeThreads : public ::testing::TestWithParam<int> {};
+
+TEST_P(ResumeThreads, ResumeAfterSigkillGivesTheIdenticalFile) {
   ASSERT_TRUE(produce_available()) << kProduce << " is not built";
   TempDir dir;
   const std::string ref = dir.file("ref.h5"), out = dir.file("run.h5");
+  const std::string threads = std::to_string(GetParam());
+  auto scene_args = [&](const std::string& o) {
+    std::vector<std::string> a = ::scene_args(o);
+    a.insert(a.end(), {"--threads", threads});
+    return a;
+  };
   ASSERT_EQ(produce(scene_args(ref), dir.file("err0.txt")).status, 0);
 
   std::vector<std::string> args = scene_args(out);
@@ -242,6 +253,9 @@ TEST(Cli, ResumeAfterSigkillGivesTheIdenticalFile) {
   ASSERT_EQ(ta.size(), tb.size());
   for (const auto& [name, va] : ta) EXPECT_EQ(va, tb.at(name)) << "trace " << name;
 }
+
+INSTANTIATE_TEST_SUITE_P(Cli, ResumeThreads, ::testing::Values(1, 2),
+                         [](const ::testing::TestParamInfo<int>& i) { return std::to_string(i.param) + "thread"; });
 
 TEST(Cli, SigtermWritesACheckpointAndResumeCompletesTheRun) {
   ASSERT_TRUE(produce_available()) << kProduce << " is not built";

@@ -78,6 +78,76 @@ TEST_P(ListVsBruteForce, StaysCompleteUnderCompressionAndMotion) {
   EXPECT_GT(d.list().builds(), 1);
 }
 
+TEST_P(ListVsBruteForce, DomainListsHoldEveryPairOnBothSidesOfADomainBoundary) {
+  // Thread domains (2 and 3, as slabs of the positions): a pair inside a domain is in the
+  // list of its larger index only, a pair across two domains in both lists, the partner
+  // there named by a ghost slot that maps back to it; lists sorted by partner.
+  const auto [delta, x_s] = GetParam();
+  const std::int64_t n = count_for(delta);
+  const double skin = 0.1 * delta;
+  const double phi = fitting_phi(scene_of(n, delta, x_s), 0.6, skin);
+  for (std::size_t domains : {2u, 3u}) {
+    auto [p0, box] = random_start(n, delta, x_s, phi, 7);
+    const Particles p = p0.permuted(slab_order(p0, box, domains));
+    NeighborList list(skin, static_cast<int>(domains));
+    list.build(p, box);
+    ASSERT_EQ(list.domains(), domains);
+    const std::size_t np = p.size();
+    std::vector<std::size_t> dom(np);
+    for (std::size_t d = 0; d < domains; ++d)
+      for (int sp = 0; sp < 2; ++sp) {
+        std::size_t b, e;
+        domain_range(d, domains, np, p.n_large, sp, b, e);
+        for (std::size_t i = b; i < e; ++i) dom[i] = d;
+      }
+    auto decode = [&](std::uint32_t e) -> std::size_t { return e < np ? e : list.ghost_particles()[e - np]; };
+    std::size_t entries = 0, cross = 0, intra = 0;
+    for (std::size_t i = 0; i < np; ++i) {
+      std::vector<std::size_t> got;
+      for (std::uint32_t k = 0; k < list.domain_count(i); ++k) {
+        const std::uint32_t e = list.domain_neighbors(i)[k];
+        const std::size_t j = decode(e);
+        got.push_back(j);
+        if (e < np) {
+          EXPECT_EQ(dom[j], dom[i]) << "a partner in another domain read directly: " << i << " " << j;
+          EXPECT_LT(j, i);
+        } else {
+          EXPECT_NE(dom[j], dom[i]) << "a ghost of the own domain: " << i << " " << j;
+        }
+      }
+      EXPECT_TRUE(std::is_sorted(got.begin(), got.end())) << i;
+      entries += got.size();
+      for (std::uint32_t k = 0; k < list.count(i); ++k) {
+        const std::size_t j = list.neighbors(i)[k];
+        EXPECT_TRUE(std::find(got.begin(), got.end(), j) != got.end()) << "pair " << i << " " << j << " not at " << i;
+        if (dom[j] != dom[i]) {
+          ++cross;
+          const std::uint32_t* nj = list.domain_neighbors(j);
+          bool at_j = false;
+          for (std::uint32_t q = 0; q < list.domain_count(j); ++q) at_j = at_j || (nj[q] >= np && decode(nj[q]) == i);
+          EXPECT_TRUE(at_j) << "cross pair " << i << " " << j << " not at " << j;
+        } else {
+          ++intra;
+        }
+      }
+    }
+    EXPECT_EQ(entries, intra + 2 * cross) << domains << " domains";
+    EXPECT_GT(cross, 0u);
+    // Every ghost slot holds an exported particle of its own domain, in index order.
+    std::size_t slots = 0;
+    for (std::size_t d = 0; d < domains; ++d) {
+      const auto& ex = list.exports(d);
+      EXPECT_TRUE(std::is_sorted(ex.begin(), ex.end()));
+      for (std::size_t k = 0; k < ex.size(); ++k) {
+        EXPECT_EQ(dom[ex[k]], d);
+        EXPECT_EQ(list.ghost_particles()[list.ghost_offset(d) + k], ex[k]);
+      }
+      slots += ex.size();
+    }
+    EXPECT_EQ(slots, list.ghosts());
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(SizeRatios, ListVsBruteForce,
                          ::testing::Values(std::make_tuple(0.15, 0.2), std::make_tuple(0.15, 0.6),
                                            std::make_tuple(0.41, 0.3), std::make_tuple(0.73, 0.5),

@@ -50,9 +50,11 @@ Packed pack(const Particles& p) {
 
 Forces library_forces(const Particles& p, const Box& box, const ContactModel::Params& m, double skin, double rate,
                       double margin, int chunks) {
-  NeighborList list(skin, 1);
+  NeighborList list(skin, chunks);  // chunks thread domains
   list.build(p, box);
-  const Packed k = pack(p);
+  Packed k = pack(p);
+  fill_ghosts(list, p.size(), k.pos);
+  fill_ghosts(list, p.size(), k.vel);
   PairForceInput in;
   in.position = k.pos.data();
   in.velocity = k.vel.data();
@@ -63,7 +65,7 @@ Forces library_forces(const Particles& p, const Box& box, const ContactModel::Pa
   in.touch_margin = margin;
   std::vector<Packed4Array> out;
   Forces r;
-  contact_forces(in, list, m, chunks, out, &r.sums);
+  contact_forces(in, list, m, out, &r.sums);
   r.f.assign(3 * p.size(), 0.0);
   for (const auto& o : out)
     for (std::size_t i = 0; i < p.size(); ++i)
@@ -179,20 +181,34 @@ TEST(PairForces, CoincidentCentresGetAFixedAntisymmetricForceAlongX) {
   ASSERT_EQ(pairs.size(), 11u) << "too few isolated particles to test";
   const Forces before = library_forces(p, box, m, 0.1, 0.0, 1e-3, 1);
   for (auto [a, b] : pairs) p.x[b] = p.x[a], p.y[b] = p.y[a], p.z[b] = p.z[a];
-  const Forces lib = library_forces(p, box, m, 0.1, 0.0, 1e-3, 1);
-  for (double v : lib.f) ASSERT_TRUE(std::isfinite(v));
-  EXPECT_EQ(lib.sums.contacts, before.sums.contacts) << "coincident pairs are left out of the sums";
-  for (auto [a, b] : pairs) {
-    const std::size_t i = std::max(a, b), j = std::min(a, b);
-    const double fn = ContactModel::normal_force(m, p.radius[i] + p.radius[j], -(p.vx[i] - p.vx[j]));
-    ASSERT_GT(fn, 0.0);
-    EXPECT_EQ(lib.f[3 * i], fn) << "pair " << i << ", " << j;
-    EXPECT_EQ(lib.f[3 * i + 1], 0.0);
-    EXPECT_EQ(lib.f[3 * i + 2], 0.0);
-    EXPECT_EQ(lib.f[3 * j], -fn);
-    EXPECT_EQ(lib.f[3 * j + 1], 0.0);
-    EXPECT_EQ(lib.f[3 * j + 2], 0.0);
+  // One domain, and 2 or 3 (index ranges: some pairs are then across two domains and
+  // computed on both sides, which must agree on the direction).
+  std::size_t across = 0;
+  for (int domains : {1, 2, 3}) {
+    const Forces lib = library_forces(p, box, m, 0.1, 0.0, 1e-3, domains);
+    for (double v : lib.f) ASSERT_TRUE(std::isfinite(v));
+    EXPECT_EQ(lib.sums.contacts, before.sums.contacts) << "coincident pairs are left out of the sums";
+    for (auto [a, b] : pairs) {
+      const std::size_t i = std::max(a, b), j = std::min(a, b);
+      const double fn = ContactModel::normal_force(m, p.radius[i] + p.radius[j], -(p.vx[i] - p.vx[j]));
+      ASSERT_GT(fn, 0.0);
+      EXPECT_EQ(lib.f[3 * i], fn) << "pair " << i << ", " << j << ", " << domains << " domains";
+      EXPECT_EQ(lib.f[3 * i + 1], 0.0);
+      EXPECT_EQ(lib.f[3 * i + 2], 0.0);
+      EXPECT_EQ(lib.f[3 * j], -fn) << "pair " << i << ", " << j << ", " << domains << " domains";
+      EXPECT_EQ(lib.f[3 * j + 1], 0.0);
+      EXPECT_EQ(lib.f[3 * j + 2], 0.0);
+      if (domains == 2) {
+        auto dom = [&](std::size_t k) {
+          std::size_t lo, hi;
+          domain_range(0, 2, p.size(), p.n_large, k < p.n_large ? 0 : 1, lo, hi);
+          return k >= lo && k < hi ? 0 : 1;
+        };
+        across += dom(i) != dom(j) ? 1u : 0u;
+      }
+    }
   }
+  EXPECT_GT(across, 0u) << "no coincident pair across two domains: the test would not see that case";
 }
 
 TEST(ContactModel, SelectFormIsBitIdenticalToTheBranchingForm) {

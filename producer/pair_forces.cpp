@@ -1,4 +1,5 @@
-// pair_forces: half-list contact force loop with per-chunk buffers (Newton's third law).
+// pair_forces: the contact force loop over one thread domain's lists (Newton's third law
+// inside a domain), one force buffer per domain.
 #include "producer/pair_forces.hpp"
 
 #include <cmath>
@@ -263,11 +264,9 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
   double* __restrict oal = b.alpha.data();
   double* __restrict ofn = b.fn.data();
   double* __restrict orr = b.r.data();
-  int any_coincident = 0;
-#pragma omp simd reduction(| : any_coincident)
+#pragma omp simd
   for (std::size_t q = 0; q < m; ++q) {
     const bool coincident = br2[q] == 0.0;
-    any_coincident |= coincident ? 1 : 0;
     const double r = std::sqrt(br2[q]);
     const double inv = 1.0 / r;  // inf for coincident centres: everything it feeds is selected away
     const double wx = dvx[q] * bx[q];
@@ -283,6 +282,11 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
     ofz[q] = coincident ? 0.0 : bz[q] * s;
     if constexpr (Observe) oal[q] = coincident ? 0.0 : alpha, ofn[q] = fn, orr[q] = r;  // coincident: not in the sums
   }
+  // A loop of its own: a reduction in the loop above stopped GCC from vectorising it
+  // (the step 1.5x slower).
+  int any_coincident = 0;
+#pragma omp simd reduction(| : any_coincident)
+  for (std::size_t q = 0; q < m; ++q) any_coincident |= br2[q] == 0.0 ? 1 : 0;
   if (any_coincident != 0) {
     // The direction (1, 0, 0) above is from the smaller index to the larger. A pair across
     // two thread domains is also computed from its smaller index (the partner a ghost
@@ -381,8 +385,8 @@ void contact_forces_domain(const PairForceInput& in, const NeighborList& list, c
     std::memset(static_cast<void*>(out.data() + begin), 0, (end - begin) * sizeof(Packed4));
   }
   std::memset(static_cast<void*>(out.data() + in.n), 0, list.ghosts() * sizeof(Packed4));
-  // Sums in a local (stack) object, copied once: chunk buffers of several threads side by
-  // side in one vector would share cache lines, and every contact would move them.
+  // Sums in a local (stack) object, copied once: the sums of several threads side by side
+  // in one vector would share cache lines, and every contact would move them.
   ContactSums local;
   if (sums) {
     pair_loop<ContactModel, true>(in, list, model, d, nl, out.data(), local);

@@ -106,16 +106,23 @@ TEST(Checkpoint, DamagedFilesGiveAnErrorNamingTheFile) {
   EXPECT_THROW((void)load_checkpoint(path), std::runtime_error);
 }
 
+namespace {
+/// Dynamics parameters of the test scenes below (delta = 0.41, X_S = 0.3): two thread domains.
+DynamicsParams two_domains(std::int64_t n) {
+  DynamicsParams dp;
+  dp.contact = make_contact_params(scene_of(n, 0.41, 0.3), {}, 50.0);
+  dp.skin = 0.12;
+  dp.threads = 2;
+  return dp;
+}
+}  // namespace
+
 TEST(Checkpoint, RestoredDynamicsContinuesBitIdentically) {
   // Run, save (through the file), run on across a repartition of the thread domains;
   // restore a fresh Dynamics from the save (its neighbour list is rebuilt at another
   // moment) and run the same steps: identical bits (two thread domains).
   auto [p, box] = random_start(300, 0.41, 0.3, 0.5, 9, 0.3);
-  const Scene scene = scene_of(300, 0.41, 0.3);
-  DynamicsParams dp;
-  dp.contact = make_contact_params(scene, {}, 50.0);
-  dp.skin = 0.12;
-  dp.threads = 2;
+  const DynamicsParams dp = two_domains(300);
   const int saved_at = static_cast<int>(Dynamics::kRepartitionSteps) - 100, end = saved_at + 250;
   auto step = [&](Dynamics& d, int k) { d.step(1.0 - 1e-6 * k, 1.0 - 1e-6 * (k - 0.5), -1e-6 / dp.contact.dt); };
   Particles start = p;
@@ -127,7 +134,7 @@ TEST(Checkpoint, RestoredDynamicsContinuesBitIdentically) {
   store_particles(a.particles(), c);
   c.order = a.order();
   c.dynamics_steps = a.steps();
-  const std::string path = (std::filesystem::temp_directory_path() / "jamlines_restore_test.ckpt").string();
+  const std::string path = temp_path("restore");
   save_checkpoint(path, c);
   const double scale = a.scale(), rate = a.rate();
   for (int k = saved_at; k < end; ++k) step(a, k);
@@ -149,12 +156,7 @@ TEST(Checkpoint, RestoredDynamicsContinuesBitIdentically) {
 
 TEST(Checkpoint, RestoreRefusesAnOrderThatIsNotAPermutationKeepingLargeFirst) {
   auto [p, box] = random_start(200, 0.41, 0.3, 0.5, 3, 0.3);
-  const Scene scene = scene_of(200, 0.41, 0.3);
-  DynamicsParams dp;
-  dp.contact = make_contact_params(scene, {}, 50.0);
-  dp.skin = 0.12;
-  dp.threads = 2;
-  Dynamics d(p, box, dp);
+  Dynamics d(p, box, two_domains(200));
   const Particles state = d.particles();
   std::vector<std::uint32_t> order = d.order();
   ASSERT_EQ(order.size(), 200u);

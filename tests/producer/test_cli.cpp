@@ -201,7 +201,7 @@ TEST(Cli, ShortProtocolHasBothBranchesAndUnjamsOnUnloading) {
 }
 
 /// One thread, and two: the thread domains are repartitioned every
-/// Dynamics::kRepartitionSteps steps (the run has ~13 of them), and the resumed run must
+/// Dynamics::kRepartitionSteps steps (the run, ~25000 steps, has 12 of them), and the resumed run must
 /// repartition at the same steps from the checkpoint's order.
 class ResumeThreads : public ::testing::TestWithParam<int> {};
 

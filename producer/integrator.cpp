@@ -84,18 +84,9 @@ const Particles& Dynamics::particles() const {
 void Dynamics::restore(const Particles& state, double scale, double rate, const std::vector<std::uint32_t>& order,
                        std::int64_t steps) {
   const std::size_t n = state.size();
-  own_order_valid_ = false;
-  steps_ = steps;
-  scale_ = scale;
-  rate_ = rate;
-  box_ = Box({ref_edges_[0] * scale, ref_edges_[1] * scale, ref_edges_[2] * scale});
-  if (list_.domains() == 1) {
-    p_ = state;
-  } else if (order.empty()) {
-    order_ = slab_order(state, box_, list_.domains());
-    p_ = state.permuted(order_);
-  } else {
-    // A permutation that keeps the large particles first, or the checkpoint is not ours.
+  if (list_.domains() > 1 && !order.empty()) {
+    // A permutation that keeps the large particles first, or the checkpoint is not ours
+    // (checked before anything is replaced).
     std::vector<char> seen(n, 0);
     bool ok = order.size() == n;
     for (std::size_t k = 0; ok && k < n; ++k) {
@@ -107,6 +98,18 @@ void Dynamics::restore(const Particles& state, double scale, double rate, const 
       throw std::invalid_argument(fmt::format("the particle order to restore is not a permutation of the {} particles "
                                               "that keeps the {} large ones first",
                                               n, state.n_large));
+  }
+  own_order_valid_ = false;
+  steps_ = steps;
+  scale_ = scale;
+  rate_ = rate;
+  box_ = Box({ref_edges_[0] * scale, ref_edges_[1] * scale, ref_edges_[2] * scale});
+  if (list_.domains() == 1) {
+    p_ = state;
+  } else if (order.empty()) {
+    order_ = slab_order(state, box_, list_.domains());
+    p_ = state.permuted(order_);
+  } else {
     order_ = order;
     p_ = state.permuted(order_);
   }

@@ -294,9 +294,7 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
     for (std::size_t q = 0; q < m; ++q) {
       const std::uint32_t j = bj[q];
       if (br2[q] != 0.0 || j < n || ghost_of[j - n] < b.i[q]) continue;
-      const double fn = Model::normal_force_select(prm, brs[q], dvx[q]);
-      ofx[q] = -fn;
-      if constexpr (Observe) ofn[q] = fn;
+      ofx[q] = -Model::normal_force_select(prm, brs[q], dvx[q]);  // (not in the sums: alpha is 0 there)
     }
   }
   pack_forces(b, m);

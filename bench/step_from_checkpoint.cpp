@@ -6,7 +6,8 @@
 // (producer/README_producer.md, "Performance"); not a test.
 //
 // Usage: step_from_checkpoint CKPT --n N --delta D --xs X [--threads T] [--blocks B]
-//          [--steps S] [--skin F] [--dt-factor F]
+//          [--steps S] [--skin F] [--dt-factor F] [--builds]
+// --builds times the neighbour-list build at that state instead (steps = builds per block).
 // The scene flags must be those of the run that wrote CKPT (the particle count is checked).
 #include <algorithm>
 #include <chrono>
@@ -29,6 +30,7 @@ int main(int argc, char** argv) {
   std::string path;
   SceneParams sp;
   int threads = 1, blocks = 40, steps = 100, warm = 200;
+  bool builds = false;
   double skin = RunOptions{}.skin, dt_factor = RunOptions{}.dt_factor;
   CLI::App app{"step_from_checkpoint: minimum time per Dynamics::step at a fixed box from a checkpoint's state"};
   app.add_option("checkpoint", path, "a jamlines-produce checkpoint (OUTPUT.ckpt)")->required();
@@ -41,6 +43,7 @@ int main(int argc, char** argv) {
   app.add_option("--warm", warm, "untimed steps first")->capture_default_str()->check(CLI::Range(0, 100000000));
   app.add_option("--skin", skin, "Verlet skin, units of the smallest diameter present (as jamlines-produce)")
       ->capture_default_str();
+  app.add_flag("--builds", builds, "time NeighborList::build at the state (a copy of the dynamics' list) instead of the step");
   app.add_option("--dt-factor", dt_factor, "dt = t_c / dt-factor (as jamlines-produce)")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
@@ -57,6 +60,17 @@ int main(int argc, char** argv) {
     Dynamics d(p, box, dp);
     for (int s = 0; s < warm; ++s) d.step();
     double best = INFINITY;
+    if (builds) {
+      NeighborList list = d.list();
+      for (int b = 0; b < blocks; ++b) {
+        const auto t0 = std::chrono::steady_clock::now();
+        for (int s = 0; s < steps; ++s) list.build(d.state(), d.box());
+        best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / steps);
+      }
+      std::printf("%s: %d thread(s): %.1f us per list build (fastest of %d blocks of %d), %zu pairs, %zu ghosts\n",
+                  path.c_str(), threads, best * 1e6, blocks, steps, list.pairs(), list.ghosts());
+      return 0;
+    }
     for (int b = 0; b < blocks; ++b) {
       const auto t0 = std::chrono::steady_clock::now();
       for (int s = 0; s < steps; ++s) d.step();

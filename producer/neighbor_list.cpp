@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <fmt/core.h>
 #include <omp.h>
 #include <stdexcept>
@@ -14,9 +15,41 @@
 
 namespace jamlines::producer {
 
+namespace {
+constexpr int kMaxReach = 8;  // cells each way that a search stencil holds
+}  // namespace
+
 NeighborList::NeighborList(double skin, int threads) : skin_(skin), threads_(std::max(1, threads)) {
   if (!(skin > 0.0 && std::isfinite(skin))) throw std::invalid_argument(fmt::format("--skin must be > 0, got {}", skin));
 }
+
+namespace {
+/// The expected cost of one culled search of radius `cut` in grid g holding `count`
+/// particles, from a particle at a cell centre: 4 per row of cells (one slot range) plus
+/// 1 per candidate (see search_in below).
+double search_cost(const CellGrid& g, double cut, double count) {
+  double low2[3][2 * kMaxReach + 1];
+  int m[3];
+  for (int a = 0; a < 3; ++a) {
+    const int reach = std::min(kMaxReach, g.reach(a, cut));
+    const bool whole = 2 * reach + 1 >= g.cells(a);
+    m[a] = whole ? g.cells(a) : 2 * reach + 1;
+    for (int k = 0; k < m[a]; ++k) {
+      const double d = whole ? 0.0 : (std::abs(k - reach) - 0.5) * g.cell_edge(a);
+      low2[a][k] = d > 0.0 ? d * d : 0.0;
+    }
+  }
+  double rows = 0.0, cells = 0.0;
+  for (int c = 0; c < m[2]; ++c)
+    for (int b = 0; b < m[1]; ++b) {
+      const double yz = low2[2][c] + low2[1][b];
+      if (!(yz < cut * cut)) continue;
+      rows += 1.0;
+      for (int k = 0; k < m[0]; ++k) cells += low2[0][k] + yz < cut * cut ? 1.0 : 0.0;
+    }
+  return 4.0 * rows + cells * count / static_cast<double>(g.cell_count());
+}
+}  // namespace
 
 void NeighborList::build(const Particles& p, const Box& box) {
   const std::size_t n = p.size();
@@ -36,26 +69,29 @@ void NeighborList::build(const Particles& p, const Box& box) {
           box.edge(a), 2.0 * rm + skin_));
   const double* r = p.radius.data();
   if (has_[0]) grid_[0].build(p.x.data(), p.y.data(), p.z.data(), r, 0, nl, box, 2.0 * rmax_[0] + skin_);
-  if (has_[1]) grid_[1].build(p.x.data(), p.y.data(), p.z.data(), r, nl, n, box, 2.0 * rmax_[1] + skin_);
+  // Small cells no finer than the large-small cutoff over the stencil's reach (only
+  // delta below ~0.06 with many small particles comes near it), so that a search from a
+  // large particle never needs more cells than a stencil holds.
+  if (has_[1])
+    grid_[1].build(p.x.data(), p.y.data(), p.z.data(), r, nl, n, box,
+                   std::max(2.0 * rmax_[1] + skin_, (rmax_[0] + rmax_[1] + skin_) / (kMaxReach - 0.5)));
   // Large-small pairs: search from the cheaper side. From each small particle, the 27
   // large cells around it; from each large particle, the small cells within
   // r_L + r_S + skin (many, but few large particles when delta is small).
   ls_from_large_ = false;
   if (has_[0] && has_[1]) {
     const double cut = rmax_[0] + rmax_[1] + skin_;
-    // Cost in units of one candidate test from the small side, measured (bench of the
-    // build at N = 6000, delta = 0.15-0.73): a row of cells (one slot range) costs ~4, a
-    // candidate from the large side ~8 (it lands in another particle's list: an atomic
-    // count and a scattered write, and that list needs sorting).
-    auto stencil = [](const CellGrid& g, double c, int from_axis) {
-      double m = 1.0;
-      for (int a = from_axis; a < 3; ++a) m *= std::min(2 * g.reach(a, c) + 1, g.cells(a));
-      return m;
-    };
-    const double per_large = static_cast<double>(n - nl) / static_cast<double>(grid_[1].cell_count());
-    const double per_small = static_cast<double>(nl) / static_cast<double>(grid_[0].cell_count());
-    const double c_large = static_cast<double>(nl) * (4.0 * stencil(grid_[1], cut, 1) + 8.0 * stencil(grid_[1], cut, 0) * per_large);
-    const double c_small = static_cast<double>(n - nl) * (4.0 * stencil(grid_[0], cut, 1) + stencil(grid_[0], cut, 0) * per_small);
+    // Cost in units of one candidate test (8 per vector instruction): a row of cells (one
+    // slot range) costs ~4, a candidate ~1 from either side, a pair found from the large
+    // side ~5 more (an atomic count and a write into another particle's list), and the
+    // large side's search 1.3x more again (calibrated on the build at N = 6000, delta =
+    // 0.15-0.73, bench/step_from_checkpoint --builds: the large side is 1.3-1.8x faster at
+    // delta = 0.15 and 1.3x at 0.41, the small side 1.2x faster at 0.73).
+    const double c_large =
+        1.3 * (static_cast<double>(nl) * search_cost(grid_[1], cut, static_cast<double>(n - nl)) +
+               5.0 * static_cast<double>(nl) * static_cast<double>(n - nl) / box.volume() * (4.0 / 3.0) *
+                   std::numbers::pi * (cut * cut * cut - rmax_[0] * rmax_[0] * rmax_[0]));
+    const double c_small = static_cast<double>(n - nl) * search_cost(grid_[0], cut, static_cast<double>(nl));
     ls_from_large_ = c_large < c_small;
   }
   count_.resize(n);
@@ -78,20 +114,56 @@ void NeighborList::build(const Particles& p, const Box& box) {
 
 namespace {
 
-/// Splits an axis stencil (cells in order, periodic) into runs of consecutive cells:
-/// cells of one row are consecutive in the grid's slot order (x varies fastest), so a
-/// run of x cells is one contiguous range of slots. Returns the number of runs.
-int x_runs(const int* sx, int mx, int* lo, int* hi) {
-  int runs = 0;
-  for (int d = 0; d < mx; ++d) {
-    if (runs > 0 && sx[d] == hi[runs - 1] + 1) {
-      hi[runs - 1] = sx[d];
+/// Cells sx.cell[lo..hi] as runs of consecutive cells [rlo[u], rhi[u]]: at most two,
+/// since the stencil's cells are consecutive but for one wrap around the box (or the
+/// whole axis in order). Returns the number of runs.
+struct AxisStencil;
+int x_runs(const AxisStencil& sx, int lo, int hi, int* rlo, int* rhi);
+
+/// One axis of a search stencil: the cells within `reach` of coordinate p, in offset order
+/// -reach .. reach around p's cell, each with the squared distance from p to the cell's
+/// slab along the axis (0 for p's own cell). A stencil that would reach around the box
+/// onto itself (2 reach + 1 >= cells) is the whole axis once, every distance 0.
+struct AxisStencil {
+  int m = 0;
+  int cell[2 * kMaxReach + 1];
+  double low2[2 * kMaxReach + 1];
+};
+
+int x_runs(const AxisStencil& sx, int lo, int hi, int* rlo, int* rhi) {
+  int nr = 0;
+  rlo[0] = rhi[0] = sx.cell[lo];
+  for (int k = lo + 1; k <= hi; ++k) {
+    if (sx.cell[k] == rhi[nr] + 1) {
+      rhi[nr] = sx.cell[k];
     } else {
-      lo[runs] = hi[runs] = sx[d];
-      ++runs;
+      ++nr;
+      rlo[nr] = rhi[nr] = sx.cell[k];
     }
   }
-  return runs;
+  return nr + 1;
+}
+
+inline void axis_stencil(const CellGrid& g, int axis, double p, int reach, AxisStencil& s) {
+  const int n = g.cells(axis);
+  reach = std::min(kMaxReach, reach);
+  if (2 * reach + 1 >= n) {
+    s.m = n;
+    for (int k = 0; k < n; ++k) s.cell[k] = k, s.low2[k] = 0.0;
+    return;
+  }
+  const int c = g.coord(axis, p);
+  const double e = g.cell_edge(axis);
+  s.m = 0;
+  for (int o = -reach; o <= reach; ++o) {
+    // Distance to the near face of cell c + o (p may sit on the far face of its clamped
+    // cell, which only underestimates: never culls a cell it needs).
+    const double gap = o > 0 ? (c + o) * e - p : (o < 0 ? p - (c + o + 1) * e : 0.0);
+    const double d = gap > 0.0 ? gap : 0.0;
+    s.cell[s.m] = ((c + o) % n + n) % n;
+    s.low2[s.m] = d * d;
+    ++s.m;
+  }
 }
 
 #if defined(__AVX512F__) && defined(__AVX512VL__)
@@ -153,26 +225,43 @@ template <bool Periodic>
 std::size_t search_in(const CellGrid& g, const MinimumImage& mi, std::size_t i, double xi, double yi, double zi,
                       double ri, double reach_cut, double skin, bool below, std::uint32_t* out, std::size_t c,
                       std::size_t stride) {
-  constexpr int kMaxReach = 8;
-  int sx[2 * kMaxReach + 1], sy[2 * kMaxReach + 1], sz[2 * kMaxReach + 1];
-  int lo[2 * kMaxReach + 1], hi[2 * kMaxReach + 1];
-  const int mx = g.axis_stencil(0, g.coord(0, xi), std::min(kMaxReach, g.reach(0, reach_cut)), sx);
-  const int my = g.axis_stencil(1, g.coord(1, yi), std::min(kMaxReach, g.reach(1, reach_cut)), sy);
-  const int mz = g.axis_stencil(2, g.coord(2, zi), std::min(kMaxReach, g.reach(2, reach_cut)), sz);
-  const int runs = x_runs(sx, mx, lo, hi);
+  AxisStencil sx, sy, sz;
+  axis_stencil(g, 0, xi, g.reach(0, reach_cut), sx);
+  axis_stencil(g, 1, yi, g.reach(1, reach_cut), sy);
+  axis_stencil(g, 2, zi, g.reach(2, reach_cut), sz);
+  // Culled to the sphere of radius reach_cut: a row of cells (fixed y, z) is skipped when
+  // its y-z distance alone exceeds it, and within a row only the x cells within the rest
+  // are scanned (at delta = 0.15 the large-small stencil of 9^3 cells becomes ~half as
+  // many). The slack keeps round-off from culling a cell that holds a pair of the list.
+  const double cut2 = reach_cut * reach_cut * (1.0 + 1e-10);
   const std::uint32_t limit = below ? static_cast<std::uint32_t>(i) : UINT32_MAX;
 #if !(defined(__AVX512F__) && defined(__AVX512VL__))
   std::uint32_t scratch = 0;
 #endif
-  for (int a = 0; a < mz; ++a)
-    for (int b = 0; b < my; ++b)
-      for (int u = 0; u < runs; ++u) {
-        const std::uint32_t e = g.end_slot(hi[u], sy[b], sz[a]);
+  // Consecutive cells of a row are one contiguous range of slots (x varies fastest): at
+  // most two ranges, where the stencil wraps around the box. Rows of 3 cells are scanned
+  // whole (culling them cost more than it saved at delta = 0.41-0.73).
+  const bool cull_x = sx.m > 3;
+  int rlo[2], rhi[2];
+  const int whole_runs = cull_x ? 0 : x_runs(sx, 0, sx.m - 1, rlo, rhi);
+  for (int a = 0; a < sz.m; ++a)
+    for (int b = 0; b < sy.m; ++b) {
+      const double yz2 = sz.low2[a] + sy.low2[b];
+      if (!(yz2 < cut2)) continue;
+      int lo = 0, hi = sx.m - 1;
+      if (cull_x) {
+        const double w2 = cut2 - yz2;
+        while (!(sx.low2[lo] < w2)) ++lo;  // the own cell (distance 0) always stays
+        while (!(sx.low2[hi] < w2)) --hi;
+      }
+      const int nr = cull_x ? x_runs(sx, lo, hi, rlo, rhi) : whole_runs;
+      for (int u = 0; u < nr; ++u) {
+        const std::uint32_t q0 = g.first_slot(rlo[u], sy.cell[b], sz.cell[a]);
+        const std::uint32_t e = g.end_slot(rhi[u], sy.cell[b], sz.cell[a]);
 #if defined(__AVX512F__) && defined(__AVX512VL__)
-        c = scan_slots_avx512<Periodic>(g, mi, g.first_slot(lo[u], sy[b], sz[a]), e, xi, yi, zi, ri, skin, limit, out, c,
-                                        stride);
+        c = scan_slots_avx512<Periodic>(g, mi, q0, e, xi, yi, zi, ri, skin, limit, out, c, stride);
 #else
-        for (std::uint32_t q = g.first_slot(lo[u], sy[b], sz[a]); q < e; ++q) {
+        for (std::uint32_t q = q0; q < e; ++q) {
           const std::uint32_t j = g.index(q);
           const double* pj = g.packed(q);
           double dx = xi - pj[0], dy = yi - pj[1], dz = zi - pj[2];
@@ -188,6 +277,7 @@ std::size_t search_in(const CellGrid& g, const MinimumImage& mi, std::size_t i, 
         }
 #endif
       }
+    }
   return c;
 }
 
@@ -249,27 +339,19 @@ std::size_t NeighborList::fill(const Particles& p, const Box& box) {
     const double reach_cut = rmax_[0] + rmax_[1] + skin;
 #pragma omp parallel for num_threads(threads_) schedule(dynamic, 4)
     for (std::size_t i = 0; i < nl; ++i) {
+      // The same search as from the small side (culled stencil, 8 candidates per vector),
+      // into a per-thread scratch list; then i goes into each partner's list.
+      thread_local std::vector<std::uint32_t> found(256);
       const double xi = x[i], yi = y[i], zi = z[i], ri = rad[i];
-      constexpr int kMaxReach = 8;
-      int sx[2 * kMaxReach + 1], sy[2 * kMaxReach + 1], sz[2 * kMaxReach + 1];
-      const int mx = g.axis_stencil(0, g.coord(0, xi), std::min(kMaxReach, g.reach(0, reach_cut)), sx);
-      const int my = g.axis_stencil(1, g.coord(1, yi), std::min(kMaxReach, g.reach(1, reach_cut)), sy);
-      const int mz = g.axis_stencil(2, g.coord(2, zi), std::min(kMaxReach, g.reach(2, reach_cut)), sz);
-      for (int a = 0; a < mz; ++a)
-        for (int b = 0; b < my; ++b)
-          for (int d = 0; d < mx; ++d) {
-            const std::uint32_t e = g.end_slot(sx[d], sy[b], sz[a]);
-            for (std::uint32_t q = g.first_slot(sx[d], sy[b], sz[a]); q < e; ++q) {
-              const double* pj = g.packed(q);
-              const double dx = mi.x(xi - pj[0]), dy = mi.y(yi - pj[1]), dz = mi.z(zi - pj[2]);
-              const double rc = ri + pj[3] + skin;
-              if (dx * dx + dy * dy + dz * dz < rc * rc) {
-                const std::uint32_t j = g.index(q);
-                const std::uint32_t slot = std::atomic_ref<std::uint32_t>(cnt[j]).fetch_add(1, std::memory_order_relaxed);
-                if (slot < stride) nb[j * stride + slot] = static_cast<std::uint32_t>(i);
-              }
-            }
-          }
+      std::size_t m;
+      while ((m = search(g, mi, i, xi, yi, zi, ri, reach_cut, skin, false, found.data(), 0, found.size())) >
+             found.size())
+        found.resize(2 * m);
+      for (std::size_t k = 0; k < m; ++k) {
+        const std::uint32_t j = found[k];
+        const std::uint32_t slot = std::atomic_ref<std::uint32_t>(cnt[j]).fetch_add(1, std::memory_order_relaxed);
+        if (slot < stride) nb[j * stride + slot] = static_cast<std::uint32_t>(i);
+      }
     }
   }
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <tuple>
 
 #include "producer_test_util.hpp"
@@ -211,4 +212,32 @@ TEST(NeighborList, ListsThatFillTheirRowExactlyOrOverflowKeepEveryPair) {
     for (const auto& [i, j] : ref) EXPECT_TRUE(listed(list, i, j)) << "k = " << k << ": pair " << i << ", " << j;
     EXPECT_EQ(list.pairs(), ref.size()) << "k = " << k;
   }
+}
+
+TEST(NeighborList, TinySizeRatioReachesEveryLargeSmallPair) {
+  // delta = 0.008 with many small particles: the small grid's cells (capped at ~4 per
+  // particle) are ~0.05, so the large-small cutoff ~0.5 spans more cells than a search
+  // stencil holds (8 each way); the grid must be coarsened rather than pairs lost.
+  const std::size_t nl = 12, ns = 150000, n = nl + ns;
+  std::vector<double> radius(n, 0.004), mass(n, 1.0);
+  for (std::size_t i = 0; i < nl; ++i) radius[i] = 0.5;
+  Particles p = Particles::custom(radius, mass, nl);
+  const Box box = Box::cubic(4.0);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 4.0);
+  for (std::size_t i = 0; i < n; ++i) p.set_position(i, {u(rng), u(rng), u(rng)});
+  const double skin = 0.0008;
+  NeighborList list(skin, 1);
+  list.build(p, box);
+  std::size_t pairs = 0, found = 0;
+  for (std::size_t j = nl; j < n; ++j)
+    for (std::size_t i = 0; i < nl; ++i) {
+      const jamlines::Vec3 d = box.minimum_image({p.x[i] - p.x[j], p.y[i] - p.y[j], p.z[i] - p.z[j]});
+      if (std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) < 0.504 + skin) {
+        ++pairs;
+        found += listed(list, j, i) ? 1 : 0;
+      }
+    }
+  EXPECT_GT(pairs, 10000u);
+  EXPECT_EQ(found, pairs);
 }

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "formats/box.hpp"
@@ -13,7 +14,7 @@
 
 namespace jamlines::producer {
 
-/// Half list: pair (i, j) is stored once, in the list of the larger index i (j < i).
+/// Half list (one thread): pair (i, j) is stored once, in the list of the larger index i (j < i).
 /// Because large particles come first, a large-small pair sits in the small particle's
 /// list: a large particle among thousands of small ones keeps a short list, and the work
 /// per list stays even across threads. Each list is sorted by j, so that the force sum of
@@ -27,6 +28,8 @@ namespace jamlines::producer {
 /// large particle, the small cells within r_L + r_S + skin (delta = 0.15: 9^3 cells of
 /// ~0.2 around each of ~80 large particles, instead of ~35 large candidates around each
 /// of ~5900 small ones), writing into the small particles' lists (LAMMPS "neighbor multi").
+/// Every search is culled to the sphere of its cutoff (rows of cells beyond it skipped,
+/// long rows trimmed) and tests 8 candidates per AVX-512 instruction where available.
 ///
 /// Thread domains (threads > 1): domain d owns the index slice domain_range(d) of each
 /// species (thread_domains.hpp; the integrator orders the particles so that a slice is a
@@ -38,11 +41,19 @@ namespace jamlines::producer {
 /// record there each step (pair_forces: copy_ghosts), one sequential stream instead of
 /// random reads of cache lines the other core has just written. Domain lists are sorted by
 /// the partner's index (the slot replaces it in place), so the force sums depend only on
-/// which pairs touch, as with the half list.
+/// which pairs touch, as with the half list. With threads > 1 the domain lists are built
+/// directly, each domain by its own thread (no half list is made): like pairs across a
+/// boundary are found by both sides' searches (the distance test is symmetric to the
+/// bit), a large-small pair across one by the searching side only, which posts it to the
+/// other domain's thread; the lists equal those of the half list split by domain.
 class NeighborList {
  public:
+  /// From which side large-small pairs are searched: the cheaper by the cost model, or
+  /// forced (tests and benchmarks: both give the same lists).
+  enum class LargeSmallSide { Auto, FromLarge, FromSmall };
+
   /// skin: extra distance beyond contact (units of 2 r_L); threads: OpenMP threads.
-  NeighborList(double skin, int threads);
+  NeighborList(double skin, int threads, LargeSmallSide side = LargeSmallSide::Auto);
 
   /// Builds the list for the current positions (in [0, L]) and box, and records them as
   /// the reference of the rebuild test.
@@ -55,11 +66,15 @@ class NeighborList {
   /// `margin` (units of 2 r_L) widens the contact distance R to R + margin.
   double allowed_displacement(const Box& box, double margin = 0.0) const;
 
+  /// The half list: one thread only (threads > 1 builds the domain lists alone).
   std::uint32_t count(std::size_t i) const { return count_[i]; }
   const std::uint32_t* neighbors(std::size_t i) const { return nb_.data() + i * stride_; }
   std::size_t stride() const { return stride_; }
+  /// Distinct pairs listed (within the cutoff with the skin).
   std::size_t pairs() const { return pairs_; }
   std::int64_t builds() const { return builds_; }
+  /// Whether the last build searched large-small pairs from the large side.
+  bool searched_from_large() const { return ls_from_large_; }
   double skin() const { return skin_; }
   /// Reference positions and box edges of the last build (for the displacement test).
   const std::vector<double>& ref_x() const { return x0_; }
@@ -77,7 +92,9 @@ class NeighborList {
   }
   std::size_t domain_stride() const { return domains() > 1 ? dstride_ : stride_; }
   /// Ghost slots in all (records n .. n + ghosts() - 1 of the packed arrays).
-  std::size_t ghosts() const { return ghost_of_.size(); }
+  std::size_t ghosts() const { return domains() > 1 ? nghost_ : 0; }
+  /// The particle a domain-list entry names (a ghost slot n + s: the particle copied there).
+  std::size_t partner(std::uint32_t entry) const { return entry < count_n_ ? entry : ghost_of_[entry - count_n_]; }
   /// The particle whose copy ghost slot s (record n + s) holds.
   const std::uint32_t* ghost_particles() const { return ghost_of_.data(); }
   /// Domain d's particles that other domains read, in index order; particle exports(d)[k]
@@ -87,7 +104,7 @@ class NeighborList {
 
  private:
   std::size_t fill(const Particles& p, const Box& box);  // returns the largest count found
-  void build_domains(std::size_t n, std::size_t n_large);  // the domain lists from the half list
+  std::size_t fill_domains(const Particles& p, const Box& box);  // threads > 1; returns the largest count
 
   double skin_;
   int threads_;
@@ -95,6 +112,7 @@ class NeighborList {
   std::size_t pairs_ = 0;
   std::int64_t builds_ = 0;
   double rmax_[2] = {0.0, 0.0};
+  LargeSmallSide side_;
   bool ls_from_large_ = false;  // large-small pairs searched from the large side
   bool has_[2] = {false, false};
   CellGrid grid_[2];
@@ -104,13 +122,18 @@ class NeighborList {
   Vec3 edges0_{0.0, 0.0, 0.0};
   // Thread domains (threads_ > 1).
   std::size_t n_large_ = 0;
-  std::size_t dstride_ = 0;
+  std::size_t dstride_ = 16;
+  std::size_t nghost_ = 0;
+  std::size_t count_n_ = 0;  // particles of the last build
   std::vector<std::uint32_t> dcount_, dnb_;
   std::vector<std::uint32_t> domain_of_;  // per particle
   std::vector<std::vector<std::uint32_t>> exports_;
   std::vector<std::size_t> goff_;
   std::vector<std::uint32_t> ghost_of_;
   std::vector<std::uint32_t> slot_;  // per particle: its ghost slot, if exported
+  std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> outbox_;  // [from * domains + to]: (row, partner)
+  std::vector<std::size_t> thread_need_, thread_pairs_;
+  std::vector<std::size_t> range_[4];  // per domain: first and end large, first and end small
 };
 
 }  // namespace jamlines::producer

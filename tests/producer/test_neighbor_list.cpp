@@ -38,7 +38,9 @@ TEST_P(ListVsBruteForce, HoldsEveryTouchingPairOfRandomConfigurations) {
   for (std::uint64_t seed = 1; seed <= 12; ++seed) {
     const double phi = fitting_phi(scene, 0.3 + 0.05 * static_cast<double>(seed % 8), 0.1 * delta);  // up to 0.65
     auto [p, box] = random_start(n, delta, x_s, phi, seed);
-    NeighborList list(0.1 * delta, 1);
+    // Large-small pairs from the side the cost model picks, and (alternating) forced.
+    const auto side = static_cast<NeighborList::LargeSmallSide>(seed % 3);
+    NeighborList list(0.1 * delta, 1, side);
     list.build(p, box);
     const auto ref = touching_pairs(p, box, 0.1 * delta);  // everything within the skin
     std::size_t found = 0;
@@ -87,12 +89,18 @@ TEST_P(ListVsBruteForce, DomainListsHoldEveryPairOnBothSidesOfADomainBoundary) {
   const std::int64_t n = count_for(delta);
   const double skin = 0.1 * delta;
   const double phi = fitting_phi(scene_of(n, delta, x_s), 0.6, skin);
-  for (std::size_t domains : {2u, 3u}) {
+  using Side = NeighborList::LargeSmallSide;
+  for (const auto& [domains, side] : {std::pair{2u, Side::Auto}, std::pair{3u, Side::Auto},
+                                      std::pair{2u, Side::FromLarge}, std::pair{3u, Side::FromSmall}}) {
+    SCOPED_TRACE(::testing::Message() << domains << " domains, side " << static_cast<int>(side));
     auto [p0, box] = random_start(n, delta, x_s, phi, 7);
     const Particles p = p0.permuted(slab_order(p0, box, domains));
-    NeighborList list(skin, static_cast<int>(domains));
+    NeighborList list(skin, static_cast<int>(domains), side);
     list.build(p, box);
     ASSERT_EQ(list.domains(), domains);
+    NeighborList half(skin, 1);  // the reference: the one-thread half list of the same order
+    half.build(p, box);
+    EXPECT_EQ(list.pairs(), half.pairs());
     const std::size_t np = p.size();
     std::vector<std::size_t> dom(np);
     for (std::size_t d = 0; d < domains; ++d)
@@ -118,8 +126,8 @@ TEST_P(ListVsBruteForce, DomainListsHoldEveryPairOnBothSidesOfADomainBoundary) {
       }
       EXPECT_TRUE(std::is_sorted(got.begin(), got.end())) << i;
       entries += got.size();
-      for (std::uint32_t k = 0; k < list.count(i); ++k) {
-        const std::size_t j = list.neighbors(i)[k];
+      for (std::uint32_t k = 0; k < half.count(i); ++k) {
+        const std::size_t j = half.neighbors(i)[k];
         EXPECT_TRUE(std::find(got.begin(), got.end(), j) != got.end()) << "pair " << i << " " << j << " not at " << i;
         if (dom[j] != dom[i]) {
           ++cross;

@@ -252,6 +252,11 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
         copy_ghosts(list_, d, n, vel_records);
       }
 #pragma omp barrier
+      for (std::size_t d = 0; d < nd; ++d)
+        if (d % nt != tid) {  // the other domains' copies, which this thread's pairs read
+          prefetch_ghosts(list_, d, n, pos_records);
+          prefetch_ghosts(list_, d, n, vel_records);
+        }
     }
     for (std::size_t d = tid; d < nd; d += nt) {
       contact_forces_domain(in, list_, prm_.contact, d, force_[d], observe ? &part_sums_[d] : nullptr);

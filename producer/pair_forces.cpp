@@ -449,6 +449,13 @@ void copy_ghosts(const NeighborList& list, std::size_t d, std::size_t n, Packed4
 #endif
 }
 
+void prefetch_ghosts(const NeighborList& list, std::size_t d, std::size_t n, const Packed4* records) {
+  if (list.domains() < 2) return;
+  const char* a = reinterpret_cast<const char*>(records + n + list.ghost_offset(d));
+  const std::size_t bytes = list.exports(d).size() * sizeof(Packed4);
+  for (std::size_t o = 0; o < bytes; o += 64) __builtin_prefetch(a + o, 0, 3);
+}
+
 void fill_ghosts(const NeighborList& list, std::size_t n, Packed4Array& records) {
   records.resize(n + list.ghosts());
   for (std::size_t d = 0; d < list.domains(); ++d) copy_ghosts(list, d, n, records.data());

@@ -73,6 +73,11 @@ void add_sums(const std::vector<ContactSums>& part, ContactSums& sums);
 /// (non-temporal) stores where the target has them, then a store fence: a block handed to
 /// the other core that way costs 1/3 of plain stores on this VM (bench/core_transfer).
 void copy_ghosts(const NeighborList& list, std::size_t d, std::size_t n, Packed4* records);
+/// Prefetches domain d's ghost slots of `records` into this core's cache: called after the
+/// barrier by each thread for the domains it does not own, so that the streamed copies
+/// arrive as one sequential block instead of a miss at each partner's first read (~5 %
+/// of a 2-thread step at delta = 0.41, step_from_checkpoint).
+void prefetch_ghosts(const NeighborList& list, std::size_t d, std::size_t n, const Packed4* records);
 /// Resizes records (n particles) to n + list.ghosts() and copies every domain's ghosts
 /// (set-up and tests; the step loop calls copy_ghosts per thread).
 void fill_ghosts(const NeighborList& list, std::size_t n, Packed4Array& records);

@@ -144,6 +144,8 @@ double time_floor(Particles p, const Box& box, const NeighborList& list, const D
       if (nd > 1) {
         for (std::size_t d = tid; d < nd; d += tn) copy_ghosts(list, d, n, P), copy_ghosts(list, d, n, W);
 #pragma omp barrier
+        for (std::size_t d = 0; d < nd; ++d)
+          if (d % tn != tid) prefetch_ghosts(list, d, n, P), prefetch_ghosts(list, d, n, W);
       }
       for (std::size_t d = tid; d < nd; d += tn) {
         contact_forces_domain(in, list, prm.contact, d, force[d], nullptr);

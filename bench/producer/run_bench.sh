@@ -119,6 +119,22 @@ kv() {  # kv "k1=v1<TAB>k2=v2..." key -> value
   printf '%s\n' "$1" | tr '\t' '\n' | sed -n "s/^$2=//p" | head -1
 }
 now() { date +%s.%N; }
+# core_probe: seconds of one fixed loop pinned to each CPU (taskset), e.g. "cpu0 0.14 cpu1
+# 0.21": the host can run the VM's vCPUs at different speeds for minutes at a time, which
+# decides both a 1-thread figure (the CPU the run lands on) and the 2-thread one (the
+# slower CPU holds the other thread back).
+core_probe() {
+  command -v taskset >/dev/null 2>&1 || { echo "no taskset"; return; }
+  local c out=""
+  for ((c = 0; c < $(nproc); c++)); do
+    out="$out cpu$c $(taskset -c "$c" "$PY" -c 'import time
+t = time.perf_counter(); s = 0
+for i in range(3000000): s += i
+print(round(time.perf_counter() - t, 3))')"
+  done
+  echo "${out# }"
+}
+CORE_LOG=""
 py() { $PY -c "$1"; }
 
 # measure LOG CMD...: runs CMD under /usr/bin/time -v (LOG.time), stdout to LOG.out,
@@ -158,6 +174,8 @@ run_produce() {
 
 echo "run_bench.sh: $(date -u '+%Y-%m-%d %H:%M UTC'), N = $N, cycle = $CYCLE_STEPS steps, out = $OUT" >&2
 echo "run_bench.sh: load average before: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
+CORE_LOG="before: $(core_probe)"
+echo "run_bench.sh: core probe (s per fixed loop on each CPU) $CORE_LOG" >&2
 
 # jamlines_runs PASS: the full and the preparation-only run on each thread count, one
 # results row per thread count (uses the point's variables).
@@ -270,6 +288,8 @@ EOF
   [ "$USE_JAMLINES" = 1 ] && [ "$USE_LAMMPS" = 1 ] && jamlines_runs "b"
   printf '%s\tothers\t0\t%s\tNA\tlargest load of other processes during a measurement, cores\n' \
     "$point" "$POINT_FOREIGN" >> "$RESULTS"
+  CORE_LOG="$CORE_LOG; after $point: $(core_probe)"
+  echo "run_bench.sh: core probe after $point: ${CORE_LOG##*: }" >&2
 done
 
 echo "run_bench.sh: load average after: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
@@ -277,3 +297,5 @@ echo
 echo "N = $N; timed: the loading/unloading cycle, $CYCLE_STEPS steps per point (time scale = S dt / T, T = $PERIOD); jamlines dphi = $DPHI, trace every $TRACE_TU t_u; $(date -u '+%Y-%m-%d')"
 echo
 $PY "$UTIL" table "$RESULTS"
+echo
+echo "Core probe, seconds of one fixed loop pinned to each CPU (lower is faster; unequal CPUs cap the 2-thread speed-up near twice the slower one's share): $CORE_LOG"

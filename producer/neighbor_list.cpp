@@ -133,12 +133,6 @@ void NeighborList::build(const Particles& p, const Box& box) {
 
 namespace {
 
-/// Cells sx.cell[lo..hi] as runs of consecutive cells [rlo[u], rhi[u]]: at most two,
-/// since the stencil's cells are consecutive but for one wrap around the box (or the
-/// whole axis in order). Returns the number of runs.
-struct AxisStencil;
-int x_runs(const AxisStencil& sx, int lo, int hi, int* rlo, int* rhi);
-
 /// One axis of a search stencil: the cells within `reach` of coordinate p, in offset order
 /// -reach .. reach around p's cell, each with the squared distance from p to the cell's
 /// slab along the axis (0 for p's own cell). A stencil that would reach around the box
@@ -149,6 +143,9 @@ struct AxisStencil {
   double low2[2 * kMaxReach + 1];
 };
 
+/// Cells sx.cell[lo..hi] as runs of consecutive cells [rlo[u], rhi[u]]: at most two,
+/// since the stencil's cells are consecutive but for one wrap around the box (or the
+/// whole axis in order). Returns the number of runs.
 int x_runs(const AxisStencil& sx, int lo, int hi, int* rlo, int* rhi) {
   int nr = 0;
   rlo[0] = rhi[0] = sx.cell[lo];

@@ -6,7 +6,8 @@
 //     what a reader sees after a SIGKILL of the writer at any moment.
 //  2. Every append() publishes the frame count last: first all per-frame values
 //     (positions, velocities, box, phase, observables, trace values) are written and
-//     flushed, then the step and time datasets are extended and flushed. A reader takes
+//     flushed, then the trace's step and time (flushed), then the frame's step and time
+//     datasets are extended and flushed. A reader takes
 //     the number of frames as the shortest of position/value, step and time, so a
 //     frame whose data did not all reach the file is never reported.
 //  3. Only the large per-frame datasets (one chunk per frame, written once) are
@@ -626,6 +627,10 @@ std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, std::siz
   hbool_t clear = 1;
   const PropList fapl(H5Pcreate(H5P_FILE_ACCESS));
   if (!fapl || H5Pset(fapl.get(), "clear_status_flags", &clear) < 0) fail(path, "cannot prepare file access");
+  // Few metadata read attempts, as for SWMR readers (hdf5_handle.hpp, open_swmr_read): a
+  // damaged block otherwise makes HDF5 retry with doubling sleeps for ever (a reopen in
+  // the kill test hung so, asleep in the retry, after a SIGKILL had damaged the file).
+  if (H5Pset_metadata_read_attempts(fapl.get(), 16) < 0) fail(path, "cannot prepare file access");
   {
     const PropList fapl_swmr(H5Pcopy(fapl.get()));
     H5Pset_libver_bounds(fapl_swmr.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
@@ -754,10 +759,16 @@ void H5mdWriter::append(const Frame& frame) {
   }
   w.write_pending_trace_values();
   w.flush_file();
-  // Phase 2: step and time publish the frame (and the pending trace samples).
+  // Phase 2: the pending trace samples' step and time publish them, flushed before the
+  // frame's: a kill between the two flushes leaves the trace ahead of the frames, which
+  // reopen() cuts back to the kept frames' steps. Published in one flush, a kill in it
+  // could keep the frame and lose its samples, and appending after the resume then
+  // shifted every later sample by one (the kill test caught that under load).
+  w.publish_pending_trace();
+  w.flush_file();
+  // Phase 3: step and time publish the frame.
   write_rows(w.step, at, 1, H5T_NATIVE_INT64, &frame.step, w.path, "step");
   write_rows(w.time, at, 1, H5T_NATIVE_DOUBLE, &frame.time, w.path, "time");
-  w.publish_pending_trace();
   w.flush_file();
   w.frames = at + 1;
   w.broken = false;

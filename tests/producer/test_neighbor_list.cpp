@@ -42,6 +42,9 @@ TEST_P(ListVsBruteForce, HoldsEveryTouchingPairOfRandomConfigurations) {
     const auto side = static_cast<NeighborList::LargeSmallSide>(seed % 3);
     NeighborList list(0.1 * delta, 1, side);
     list.build(p, box);
+    if (side != NeighborList::LargeSmallSide::Auto && p.n_large > 0 && p.n_large < p.size()) {
+      EXPECT_EQ(list.searched_from_large(), side == NeighborList::LargeSmallSide::FromLarge) << "seed " << seed;
+    }
     const auto ref = touching_pairs(p, box, 0.1 * delta);  // everything within the skin
     std::size_t found = 0;
     for (const auto& [i, j] : ref) found += listed(list, i, j) ? 1 : 0;
@@ -98,6 +101,9 @@ TEST_P(ListVsBruteForce, DomainListsHoldEveryPairOnBothSidesOfADomainBoundary) {
     NeighborList list(skin, static_cast<int>(domains), side);
     list.build(p, box);
     ASSERT_EQ(list.domains(), domains);
+    if (side != Side::Auto && p.n_large > 0 && p.n_large < p.size()) {
+      EXPECT_EQ(list.searched_from_large(), side == Side::FromLarge);
+    }
     NeighborList half(skin, 1);  // the reference: the one-thread half list of the same order
     half.build(p, box);
     EXPECT_EQ(list.pairs(), half.pairs());

@@ -245,7 +245,7 @@ void H5mdReader::Impl::open_file() {
     hdf5::last_error();
     throw FormatError(path, "not an HDF5 file (no HDF5 signature)");
   }
-  file = File(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  file = File(hdf5::open_read(path));
   if (!file) {
     // A writer in SWMR mode that was killed (or is still running) leaves the file marked
     // as open for writing; SWMR read access opens it as it is on disk.

@@ -3,7 +3,8 @@
 // Crash consistency (SCHEMA.md, "Crash consistency") rests on these choices:
 //  1. SWMR write mode (HDF5 >= 1.10 file format): the library orders its metadata writes
 //     so that the file on disk is consistent after every completed write call, which is
-//     what a reader sees after a SIGKILL of the writer at any moment.
+//     what a reader sees after a SIGKILL of the writer between two write calls (point 5
+//     covers a kill inside one).
 //  2. Every append() publishes the frame count last: first all per-frame values
 //     (positions, velocities, box, phase, observables, trace values) are written and
 //     flushed, then the trace's step and time (flushed), then the frame's step and time
@@ -18,6 +19,9 @@
 //  4. reopen() after a kill moves the stored end of allocated space to the end of the
 //     file, and drops frames by writing a truncated copy and renaming it (never by
 //     shrinking datasets in place).
+//  5. Files are written and read through journal_driver: a metadata block whose write a
+//     kill tore (a write() of more than one page can stop between pages) is repaired
+//     from the journal, by reopen() in the file and by the reader in memory.
 //
 // Speed: the [1][N][3] chunks of position and velocity are shuffled and deflated here and
 // stored with H5Dwrite_chunk, under the same shuffle+deflate filter declaration that any
@@ -42,6 +46,7 @@
 #include "formats/error.hpp"
 #include "formats/h5md_reader.hpp"
 #include "formats/hdf5_handle.hpp"
+#include "formats/journal_driver.hpp"
 
 namespace jamlines {
 namespace {
@@ -433,6 +438,7 @@ H5mdWriter::H5mdWriter(const std::string& path, const RunInfo& info, const H5mdW
     throw FormatError(path, "file exists (pass overwrite to replace it)");
 
   const PropList fapl(H5Pcreate(H5P_FILE_ACCESS));
+  if (!fapl || !hdf5::use_journal_driver(fapl.get())) fail(path, "cannot select the journaling file driver");
   if (options.swmr && H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST) < 0)
     fail(path, "cannot select the HDF5 1.10 file format");
   const unsigned flags = H5F_ACC_TRUNC | (options.swmr ? H5F_ACC_SWMR_WRITE : 0u);
@@ -533,7 +539,7 @@ struct FileTraits {
 };
 
 FileTraits traits_of(const std::string& path) {
-  File file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  File file(hdf5::open_read(path));
   if (!file) {
     hdf5::last_error();
     file = File(hdf5::open_swmr_read(path));
@@ -626,7 +632,8 @@ std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, std::siz
   // is what h5clear -s does, through the same file-access property.
   hbool_t clear = 1;
   const PropList fapl(H5Pcreate(H5P_FILE_ACCESS));
-  if (!fapl || H5Pset(fapl.get(), "clear_status_flags", &clear) < 0) fail(path, "cannot prepare file access");
+  if (!fapl || H5Pset(fapl.get(), "clear_status_flags", &clear) < 0 || !hdf5::use_journal_driver(fapl.get()))
+    fail(path, "cannot prepare file access");
   // Few metadata read attempts, as for SWMR readers (hdf5_handle.hpp, open_swmr_read): a
   // damaged block otherwise makes HDF5 retry with doubling sleeps for ever (a reopen in
   // the kill test hung so, asleep in the retry, after a SIGKILL had damaged the file).

@@ -8,6 +8,8 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <filesystem>
+#include <limits>
 #include <random>
 #include <thread>
 
@@ -148,6 +150,8 @@ int kill_cycles(const std::string& path, int cycles, bool swmr, unsigned seed, b
       if (!ok) ++bad;
     } catch (const FormatError& e) {
       ADD_FAILURE() << "cycle " << cycle << ": " << e.what();
+      if (const char* keep_dir = std::getenv("JAMLINES_KILL_KEEP"))
+        std::filesystem::copy_file(path, std::string(keep_dir) + "/bad" + std::to_string(cycle) + ".h5");
       ++bad;
       created = false;  // start a new file
       keep = previous = 0;
@@ -158,13 +162,93 @@ int kill_cycles(const std::string& path, int cycles, bool swmr, unsigned seed, b
 
 TEST(H5mdKill, CompleteFramesSurviveSigkillAndResume) {
   TempDir tmp;
-  // JAMLINES_KILL_CYCLES raises the count for a stress run (the test suite uses 10).
+  // JAMLINES_KILL_CYCLES raises the count for a stress run (the test suite uses 10);
+  // JAMLINES_KILL_KEEP=DIR keeps a copy of every file that failed to read, for h5debug.
   const char* env = std::getenv("JAMLINES_KILL_CYCLES");
   const int cycles = env != nullptr ? std::atoi(env) : 10;
   const bool swmr = std::getenv("JAMLINES_KILL_NO_SWMR") == nullptr;
   const unsigned seed = std::getenv("JAMLINES_KILL_SEED") != nullptr ? static_cast<unsigned>(std::atoi(std::getenv("JAMLINES_KILL_SEED"))) : 20240501u;
   const int bad = kill_cycles(tmp.file("killed.h5"), cycles, swmr, seed, env != nullptr);
   EXPECT_EQ(bad, 0) << bad << " of " << cycles << " killed files had lost or wrong frames";
+}
+
+/// Writes frames [from, to) of kLargeIndexParticles particles, with a trace sample each.
+constexpr std::size_t kLargeIndexParticles = 10;
+void append_frames(H5mdWriter& w, std::size_t from, std::size_t to) {
+  for (std::size_t k = from; k < to; ++k) {
+    const Frame f = make_frame(k, kLargeIndexParticles);
+    w.append_trace(f.step, f.time, {{"x", trace_value(k)}});
+    w.append(f);
+  }
+}
+
+// A stress run, not part of the suite (run it with --gtest_also_run_disabled_tests;
+// JAMLINES_KILL_CYCLES sets the count, 400 by default, ~4 min). With 9000 frames the chunk
+// indexes' data blocks hold 512 frames (~8 KiB): a kill inside their in-place rewrite
+// tears them unless journal_driver repairs them. Before the journal, 6 of 400 cycles lost
+// a whole block of complete frames ("frame 10228: cannot read velocity (HDF5: incorrect
+// metadata checksum)"); the suite's 10 short cycles above almost never hit it.
+TEST(H5mdKill, DISABLED_LargeIndexBlocksSurviveSigkill) {
+  TempDir tmp;
+  const std::string path = tmp.file("large.h5");
+  const char* env = std::getenv("JAMLINES_KILL_CYCLES");
+  const int cycles = env != nullptr ? std::atoi(env) : 400;
+  constexpr std::size_t kStart = 9000;
+  {
+    H5mdWriterOptions opt;
+    opt.overwrite = true;
+    H5mdWriter w(path, make_run(5, 5), opt);
+    append_frames(w, 0, kStart);
+  }
+  std::mt19937 rng(7);
+  std::size_t frames = kStart;
+  int bad = 0;
+  for (int cycle = 0; cycle < cycles; ++cycle) {
+    int fds[2];
+    ASSERT_EQ(pipe(fds), 0);
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      close(fds[0]);
+      try {
+        auto w = H5mdWriter::reopen(path, frames);
+        if (write(fds[1], "r", 1) != 1) _exit(4);
+        append_frames(*w, frames, std::numeric_limits<std::size_t>::max());
+      } catch (const std::exception&) {
+        _exit(3);
+      }
+      _exit(5);
+    }
+    close(fds[1]);
+    char ready = 0;
+    const bool started = read(fds[0], &ready, 1) == 1;
+    close(fds[0]);
+    std::this_thread::sleep_for(std::chrono::microseconds(std::uniform_int_distribution<int>(0, 20000)(rng)));
+    kill(pid, SIGKILL);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    ASSERT_TRUE(started && WIFSIGNALED(status)) << "cycle " << cycle << ": the writer failed, status " << WEXITSTATUS(status);
+    try {
+      H5mdReader r(path);
+      const std::size_t t = r.frame_count();
+      EXPECT_GE(t, frames) << "cycle " << cycle;
+      // A torn block holds up to 512 frames: check the last 600 (and the trace's length).
+      for (std::size_t k = t > 600 ? t - 600 : 0; k < t; ++k)
+        if (r.read_frame(k).position != make_frame(k, kLargeIndexParticles).position) {
+          ADD_FAILURE() << "cycle " << cycle << ": frame " << k << " differs";
+          ++bad;
+          break;
+        }
+      const auto trace = r.read_trace();
+      EXPECT_GE((trace.count("x") ? trace.at("x").size() : 0) + 1, t) << "cycle " << cycle;
+      frames = t;
+    } catch (const FormatError& e) {
+      ADD_FAILURE() << "cycle " << cycle << ": " << e.what();
+      ++bad;
+      break;  // the file is lost
+    }
+  }
+  EXPECT_EQ(bad, 0) << bad << " of " << cycles << " cycles lost frames";
 }
 
 TEST(H5mdKill, AppendingWhileAnotherProcessHoldsTheFileSaysSo) {

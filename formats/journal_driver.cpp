@@ -60,6 +60,7 @@ struct JournalFile {
   bool writer = false;     ///< opened read-write: journals its metadata writes
   std::string journal;     ///< the journal's path
   off_t journal_end = 0;   ///< where the next record goes
+  bool write_failed = false;  ///< a write failed (disk full?): keep the journal on close
   haddr_t eoa = 0;
   haddr_t eof = 0;
   dev_t dev = 0;
@@ -231,7 +232,7 @@ herr_t drv_close(H5FD_t* file) {
   if (f->fd >= 0 && close(f->fd) != 0) ret = -1;
   f->fd = -1;
   // Every write has returned: the file is complete and the journal is not needed.
-  if (f->writer && f->jfd >= 0 && ret == 0) unlink(f->journal.c_str());
+  if (f->writer && f->jfd >= 0 && ret == 0 && !f->write_failed) unlink(f->journal.c_str());
   close_fds(f);
   if (ret < 0) push_error("journal_close", H5E_IO, H5E_CANTCLOSEFILE, "unable to close file");
   return ret;
@@ -310,6 +311,7 @@ herr_t drv_write(H5FD_t* file, H5FD_mem_t type, hid_t, haddr_t addr, size_t size
       const ssize_t n = pwritev(f->jfd, iov + first, 2 - first, at);
       if (n < 0 && errno == EINTR) continue;
       if (n <= 0) {
+        f->write_failed = true;
         push_error("journal_write", H5E_IO, H5E_WRITEERROR, "cannot write the journal " + f->journal + ": " + std::strerror(errno));
         return -1;
       }
@@ -326,6 +328,7 @@ herr_t drv_write(H5FD_t* file, H5FD_mem_t type, hid_t, haddr_t addr, size_t size
     f->journal_end = at;
   }
   if (!write_all(f->fd, buf, size, static_cast<off_t>(addr))) {
+    f->write_failed = true;
     push_error("journal_write", H5E_IO, H5E_WRITEERROR, std::string("file write failed: ") + std::strerror(errno));
     return -1;
   }
@@ -337,6 +340,7 @@ herr_t drv_flush(H5FD_t* file, hid_t, hbool_t) {
   // HDF5 flushes its caches through write() before it calls this: every record's in-place
   // write has returned, so the journal starts afresh.
   JournalFile* f = self(file);
+  if (f->write_failed) return 0;  // the journal may be what repairs the failed write
   if (f->writer && f->jfd >= 0 && f->journal_end > static_cast<off_t>(sizeof(JournalHeader)) && !reset_journal(*f)) {
     push_error("journal_flush", H5E_IO, H5E_WRITEERROR, "cannot reset the journal " + f->journal + ": " + std::strerror(errno));
     return -1;

@@ -5,6 +5,8 @@
 // would, and dies without closing.
 #include <gtest/gtest.h>
 #include <fcntl.h>
+#include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -195,6 +197,60 @@ TEST(Journal, LiveWriterHoldsTheJournal) {
   w.flush();
   H5mdReader r(path);  // untouched, and SWMR reading alongside the writer still works
   EXPECT_EQ(r.frame_count(), 2u);
+}
+
+TEST(Journal, FullDiskKeepsTheCompleteFramesAndResumes) {
+  // A writer whose file cannot grow (RLIMIT_FSIZE, as a full disk) fails with an error;
+  // the frames it completed before stay readable, and a resume appends after them.
+  TempDir tmp;
+  const std::string path = tmp.file("full.h5");
+  int fds[2];
+  ASSERT_EQ(pipe(fds), 0);
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    close(fds[0]);
+    signal(SIGXFSZ, SIG_IGN);  // a write beyond the limit then fails with EFBIG
+    std::uint64_t done = 0;
+    try {
+      H5mdWriterOptions opt;
+      opt.overwrite = true;
+      H5mdWriter w(path, make_run(25, 15), opt);
+      const rlimit lim{512 * 1024, 512 * 1024};
+      if (setrlimit(RLIMIT_FSIZE, &lim) != 0) _exit(2);
+      for (;; ++done) {
+        if (write(fds[1], &done, sizeof done) != sizeof done) _exit(2);
+        w.append(make_frame(done, kParticles));
+      }
+    } catch (const FormatError& e) {
+      _exit(std::string(e.what()).find(path) != std::string::npos ? 0 : 3);
+    }
+    _exit(4);
+  }
+  close(fds[1]);
+  std::uint64_t v = 0, reported = 0;
+  while (read(fds[0], &v, sizeof v) == sizeof v) reported = v;
+  close(fds[0]);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "the writer did not fail cleanly: " << status;
+  ASSERT_GT(reported, 10u);
+  std::size_t t = 0;
+  {
+    H5mdReader r(path);
+    t = r.frame_count();
+    ASSERT_GE(t, reported);  // every append that returned
+    ASSERT_LE(t, reported + 1);
+    for (std::size_t k = 0; k < t; ++k) ASSERT_EQ(r.read_frame(k).position, make_frame(k, kParticles).position) << "frame " << k;
+  }
+  {
+    auto w = H5mdWriter::reopen(path, t);
+    w->append(make_frame(t, kParticles));
+  }
+  H5mdReader r(path);
+  ASSERT_EQ(r.frame_count(), t + 1);
+  EXPECT_EQ(r.read_frame(t).position, make_frame(t, kParticles).position);
+  EXPECT_FALSE(std::filesystem::exists(hdf5::journal_path(path)));
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 
 #include "formats/error.hpp"
 #include "formats/hdf5_handle.hpp"
+#include "formats/journal_driver.hpp"
 
 namespace jamlines {
 namespace {
@@ -257,6 +258,10 @@ void H5mdReader::Impl::open_file() {
     }
     warnings.push_back("file was not closed by its writer (killed, or still writing): reading the frames it completed");
   }
+  if (const std::size_t n = hdf5::orphan_journal_records(path); n > 0)
+    warnings.push_back("its killed writer left " + std::to_string(n) + " metadata writes in " + hdf5::journal_path(path) +
+                       ": applied in memory (other HDF5 tools do not see them until jamlines-produce --resume, or "
+                       "H5mdWriter::reopen, writes them into the file)");
 }
 
 void H5mdReader::Impl::read_h5md_metadata() {

@@ -423,4 +423,15 @@ bool use_journal_driver(hid_t fapl) {
 
 std::string journal_path(const std::string& path) { return path + ".journal"; }
 
+std::size_t orphan_journal_records(const std::string& path) {
+  struct stat st;
+  if (stat(path.c_str(), &st) != 0) return 0;
+  const int jfd = open(journal_path(path).c_str(), O_RDONLY | O_CLOEXEC);
+  if (jfd < 0) return 0;
+  std::size_t n = 0;
+  if (flock(jfd, LOCK_SH | LOCK_NB) == 0) n = read_records(jfd, st.st_dev, st.st_ino).size();
+  close(jfd);
+  return n;
+}
+
 }  // namespace jamlines::hdf5

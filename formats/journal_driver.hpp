@@ -30,6 +30,7 @@
 
 #include <hdf5.h>
 
+#include <cstddef>
 #include <string>
 
 namespace jamlines::hdf5 {
@@ -39,5 +40,10 @@ bool use_journal_driver(hid_t fapl);
 
 /// The journal beside an HDF5 file: `<path>.journal`.
 std::string journal_path(const std::string& path);
+
+/// The number of complete records in the journal of `path` that a killed writer left
+/// (0 when there is none, when it belongs to another file, or while a writer holds it):
+/// what a reader through this driver applies in memory and other HDF5 tools do not see.
+std::size_t orphan_journal_records(const std::string& path);
 
 }  // namespace jamlines::hdf5

@@ -139,6 +139,12 @@ TEST_F(TornIndex, ReaderOverlaysTheJournalWithoutChangingTheFile) {
   expect_damaged();
   EXPECT_EQ(read_all(path), "");
   EXPECT_NE(bytes_of(path), intact) << "a reader must not write the file";
+  // The reader says that it applied a journal (other tools would see the damage).
+  const H5mdReader r(path);
+  const auto& w = r.warnings();
+  EXPECT_TRUE(std::any_of(w.begin(), w.end(), [&](const std::string& m) {
+    return m.find("1 metadata writes in " + hdf5::journal_path(path)) != std::string::npos;
+  })) << (w.empty() ? "no warning" : w.back());
 }
 
 TEST_F(TornIndex, ReopenReplaysTheJournalIntoTheFile) {
@@ -150,6 +156,7 @@ TEST_F(TornIndex, ReopenReplaysTheJournalIntoTheFile) {
   }
   EXPECT_FALSE(std::filesystem::exists(hdf5::journal_path(path)));
   H5mdReader r(path);
+  EXPECT_TRUE(r.warnings().empty()) << r.warnings().front();
   ASSERT_EQ(r.frame_count(), kFrames + 1);
   for (std::size_t k = 0; k <= kFrames; ++k)
     ASSERT_EQ(r.read_frame(k).position, make_frame(k, kParticles).position) << "frame " << k;

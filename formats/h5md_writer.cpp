@@ -442,7 +442,8 @@ H5mdWriter::H5mdWriter(const std::string& path, const RunInfo& info, const H5mdW
   if (options.swmr && H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST) < 0)
     fail(path, "cannot select the HDF5 1.10 file format");
   const unsigned flags = H5F_ACC_TRUNC | (options.swmr ? H5F_ACC_SWMR_WRITE : 0u);
-  w.file = File(H5Fcreate(path.c_str(), flags, H5P_DEFAULT, fapl.get()));
+  // The root group untimed too, as every other object (untimed): two runs give the same bytes.
+  w.file = File(H5Fcreate(path.c_str(), flags, untimed(H5P_FILE_CREATE).get(), fapl.get()));
   if (!w.file) fail(path, "cannot create file");
   const hid_t f = w.file.get();
 

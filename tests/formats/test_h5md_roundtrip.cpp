@@ -6,7 +6,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <chrono>
 #include <fstream>
+#include <iterator>
+#include <thread>
 #include <limits>
 #include <sstream>
 
@@ -112,6 +115,28 @@ INSTANTIATE_TEST_SUITE_P(Options, H5mdWriterOptionsTest,
                                            OptionCase{"no_velocities", with(4, false, true)},
                                            OptionCase{"old_format_no_swmr", with(1, true, false)}),
                          [](const auto& p) { return std::string(p.param.name); });
+
+TEST(H5mdWriter, SameRunTwiceGivesTheSameBytes) {
+  // No object carries a timestamp (HDF5 stores creation and modification times by
+  // default, to the second): the root group's did until its creation list was untimed.
+  TempDir tmp;
+  auto write = [&](const std::string& path) {
+    H5mdWriterOptions opt;
+    opt.overwrite = true;
+    H5mdWriter w(path, make_run(6, 4), opt);
+    for (std::size_t k = 0; k < 3; ++k) w.append(make_frame(k, 10));
+  };
+  auto bytes = [](const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  };
+  write(tmp.file("a.h5"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));  // the next second
+  write(tmp.file("b.h5"));
+  const std::string a = bytes(tmp.file("a.h5")), b = bytes(tmp.file("b.h5"));
+  ASSERT_FALSE(a.empty());
+  EXPECT_TRUE(a == b) << "the files differ";
+}
 
 TEST(H5mdWriter, RefusesToOverwriteUnlessAsked) {
   TempDir tmp;

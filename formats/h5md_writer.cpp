@@ -166,7 +166,8 @@ PropList untimed(hid_t cls) {
 }
 
 Group create_group(hid_t loc, const std::string& name, const std::string& path) {
-  Group g(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, untimed(H5P_GROUP_CREATE).get(), H5P_DEFAULT));
+  const PropList gcpl = untimed(H5P_GROUP_CREATE);  // named: see the file's creation
+  Group g(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT));
   if (!g) fail(path, "cannot create group " + name);
   return g;
 }
@@ -442,8 +443,10 @@ H5mdWriter::H5mdWriter(const std::string& path, const RunInfo& info, const H5mdW
   if (options.swmr && H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_LATEST, H5F_LIBVER_LATEST) < 0)
     fail(path, "cannot select the HDF5 1.10 file format");
   const unsigned flags = H5F_ACC_TRUNC | (options.swmr ? H5F_ACC_SWMR_WRITE : 0u);
-  // The root group untimed too, as every other object (untimed): two runs give the same bytes.
-  w.file = File(H5Fcreate(path.c_str(), flags, untimed(H5P_FILE_CREATE).get(), fapl.get()));
+  // The root group untimed too, as every other object (untimed): two runs give the same
+  // bytes. (A named list: closing a temporary would clear HDF5's error stack before fail.)
+  const PropList fcpl = untimed(H5P_FILE_CREATE);
+  w.file = File(H5Fcreate(path.c_str(), flags, fcpl.get(), fapl.get()));
   if (!w.file) fail(path, "cannot create file");
   const hid_t f = w.file.get();
 

@@ -216,6 +216,34 @@ Column open_column(hid_t loc, const std::string& name, const std::string& path) 
   return c;
 }
 
+/// The "value" of the column `name` of `parent` (an observable or a trace column) on
+/// reopen: opened, or created when it is missing or when its link points at an object that
+/// was never written. HDF5's SWMR ordering covers appends, not object creation: a writer
+/// killed while it created a column (in the first append that had it, before that frame
+/// was published) can leave the link on disk without the dataset's header ("bad object
+/// header version number"). Such a column holds no published value, so it starts afresh
+/// (NaN rows). HDF5 cannot delete or move a link without reading its target's header, so
+/// the column's whole group is moved aside to /jamlines/unwritten, where no reader looks,
+/// and `g` becomes a new group.
+Column open_or_create_value(hid_t file, hid_t parent, const std::string& name, Group& g, hsize_t chunk,
+                            const std::string& path) {
+  if (hdf5::exists(g.get(), "value")) {
+    {
+      const Dataset probe(H5Dopen2(g.get(), "value", H5P_DEFAULT));
+      if (probe) return open_column(g.get(), "value", path);
+    }
+    hdf5::last_error();
+    g.reset();
+    if (!hdf5::exists(file, "/jamlines/unwritten")) create_group(file, "/jamlines/unwritten", path);
+    std::string aside = "/jamlines/unwritten/" + name;
+    for (int k = 1; hdf5::exists(file, aside); ++k) aside = "/jamlines/unwritten/" + name + "_" + std::to_string(k);
+    if (H5Lmove(parent, name.c_str(), file, aside.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0)
+      fail(path, "cannot set aside the half-created column " + name);
+    g = create_group(parent, name, path);
+  }
+  return create_column(g.get(), "value", H5T_IEEE_F64LE, {}, chunk, 0, path, &kNaN);
+}
+
 /// Writes `count` rows at row `at` (extending the dataset to at + count rows).
 void write_rows(Column& c, hsize_t at, hsize_t count, hid_t mem_type, const void* data, const std::string& path,
                 const std::string& what) {
@@ -689,9 +717,7 @@ std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, std::siz
   for (const auto& name : hdf5::child_names(w.observables.get())) {
     if (name == "phase") continue;
     Group g = open_group(w.observables.get(), name, path);
-    w.observable[name] = hdf5::exists(g.get(), "value")
-                             ? open_column(g.get(), "value", path)
-                             : create_column(g.get(), "value", H5T_IEEE_F64LE, {}, kSeriesChunk, 0, path, &kNaN);
+    w.observable[name] = open_or_create_value(f, w.observables.get(), name, g, kSeriesChunk, path);
     for (const char* axis : {"step", "time"})
       if (!hdf5::exists(g.get(), axis)) hard_link(f, std::string(kPosition) + "/" + axis, g.get(), axis, path);
   }
@@ -700,8 +726,17 @@ std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, std::siz
   if (hdf5::exists(f, kTrace)) {
     w.trace = open_group(f, kTrace, path);
     const auto names = hdf5::child_names(w.trace.get());
-    for (const auto& name : names)  // the axis: the first column that has both
-      if (hdf5::exists(w.trace.get(), name + "/step") && hdf5::exists(w.trace.get(), name + "/time")) {
+    // The axis: the first column that has both. Like a column's value (see
+    // open_or_create_value), an axis whose objects were never written holds no published
+    // sample: the trace then starts afresh, as when no column had its axis yet.
+    auto openable = [&](const std::string& where) {
+      if (!hdf5::exists(w.trace.get(), where)) return false;
+      const Dataset probe(H5Dopen2(w.trace.get(), where.c_str(), H5P_DEFAULT));
+      if (!probe) hdf5::last_error();
+      return probe.valid();
+    };
+    for (const auto& name : names)
+      if (openable(name + "/step") && openable(name + "/time")) {
         w.trace_axis = std::string(kTrace) + "/" + name;
         w.trace_step = open_column(f, w.trace_axis + "/step", path);
         w.trace_time = open_column(f, w.trace_axis + "/time", path);
@@ -715,9 +750,7 @@ std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, std::siz
         if (H5Ldelete(w.trace.get(), name.c_str(), H5P_DEFAULT) < 0) fail(path, "cannot remove trace " + name);
         continue;
       }
-      w.trace_value[name] = hdf5::exists(g.get(), "value")
-                                ? open_column(g.get(), "value", path)
-                                : create_column(g.get(), "value", H5T_IEEE_F64LE, {}, kTraceChunk, 0, path, &kNaN);
+      w.trace_value[name] = open_or_create_value(f, w.trace.get(), name, g, kTraceChunk, path);
       for (const char* axis : {"step", "time"})
         if (!hdf5::exists(g.get(), axis)) hard_link(f, w.trace_axis + "/" + axis, g.get(), axis, path);
     }

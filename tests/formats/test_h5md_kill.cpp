@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <limits>
@@ -52,7 +53,8 @@ double trace_value(std::size_t k) { return 1.0 / (1.0 + static_cast<double>(k));
       w->append_trace(f.step, f.time, {{"x", trace_value(k)}});
       w->append(f);
     }
-  } catch (const std::exception&) {
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "writer: %s\n", e.what());
     _exit(3);  // the parent reports it: an exception is a failure, not a kill
   }
 }

@@ -279,6 +279,55 @@ TEST(H5mdWriter, ReopenCompletesWhatAKilledWriterHalfCreated) {
   EXPECT_EQ(trace.at("phi")[0], 0.3 - 50e-4);
 }
 
+TEST(H5mdWriter, ReopenRecreatesAColumnWhoseHeaderWasNeverWritten) {
+  // SWMR orders appends, not object creation: a writer killed while it created a column
+  // can leave the link on disk without the dataset's header (seen in the kill test as
+  // "cannot open dataset value (HDF5: bad object header version number)" on every later
+  // resume). Here the headers of an observable's and a trace column's value are zeroed.
+  TempDir tmp;
+  const std::string path = tmp.file("run.h5");
+  const RunInfo info = make_run(3, 2);
+  const auto written = write_run(path, info, 2);
+  std::vector<haddr_t> headers;
+  {
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    for (const char* p : {"/observables/kinetic_energy/value", "/jamlines/trace/phi/value"}) {
+      H5O_info_t oi;
+      ASSERT_GE(H5Oget_info_by_name2(f, p, &oi, H5O_INFO_BASIC, H5P_DEFAULT), 0) << p;
+      headers.push_back(oi.addr);
+    }
+    H5Fclose(f);
+  }
+  {
+    std::fstream io(path, std::ios::in | std::ios::out | std::ios::binary);
+    const char zeros[16] = {};
+    for (const haddr_t a : headers) io.seekp(static_cast<std::streamoff>(a)).write(zeros, sizeof zeros);
+  }
+  {
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    H5E_BEGIN_TRY { EXPECT_LT(H5Dopen2(f, "/observables/kinetic_energy/value", H5P_DEFAULT), 0) << "not damaged"; }
+    H5E_END_TRY;
+    H5Fclose(f);
+  }
+  {
+    auto w = H5mdWriter::reopen(path, 2);
+    w->append_trace(200, 1.0, {{"phi", 0.5}, {"E_kin", 0.25}});
+    w->append(make_frame(2, 5));
+  }
+  H5mdReader r(path);
+  EXPECT_TRUE(r.warnings().empty()) << r.warnings().front();
+  ASSERT_EQ(r.frame_count(), 3u);
+  EXPECT_EQ(r.read_frame(1).position, written[1].position);
+  EXPECT_EQ(r.read_frame(1).observables.count("kinetic_energy"), 0u);  // the column starts afresh
+  EXPECT_EQ(r.read_frame(2).observables.at("kinetic_energy"), make_frame(2, 5).observables.at("kinetic_energy"));
+  const auto trace = r.read_trace();
+  ASSERT_EQ(trace.at("phi").size(), 5u);
+  EXPECT_TRUE(std::isnan(trace.at("phi")[0]));
+  EXPECT_EQ(trace.at("phi")[4], 0.5);
+}
+
 // ---- The layout on disk (SCHEMA.md), checked with the HDF5 C API ----
 
 hid_t open_ds(hid_t f, const char* p) { return H5Dopen2(f, p, H5P_DEFAULT); }

@@ -226,7 +226,7 @@ Column open_column(hid_t loc, const std::string& name, const std::string& path) 
 /// the column's whole group is moved aside to /jamlines/unwritten, where no reader looks,
 /// and `g` becomes a new group.
 Column open_or_create_value(hid_t file, hid_t parent, const std::string& name, Group& g, hsize_t chunk,
-                            const std::string& path) {
+                            const std::string& path, std::string* moved_to = nullptr) {
   if (hdf5::exists(g.get(), "value")) {
     {
       const Dataset probe(H5Dopen2(g.get(), "value", H5P_DEFAULT));
@@ -239,6 +239,7 @@ Column open_or_create_value(hid_t file, hid_t parent, const std::string& name, G
     for (int k = 1; hdf5::exists(file, aside); ++k) aside = "/jamlines/unwritten/" + name + "_" + std::to_string(k);
     if (H5Lmove(parent, name.c_str(), file, aside.c_str(), H5P_DEFAULT, H5P_DEFAULT) < 0)
       fail(path, "cannot set aside the half-created column " + name);
+    if (moved_to != nullptr) *moved_to = aside;
     g = create_group(parent, name, path);
   }
   return create_column(g.get(), "value", H5T_IEEE_F64LE, {}, chunk, 0, path, &kNaN);
@@ -750,7 +751,10 @@ std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, std::siz
         if (H5Ldelete(w.trace.get(), name.c_str(), H5P_DEFAULT) < 0) fail(path, "cannot remove trace " + name);
         continue;
       }
-      w.trace_value[name] = open_or_create_value(f, w.trace.get(), name, g, kTraceChunk, path);
+      std::string moved_to;
+      w.trace_value[name] = open_or_create_value(f, w.trace.get(), name, g, kTraceChunk, path, &moved_to);
+      // The axis column set aside keeps the axis (its step and time are intact).
+      if (!moved_to.empty() && w.trace_axis == std::string(kTrace) + "/" + name) w.trace_axis = moved_to;
       for (const char* axis : {"step", "time"})
         if (!hdf5::exists(g.get(), axis)) hard_link(f, w.trace_axis + "/" + axis, g.get(), axis, path);
     }

@@ -292,7 +292,8 @@ TEST(H5mdWriter, ReopenRecreatesAColumnWhoseHeaderWasNeverWritten) {
   {
     const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
     ASSERT_GE(f, 0);
-    for (const char* p : {"/observables/kinetic_energy/value", "/jamlines/trace/phi/value"}) {
+    // E_kin owns the trace's step and time (the first column), phi links to them.
+    for (const char* p : {"/observables/kinetic_energy/value", "/jamlines/trace/phi/value", "/jamlines/trace/E_kin/value"}) {
       H5O_info_t oi;
       ASSERT_GE(H5Oget_info_by_name2(f, p, &oi, H5O_INFO_BASIC, H5P_DEFAULT), 0) << p;
       headers.push_back(oi.addr);
@@ -326,6 +327,11 @@ TEST(H5mdWriter, ReopenRecreatesAColumnWhoseHeaderWasNeverWritten) {
   ASSERT_EQ(trace.at("phi").size(), 5u);
   EXPECT_TRUE(std::isnan(trace.at("phi")[0]));
   EXPECT_EQ(trace.at("phi")[4], 0.5);
+  ASSERT_EQ(trace.at("E_kin").size(), 5u);
+  EXPECT_TRUE(std::isnan(trace.at("E_kin")[0]));
+  EXPECT_EQ(trace.at("E_kin")[4], 0.25);
+  EXPECT_EQ(trace.at("step")[4], 200.0);
+  EXPECT_EQ(trace.at("step")[0], -50.0);  // the axis kept its published samples
 }
 
 // ---- The layout on disk (SCHEMA.md), checked with the HDF5 C API ----

@@ -216,6 +216,15 @@ Column open_column(hid_t loc, const std::string& name, const std::string& path) 
   return c;
 }
 
+/// True when `name` (relative to `loc`) exists and opens as a dataset: false too for a link
+/// to a header that was never written (see open_or_create_value).
+bool dataset_opens(hid_t loc, const std::string& name) {
+  if (!hdf5::exists(loc, name)) return false;
+  const Dataset probe(H5Dopen2(loc, name.c_str(), H5P_DEFAULT));
+  if (!probe) hdf5::last_error();
+  return probe.valid();
+}
+
 /// The "value" of the column `name` of `parent` (an observable or a trace column) on
 /// reopen: opened, or created when it is missing or when its link points at an object that
 /// was never written. HDF5's SWMR ordering covers appends, not object creation: a writer
@@ -227,12 +236,8 @@ Column open_column(hid_t loc, const std::string& name, const std::string& path) 
 /// and `g` becomes a new group.
 Column open_or_create_value(hid_t file, hid_t parent, const std::string& name, Group& g, hsize_t chunk,
                             const std::string& path, std::string* moved_to = nullptr) {
+  if (dataset_opens(g.get(), "value")) return open_column(g.get(), "value", path);
   if (hdf5::exists(g.get(), "value")) {
-    {
-      const Dataset probe(H5Dopen2(g.get(), "value", H5P_DEFAULT));
-      if (probe) return open_column(g.get(), "value", path);
-    }
-    hdf5::last_error();
     g.reset();
     if (!hdf5::exists(file, "/jamlines/unwritten")) create_group(file, "/jamlines/unwritten", path);
     std::string aside = "/jamlines/unwritten/" + name;
@@ -730,14 +735,8 @@ std::unique_ptr<H5mdWriter> H5mdWriter::reopen(const std::string& path, std::siz
     // The axis: the first column that has both. Like a column's value (see
     // open_or_create_value), an axis whose objects were never written holds no published
     // sample: the trace then starts afresh, as when no column had its axis yet.
-    auto openable = [&](const std::string& where) {
-      if (!hdf5::exists(w.trace.get(), where)) return false;
-      const Dataset probe(H5Dopen2(w.trace.get(), where.c_str(), H5P_DEFAULT));
-      if (!probe) hdf5::last_error();
-      return probe.valid();
-    };
     for (const auto& name : names)
-      if (openable(name + "/step") && openable(name + "/time")) {
+      if (dataset_opens(w.trace.get(), name + "/step") && dataset_opens(w.trace.get(), name + "/time")) {
         w.trace_axis = std::string(kTrace) + "/" + name;
         w.trace_step = open_column(f, w.trace_axis + "/step", path);
         w.trace_time = open_column(f, w.trace_axis + "/time", path);

@@ -153,7 +153,11 @@ int kill_cycles(const std::string& path, int cycles, bool swmr, unsigned seed, b
     } catch (const FormatError& e) {
       ADD_FAILURE() << "cycle " << cycle << ": " << e.what();
       if (const char* keep_dir = std::getenv("JAMLINES_KILL_KEEP"))
-        std::filesystem::copy_file(path, std::string(keep_dir) + "/bad" + std::to_string(cycle) + ".h5");
+      {
+        std::error_code ec;  // a diagnostic only: never a reason to fail differently
+        std::filesystem::copy_file(path, std::string(keep_dir) + "/bad" + std::to_string(cycle) + ".h5",
+                                   std::filesystem::copy_options::overwrite_existing, ec);
+      }
       ++bad;
       created = false;  // start a new file
       keep = previous = 0;
@@ -185,10 +189,11 @@ void append_frames(H5mdWriter& w, std::size_t from, std::size_t to) {
 }
 
 // A stress run, not part of the suite (run it with --gtest_also_run_disabled_tests;
-// JAMLINES_KILL_CYCLES sets the count, 400 by default, ~4 min). With 9000 frames the chunk
+// JAMLINES_KILL_CYCLES sets the count, 400 by default, ~8 min). With 9000 frames the chunk
 // indexes' data blocks hold 512 frames (~8 KiB): a kill inside their in-place rewrite
-// tears them unless journal_driver repairs them. Before the journal, 6 of 400 cycles lost
-// a whole block of complete frames ("frame 10228: cannot read velocity (HDF5: incorrect
+// tears them unless journal_driver repairs them. Before the journal, the same loop in a
+// standalone harness (built against the old library) lost
+// a whole block of complete frames in 6 of 400 cycles ("frame 10228: cannot read velocity (HDF5: incorrect
 // metadata checksum)"); the suite's 10 short cycles above almost never hit it.
 TEST(H5mdKill, DISABLED_LargeIndexBlocksSurviveSigkill) {
   TempDir tmp;

@@ -6,7 +6,7 @@
 // (producer/README_producer.md, "Performance"); not a test.
 //
 // Usage: step_from_checkpoint CKPT --n N --delta D --xs X [--threads T] [--blocks B]
-//          [--steps S] [--skin F] [--dt-factor F] [--builds]
+//          [--steps S] [--skin F] [--near-shell F] [--dt-factor F] [--builds]
 // --builds times the neighbour-list build at that state instead (steps = builds per block).
 // The scene flags must be those of the run that wrote CKPT (the particle count is checked).
 #include <algorithm>
@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
   SceneParams sp;
   int threads = 1, blocks = 40, steps = 100, warm = 200;
   bool builds = false;
-  double skin = RunOptions{}.skin, dt_factor = RunOptions{}.dt_factor;
+  double skin = RunOptions{}.skin, near_shell = RunOptions{}.near_shell, dt_factor = RunOptions{}.dt_factor;
   CLI::App app{"step_from_checkpoint: minimum time per Dynamics::step at a fixed box from a checkpoint's state"};
   app.add_option("checkpoint", path, "a jamlines-produce checkpoint (OUTPUT.ckpt)")->required();
   app.add_option("--n", sp.n, "N of the run that wrote it")->required();
@@ -42,6 +42,8 @@ int main(int argc, char** argv) {
   app.add_option("--steps", steps, "steps per block")->capture_default_str()->check(CLI::Range(1, 100000000));
   app.add_option("--warm", warm, "untimed steps first")->capture_default_str()->check(CLI::Range(0, 100000000));
   app.add_option("--skin", skin, "Verlet skin, units of the smallest diameter present (as jamlines-produce)")
+      ->capture_default_str();
+  app.add_option("--near-shell", near_shell, "near-list shell, same unit (as jamlines-produce; 0: none)")
       ->capture_default_str();
   app.add_flag("--builds", builds, "time NeighborList::build at the state (a copy of the dynamics' list) instead of the step");
   app.add_option("--dt-factor", dt_factor, "dt = t_c / dt-factor (as jamlines-produce)")->capture_default_str();
@@ -54,7 +56,9 @@ int main(int argc, char** argv) {
     DynamicsParams dp;
     dp.contact = make_contact_params(scene, ContactMaterial{}, dt_factor);
     dp.gamma_b = ContactMaterial{}.gamma_n;  // jamlines-produce's default: gamma_b = gamma_n
-    dp.skin = skin * (scene.n_small > 0 ? 2.0 * scene.r_small : 2.0 * scene.r_large);
+    const double unit = scene.n_small > 0 ? 2.0 * scene.r_small : 2.0 * scene.r_large;
+    dp.skin = skin * unit;
+    dp.near_shell = near_shell * unit;
     dp.threads = threads;
     const jamlines::Box box({c.ref_edges[0] * c.scale, c.ref_edges[1] * c.scale, c.ref_edges[2] * c.scale});
     Dynamics d(p, box, dp);
@@ -77,9 +81,10 @@ int main(int argc, char** argv) {
       best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / steps);
     }
     if (!std::isfinite(d.particles().x[0])) throw std::runtime_error("the dynamics became non-finite");
-    std::printf("%s: %d thread(s): %.1f us per step (fastest of %d blocks of %d), %.3e particle-steps/s, %lld list builds\n",
+    std::printf("%s: %d thread(s): %.1f us per step (fastest of %d blocks of %d), %.3e particle-steps/s, %lld list "
+                "builds, %lld near-list builds\n",
                 path.c_str(), threads, best * 1e6, blocks, steps, static_cast<double>(sp.n) / best,
-                static_cast<long long>(d.list().builds()));
+                static_cast<long long>(d.list().builds()), static_cast<long long>(d.near_builds()));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "step_from_checkpoint: %s\n", e.what());
     return 1;

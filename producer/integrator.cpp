@@ -21,6 +21,12 @@ Dynamics::Dynamics(Particles particles, const Box& box, const DynamicsParams& pa
       ref_edges_(box.edges()),
       box_(box),
       list_(params.skin, params.threads) {
+  if (params.near_shell != 0.0) {
+    if (!(params.near_shell > 0.0 && params.near_shell < params.skin))
+      throw std::invalid_argument(fmt::format("the near-list shell {} must be in (0, skin = {}) (units of 2 r_L)",
+                                              params.near_shell, params.skin));
+    near_.emplace(params.near_shell);
+  }
   const std::size_t n = p_.size();
   for (std::size_t i = 0; i < n; ++i) {
     p_.x[i] = wrap_once(p_.x[i], box_.edge(0));
@@ -50,6 +56,7 @@ Dynamics::Dynamics(Particles particles, const Box& box, const DynamicsParams& pa
 
 void Dynamics::build_list() {
   list_.build(p_, box_);
+  near_stale_ = true;  // a near list is a subset of the list it was filtered from
   // Room for the ghost copies after the n particles (filled in every force evaluation).
   const std::size_t records = p_.size() + list_.ghosts();
   pos4_.resize(records);
@@ -150,6 +157,82 @@ inline void Dynamics::sum_forces(std::size_t i, double& fx, double& fy, double& 
   for (std::size_t c = 1; c < force_.size(); ++c) fx += force_[c][i].v[0], fy += force_[c][i].v[1], fz += force_[c][i].v[2];
 }
 
+namespace {
+
+/// The arrays of the drift loop (Dynamics::step), and its constants.
+struct DriftArrays {
+  double *x, *y, *z, *vx, *vy, *vz;
+  const double *fx, *fy, *fz, *im, *rad;
+  Packed4 *P, *W;
+  const double *x0, *y0, *z0;  // the Verlet list's reference positions
+  const double *x1, *y1, *z1;  // the near list's
+};
+struct DriftConstants {
+  double hdt, s, dts2, lx, ly, lz, sx0, sy0, sz0, sx1, sy1, sz1;
+  MinimumImage mi;
+};
+
+/// The first kick and the drift of particles [begin, end) (Dynamics::step, integrator.hpp),
+/// with the maxima of the displacement since the Verlet list's build (u2), of one step's
+/// drift (d2), of the predicted velocity (p2) and, with Near, of the displacement since the
+/// near list's build (n2). A function of its own with its arrays as restrict locals: as a
+/// lambda (captures by reference) GCC vectorised it with gathers, 3x slower.
+template <bool Near>
+void drift(const DriftArrays& arr, const DriftConstants& c, std::size_t begin, std::size_t end, double& max_u2,
+           double& max_d2, double& max_p2, double& max_n2, double& probe) {
+  double* __restrict x = arr.x;
+  double* __restrict y = arr.y;
+  double* __restrict z = arr.z;
+  double* __restrict vx = arr.vx;
+  double* __restrict vy = arr.vy;
+  double* __restrict vz = arr.vz;
+  const double* __restrict fx = arr.fx;
+  const double* __restrict fy = arr.fy;
+  const double* __restrict fz = arr.fz;
+  const double* __restrict im = arr.im;
+  const double* __restrict rad = arr.rad;
+  Packed4* __restrict P = arr.P;
+  Packed4* __restrict W = arr.W;
+  const double* __restrict x0 = arr.x0;
+  const double* __restrict y0 = arr.y0;
+  const double* __restrict z0 = arr.z0;
+  const double* __restrict x1 = arr.x1;
+  const double* __restrict y1 = arr.y1;
+  const double* __restrict z1 = arr.z1;
+  const double hdt = c.hdt, s = c.s, dts2 = c.dts2, lx = c.lx, ly = c.ly, lz = c.lz;
+  const double sx0 = c.sx0, sy0 = c.sy0, sz0 = c.sz0, sx1 = c.sx1, sy1 = c.sy1, sz1 = c.sz1;
+  const MinimumImage mi = c.mi;
+  double mu2 = max_u2, md2 = max_d2, mp2 = max_p2, mn2 = max_n2, pr = probe;
+#pragma omp simd reduction(max : mu2, md2, mp2, mn2) reduction(+ : pr)
+  for (std::size_t i = begin; i < end; ++i) {
+    const double h = hdt * im[i];
+    const double ax = h * fx[i], ay = h * fy[i], az = h * fz[i];
+    const double wx = vx[i] + ax, wy = vy[i] + ay, wz = vz[i] + az;  // v' = v(t) + dt/2 a(t)
+    vx[i] = wx, vy[i] = wy, vz[i] = wz;
+    const double px = wx + ax, py = wy + ay, pz = wz + az;  // v~ = v' + dt/2 a(t)
+    W[i] = Packed4{{px, py, pz, 0.0}};
+    const double nx = wrap_once(s * x[i] + dts2 * wx, lx);
+    const double ny = wrap_once(s * y[i] + dts2 * wy, ly);
+    const double nz = wrap_once(s * z[i] + dts2 * wz, lz);
+    x[i] = nx, y[i] = ny, z[i] = nz;
+    P[i] = Packed4{{nx, ny, nz, rad[i]}};
+    const double ux = mi.x(nx - sx0 * x0[i]), uy = mi.y(ny - sy0 * y0[i]), uz = mi.z(nz - sz0 * z0[i]);
+    const double u2 = ux * ux + uy * uy + uz * uz;
+    const double d2 = (wx * wx + wy * wy + wz * wz) * (dts2 * dts2);
+    pr += d2 + u2;  // only to catch NaN or inf (any order gives a finite sum of finite terms)
+    mu2 = std::max(mu2, u2);
+    md2 = std::max(md2, d2);
+    mp2 = std::max(mp2, px * px + py * py + pz * pz);
+    if constexpr (Near) {
+      const double qx = mi.x(nx - sx1 * x1[i]), qy = mi.y(ny - sy1 * y1[i]), qz = mi.z(nz - sz1 * z1[i]);
+      mn2 = std::max(mn2, qx * qx + qy * qy + qz * qz);
+    }
+  }
+  max_u2 = mu2, max_d2 = md2, max_p2 = mp2, max_n2 = mn2, probe = pr;
+}
+
+}  // namespace
+
 StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, bool observe) {
   if (list_.domains() > 1 && steps_ > 0 && steps_ % kRepartitionSteps == 0) repartition();
   ++steps_;
@@ -182,40 +265,32 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
   const double* __restrict x0 = list_.ref_x().data();
   const double* __restrict y0 = list_.ref_y().data();
   const double* __restrict z0 = list_.ref_z().data();
+  // The same for the near list (near_list.hpp): its own reference, taken more often.
+  const bool near = near_.has_value() && !near_stale_;
+  const double* __restrict x1 = near ? near_->ref_x().data() : x0;
+  const double* __restrict y1 = near ? near_->ref_y().data() : y0;
+  const double* __restrict z1 = near ? near_->ref_z().data() : z0;
+  const Vec3& e1 = near ? near_->ref_edges() : e0;
+  const double sx1 = lx / e1[0], sy1 = ly / e1[1], sz1 = lz / e1[2];
 
-  double max_u2 = 0.0, max_d2 = 0.0, max_p2 = 0.0;
+  double max_u2 = 0.0, max_d2 = 0.0, max_p2 = 0.0, max_n2 = 0.0;
   double probe = 0.0;  // a sum only to catch NaN or inf (any order gives a finite sum of finite terms)
   // Each thread drifts the particles of its domains (neighbor_list.hpp), whose forces it
   // computes and whose records it writes: they stay in its core's cache.
   const std::size_t nd = list_.domains(), nl = p_.n_large;
-#pragma omp parallel num_threads(prm_.threads) reduction(max : max_u2, max_d2, max_p2) reduction(+ : probe)
+#pragma omp parallel num_threads(prm_.threads) reduction(max : max_u2, max_d2, max_p2, max_n2) reduction(+ : probe)
   {
     const auto nt = static_cast<std::size_t>(omp_get_num_threads());
     for (std::size_t d = static_cast<std::size_t>(omp_get_thread_num()); d < nd; d += nt)
       for (int sp = 0; sp < 2; ++sp) {
         std::size_t begin, end;
         domain_range(d, nd, n, nl, sp, begin, end);
-#pragma omp simd reduction(max : max_u2, max_d2, max_p2) reduction(+ : probe)
-        for (std::size_t i = begin; i < end; ++i) {
-          const double h = hdt * im[i];
-          const double ax = h * fx[i], ay = h * fy[i], az = h * fz[i];
-          const double wx = vx[i] + ax, wy = vy[i] + ay, wz = vz[i] + az;  // v' = v(t) + dt/2 a(t)
-          vx[i] = wx, vy[i] = wy, vz[i] = wz;
-          const double px = wx + ax, py = wy + ay, pz = wz + az;  // v~ = v' + dt/2 a(t)
-          W[i] = Packed4{{px, py, pz, 0.0}};
-          const double nx = wrap_once(s * x[i] + dts2 * wx, lx);
-          const double ny = wrap_once(s * y[i] + dts2 * wy, ly);
-          const double nz = wrap_once(s * z[i] + dts2 * wz, lz);
-          x[i] = nx, y[i] = ny, z[i] = nz;
-          P[i] = Packed4{{nx, ny, nz, rad[i]}};
-          const double ux = mi.x(nx - sx0 * x0[i]), uy = mi.y(ny - sy0 * y0[i]), uz = mi.z(nz - sz0 * z0[i]);
-          const double u2 = ux * ux + uy * uy + uz * uz;
-          const double d2 = (wx * wx + wy * wy + wz * wz) * (dts2 * dts2);
-          probe += d2 + u2;
-          max_u2 = std::max(max_u2, u2);
-          max_d2 = std::max(max_d2, d2);
-          max_p2 = std::max(max_p2, px * px + py * py + pz * pz);
-        }
+        const DriftArrays a{x, y, z, vx, vy, vz, fx, fy, fz, im, rad, P, W, x0, y0, z0, x1, y1, z1};
+        const DriftConstants c{hdt, s, dts2, lx, ly, lz, sx0, sy0, sz0, sx1, sy1, sz1, mi};
+        if (near)
+          drift<true>(a, c, begin, end, max_u2, max_d2, max_p2, max_n2, probe);
+        else
+          drift<false>(a, c, begin, end, max_u2, max_d2, max_p2, max_n2, probe);
       }
   }
   scale_ = scale_new;
@@ -229,7 +304,17 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
   if (!(std::sqrt(max_u2) < list_.allowed_displacement(box_, margin_))) {
     build_list();
     rep.rebuilt = true;
+  } else if (near && !(std::sqrt(max_n2) < near_->allowed_displacement(list_, box_, margin_))) {
+    near_stale_ = true;
   }
+  // A stale near list is rebuilt only where it pays: when it would last a few steps at this
+  // step's drift (and so holds this step's pairs within the touch margin). In a hot gas
+  // (the random start) it would be rebuilt every step, a filter pass more than the pair
+  // loop's own; there the step runs over the Verlet list instead (the same forces).
+  const bool build_near = near_.has_value() && near_stale_ &&
+                          margin_ + 2.0 * kNearMinSteps * std::sqrt(max_d2) < near_->shell();
+  NearList* const near_list = near_.has_value() && (build_near || !near_stale_) ? &*near_ : nullptr;
+  if (build_near) near_list->prepare(n, nd);
   // One parallel region for the force loop and the final kick (one fork/join less per
   // step): each thread copies the records other domains read into their ghost slots, and
   // after the one barrier computes the forces on its domains' particles and kicks them
@@ -259,7 +344,8 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
         }
     }
     for (std::size_t d = tid; d < nd; d += nt) {
-      contact_forces_domain(in, list_, prm_.contact, d, force_[d], observe ? &part_sums_[d] : nullptr);
+      if (build_near) near_list->build_domain(in, list_, d);
+      contact_forces_domain(in, list_, prm_.contact, d, force_[d], observe ? &part_sums_[d] : nullptr, near_list);
       const Packed4* __restrict F = force_[d].data();
       for (int sp = 0; sp < 2; ++sp) {
         std::size_t begin, end;
@@ -274,6 +360,10 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
         }
       }
     }
+  }
+  if (build_near) {
+    near_list->set_reference_box(box_);
+    near_stale_ = false;
   }
   if (observe) add_sums(part_sums_, sums_);
   if (observe) {

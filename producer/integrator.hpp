@@ -3,9 +3,11 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 
 #include "formats/box.hpp"
 #include "producer/contact_model.hpp"
+#include "producer/near_list.hpp"
 #include "producer/neighbor_list.hpp"
 #include "producer/pair_forces.hpp"
 #include "producer/particles.hpp"
@@ -16,6 +18,9 @@ struct DynamicsParams {
   ContactModel::Params contact;  ///< includes dt (units of t_u)
   double gamma_b = 0.0136;       ///< background damping, absolute, units of m_u / t_u
   double skin = 0.045;           ///< Verlet skin, units of 2 r_L
+  /// Shell of the near list (near_list.hpp), units of 2 r_L; 0: none (the pair loop tests
+  /// every pair of the Verlet list in every step). Must be below the skin.
+  double near_shell = 0.0;
   int threads = 1;               ///< OpenMP threads; also the number of thread domains (neighbor_list.hpp)
 };
 
@@ -73,6 +78,9 @@ class Dynamics {
   /// kRepartitionSteps steps counted from it (a step count, not a list rebuild, so that a
   /// resumed run repartitions at the same steps). One thread: the given order, always.
   static constexpr std::int64_t kRepartitionSteps = 2000;
+  /// A near list is built only when it would last at least this many steps at the current
+  /// step's largest drift (near_list.hpp; the pair loop falls back to the Verlet list).
+  static constexpr double kNearMinSteps = 4.0;
   /// The particles in their own order (the order given to the constructor).
   const Particles& particles() const;
   /// The particles in the internal order, which list() indexes; order()[k] is the index
@@ -85,6 +93,10 @@ class Dynamics {
   double scale() const { return scale_; }
   double rate() const { return rate_; }
   const NeighborList& list() const { return list_; }
+  /// The near list of the last force evaluation (null without one, or before the first
+  /// step), and its builds (0 without one).
+  const NearList* near_list() const { return near_ && !near_stale_ ? &*near_ : nullptr; }
+  std::int64_t near_builds() const { return near_ ? near_->builds() : 0; }
   const DynamicsParams& params() const { return prm_; }
   double dt() const { return prm_.contact.dt; }
 
@@ -111,6 +123,8 @@ class Dynamics {
   double ekin_ = 0.0;
   Box box_;
   NeighborList list_;
+  std::optional<NearList> near_;    // with params.near_shell > 0
+  bool near_stale_ = true;          // rebuild the near list before the next force evaluation
   Packed4Array pos4_;              // (x, y, z, r): the pair loop's copy of the positions, then ghost slots
   Packed4Array vel4_;              // (v~, 0): predicted velocities, then ghost slots
   std::vector<Packed4Array> force_;  // per-domain contact forces (n + ghost slots each)

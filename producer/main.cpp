@@ -71,6 +71,10 @@ int main(int argc, char** argv) {
   app.add_option("--v-ini", o.v_ini,
                  "initial velocities: each component uniform in [-v, v], units of 2 r_L / t_u (mean removed)");
   app.add_option("--skin", o.skin, "Verlet skin, in units of the smallest diameter present");
+  app.add_option("--near-shell", o.near_shell,
+                 "shell of the near list that the pair loop tests each step, rebuilt from the Verlet list every few "
+                 "steps, in units of the smallest diameter present (below --skin; 0: none). Speed only: the result "
+                 "does not depend on it");
 
   app.add_option("--threads", o.threads,
                  "OpenMP threads (results are bit-identical for the same seed and threads); on a machine shared with "

@@ -572,12 +572,17 @@ std::size_t NeighborList::fill_domains(const Particles& p, const Box& box) {
 }
 
 double NeighborList::allowed_displacement(const Box& box, double touch_margin) const {
+  return allowed_displacement(edges0_, skin_, box, touch_margin);
+}
+
+double NeighborList::allowed_displacement(const Vec3& ref_edges, double skin, const Box& box,
+                                          double touch_margin) const {
   double s = 1e300;
-  for (std::size_t a = 0; a < 3; ++a) s = std::min(s, box.edges()[a] / edges0_[a]);
+  for (std::size_t a = 0; a < 3; ++a) s = std::min(s, box.edges()[a] / ref_edges[a]);
   double margin = 1e300;
   const double rl = rmax_[0], rs = rmax_[1];
   const bool ll = has_[0], ls = has_[0] && has_[1], ss = has_[1];
-  auto room = [&](double r_sum) { return s * (r_sum + skin_) - r_sum - touch_margin; };
+  auto room = [&](double r_sum) { return s * (r_sum + skin) - r_sum - touch_margin; };
   if (ll) margin = std::min(margin, room(2.0 * rl));
   if (ls) margin = std::min(margin, room(rl + rs));
   if (ss) margin = std::min(margin, room(2.0 * rs));

@@ -65,6 +65,9 @@ class NeighborList {
   /// so it cannot touch while 2 u_max < s (R + skin) - R for every present pair type R.
   /// `margin` (units of 2 r_L) widens the contact distance R to R + margin.
   double allowed_displacement(const Box& box, double margin = 0.0) const;
+  /// The same bound for a subset of this list that holds its pairs within `skin` (at most
+  /// this list's) of contact at positions taken in a box of edges `ref_edges` (near_list.hpp).
+  double allowed_displacement(const Vec3& ref_edges, double skin, const Box& box, double margin) const;
 
   /// The half list: one thread only (threads > 1 builds the domain lists alone).
   std::uint32_t count(std::size_t i) const { return count_[i]; }

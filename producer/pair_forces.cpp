@@ -10,6 +10,7 @@
 #endif
 
 #include "producer/avx512_lanes.hpp"
+#include "producer/near_list.hpp"
 #include "producer/periodic.hpp"
 
 namespace jamlines::producer {
@@ -44,8 +45,8 @@ struct TouchBatch {
     f4.assign(c, Packed4{});
     j.assign(c, 0u);
     i.assign(c, 0u);
-    owner.assign(kTarget + 1, 0u);
-    owner_end.assign(kTarget + 1, 0u);
+    owner.assign(c, 0u);  // a near-list chunk (collect_flat) may have an owner per pair
+    owner_end.assign(c, 0u);
   }
   std::vector<double> dx, dy, dz, rs, r2;  // separation x_i - x_j (minimum image), r_i + r_j, |x_ij|^2
   std::vector<double> dvx, dvy, dvz;       // v~_i - v~_j
@@ -55,6 +56,24 @@ struct TouchBatch {
   std::vector<std::uint32_t> j, i;         // partner and owner of each pair
   std::vector<std::uint32_t> owner, owner_end;  // the batch's particles and the end of their pairs
   std::size_t pairs = 0, owners = 0;
+
+  /// Ends pass 1 over a near-list chunk (collect_flat) whose touching pairs end at m: the
+  /// owners from the pairs' owner column, as close() would have recorded them particle by
+  /// particle (pairs of one owner are consecutive), without a branch.
+  void close_flat(std::size_t m) {
+    std::uint32_t* __restrict bi = i.data();
+    std::uint32_t* __restrict ow = owner.data();
+    std::uint32_t* __restrict oe = owner_end.data();
+    bi[m] = UINT32_MAX;  // a sentinel: the last pair ends its owner (room: reserve())
+    std::size_t o = owners;
+    for (std::size_t q = pairs; q < m; ++q) {
+      ow[o] = bi[q];
+      oe[o] = static_cast<std::uint32_t>(q + 1);
+      o += bi[q + 1] != bi[q] ? 1u : 0u;
+    }
+    owners = o;
+    pairs = m;
+  }
 
   /// Ends pass 1 of a particle whose touching pairs now end at m: records it as an owner
   /// when it added any.
@@ -155,6 +174,96 @@ inline void collect_avx512(const PairForceInput& in, const Vec3& e, std::uint32_
     m += static_cast<std::size_t>(__builtin_popcount(touch));
   }
   b.close(i, m);
+}
+JAMLINES_AVX512_END
+#endif
+
+/// Pass 1 over pairs [begin, end) of a near list (near_list.hpp): the same separations,
+/// tests and columns as collect() for each pair (so the same bits), the owner's record
+/// loaded per pair like the partner's, always with the minimum image (it leaves a
+/// separation below half an edge unchanged, so an interior pair's bits are those of
+/// collect<false>).
+inline void collect_flat(const PairForceInput& in, v4d L, v4d H, const std::uint32_t* __restrict own,
+                         const std::uint32_t* __restrict par, std::size_t begin, std::size_t end, TouchBatch& b) {
+  const Packed4* __restrict P = in.position;
+  const double margin = in.touch_margin;
+  double* __restrict bx = b.dx.data();
+  double* __restrict by = b.dy.data();
+  double* __restrict bz = b.dz.data();
+  double* __restrict brs = b.rs.data();
+  double* __restrict br2 = b.r2.data();
+  std::uint32_t* __restrict bj = b.j.data();
+  std::uint32_t* __restrict bi = b.i.data();
+  std::size_t m = b.pairs;
+  for (std::size_t k = begin; k < end; ++k) {
+    const std::uint32_t i = own[k], j = par[k];
+    const v4d pi = load(P[i]);
+    const v4d pj = load(P[j]);
+    v4d d = pi - pj;
+    d = d - (v4d)((v4l)(d > H) & (v4l)L);
+    d = d + (v4d)((v4l)(d < -H) & (v4l)L);
+    const v4d sq = d * d;
+    const double r2 = (sq[0] + sq[1]) + sq[2];
+    const double rsum = pi[3] + pj[3];
+    const double cut = rsum + margin;
+    bx[m] = d[0], by[m] = d[1], bz[m] = d[2], brs[m] = rsum, br2[m] = r2, bj[m] = j, bi[m] = i;
+    m += r2 < cut * cut ? 1u : 0u;
+  }
+  b.close_flat(m);
+}
+
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+JAMLINES_AVX512_BEGIN
+/// collect_flat() with AVX-512, 8 pairs at a time whatever particle owns them: owners'
+/// and partners' records loaded and transposed as in collect_avx512, the same operations
+/// lane by lane.
+inline void collect_flat_avx512(const PairForceInput& in, const Vec3& e, const std::uint32_t* __restrict own,
+                                const std::uint32_t* __restrict par, std::size_t begin, std::size_t end,
+                                TouchBatch& b) {
+  const double* base = in.position[0].v;
+  const __m512d margin = _mm512_set1_pd(in.touch_margin);
+  const __m512d lx = _mm512_set1_pd(e[0]), ly = _mm512_set1_pd(e[1]), lz = _mm512_set1_pd(e[2]);
+  const __m512d hx = _mm512_set1_pd(0.5 * e[0]), hy = _mm512_set1_pd(0.5 * e[1]), hz = _mm512_set1_pd(0.5 * e[2]);
+  const __m512d nhx = _mm512_set1_pd(-(0.5 * e[0])), nhy = _mm512_set1_pd(-(0.5 * e[1])), nhz = _mm512_set1_pd(-(0.5 * e[2]));
+  double* __restrict bx = b.dx.data();
+  double* __restrict by = b.dy.data();
+  double* __restrict bz = b.dz.data();
+  double* __restrict brs = b.rs.data();
+  double* __restrict br2 = b.r2.data();
+  std::uint32_t* __restrict bj = b.j.data();
+  std::uint32_t* __restrict bi = b.i.data();
+  std::size_t m = b.pairs;
+  for (std::size_t k = begin; k < end; k += 8) {
+    const std::size_t left = end - k;
+    const __mmask8 live = left >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << left) - 1u);
+    const __m256i ii = _mm256_maskz_loadu_epi32(live, own + k);  // dead lanes: record 0
+    const __m256i jj = _mm256_maskz_loadu_epi32(live, par + k);
+    alignas(32) std::uint32_t ia[8], ja[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ia), ii);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ja), jj);
+    auto ri = [&](int l) { return _mm256_load_pd(base + 4 * ia[l]); };
+    auto rj = [&](int l) { return _mm256_load_pd(base + 4 * ja[l]); };
+    const lanes::Records pi = lanes::transpose(lanes::join(ri(0), ri(1)), lanes::join(ri(2), ri(3)),
+                                               lanes::join(ri(4), ri(5)), lanes::join(ri(6), ri(7)));
+    const lanes::Records pj = lanes::transpose(lanes::join(rj(0), rj(1)), lanes::join(rj(2), rj(3)),
+                                               lanes::join(rj(4), rj(5)), lanes::join(rj(6), rj(7)));
+    const __m512d dx = lanes::min_image(_mm512_sub_pd(pi.x, pj.x), lx, hx, nhx);
+    const __m512d dy = lanes::min_image(_mm512_sub_pd(pi.y, pj.y), ly, hy, nhy);
+    const __m512d dz = lanes::min_image(_mm512_sub_pd(pi.z, pj.z), lz, hz, nhz);
+    const __m512d r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+    const __m512d rsum = _mm512_add_pd(pi.r, pj.r);
+    const __m512d cut = _mm512_add_pd(rsum, margin);
+    const __mmask8 touch = _mm512_mask_cmp_pd_mask(live, r2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
+    _mm512_storeu_pd(bx + m, _mm512_maskz_compress_pd(touch, dx));
+    _mm512_storeu_pd(by + m, _mm512_maskz_compress_pd(touch, dy));
+    _mm512_storeu_pd(bz + m, _mm512_maskz_compress_pd(touch, dz));
+    _mm512_storeu_pd(brs + m, _mm512_maskz_compress_pd(touch, rsum));
+    _mm512_storeu_pd(br2 + m, _mm512_maskz_compress_pd(touch, r2));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(bj + m), _mm256_maskz_compress_epi32(touch, jj));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(bi + m), _mm256_maskz_compress_epi32(touch, ii));
+    m += static_cast<std::size_t>(__builtin_popcount(touch));
+  }
+  b.close_flat(m);
 }
 JAMLINES_AVX512_END
 #endif
@@ -372,10 +481,39 @@ void pair_loop(const PairForceInput& in, const NeighborList& list, const typenam
   flush<Model, Observe>(in, prm, b, out, sums, ghost_of);
 }
 
+/// pair_loop() over domain d's near list instead: one batch per chunk (chunks end at
+/// particle boundaries, as pair_loop's flushes do, so each out[] record sees the same
+/// sequence of additions).
+template <class Model, bool Observe>
+void pair_loop_near(const PairForceInput& in, const NeighborList& list, const NearList& near,
+                    const typename Model::Params& prm, std::size_t d, Packed4* __restrict out, ContactSums& sums) {
+  static_assert(NearList::kChunkPairs <= TouchBatch::kTarget, "a chunk must fit a batch");
+  thread_local TouchBatch batch;
+  TouchBatch& b = batch;
+  b.reserve(list.domain_stride());
+  b.pairs = b.owners = 0;
+  const Vec3& e = in.box.edges();
+  const std::uint32_t* ghost_of = list.ghost_particles();
+  const std::uint32_t* own = near.owner(d);
+  const std::uint32_t* par = near.partner(d);
+  std::size_t begin = 0;
+  for (const std::uint32_t end : near.chunk_ends(d)) {
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+    collect_flat_avx512(in, e, own, par, begin, end, b);
+#else
+    const v4d L = {e[0], e[1], e[2], 0.0};
+    const v4d H = {0.5 * e[0], 0.5 * e[1], 0.5 * e[2], 1e300};
+    collect_flat(in, L, H, own, par, begin, end, b);
+#endif
+    flush<Model, Observe>(in, prm, b, out, sums, ghost_of);
+    begin = end;
+  }
+}
+
 }  // namespace
 
 void contact_forces_domain(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
-                           std::size_t d, Packed4Array& out, ContactSums* sums) {
+                           std::size_t d, Packed4Array& out, ContactSums* sums, const NearList* near) {
   const std::size_t nl = list.n_large();
   for (int sp = 0; sp < 2; ++sp) {
     std::size_t begin, end;
@@ -386,12 +524,17 @@ void contact_forces_domain(const PairForceInput& in, const NeighborList& list, c
   // Sums in a local (stack) object, copied once: the sums of several threads side by side
   // in one vector would share cache lines, and every contact would move them.
   ContactSums local;
-  if (sums) {
+  if (near) {
+    if (sums)
+      pair_loop_near<ContactModel, true>(in, list, *near, model, d, out.data(), local);
+    else
+      pair_loop_near<ContactModel, false>(in, list, *near, model, d, out.data(), local);
+  } else if (sums) {
     pair_loop<ContactModel, true>(in, list, model, d, nl, out.data(), local);
-    *sums = local;
   } else {
     pair_loop<ContactModel, false>(in, list, model, d, nl, out.data(), local);
   }
+  if (sums) *sums = local;
 }
 
 void prepare_force_buffers(std::size_t records, std::size_t domains, std::vector<Packed4Array>& out) {
@@ -412,19 +555,19 @@ void add_sums(const std::vector<ContactSums>& part, ContactSums& sums) {
 }
 
 void contact_forces(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
-                    std::vector<Packed4Array>& out, ContactSums* sums) {
+                    std::vector<Packed4Array>& out, ContactSums* sums, const NearList* near) {
   const std::size_t nd = list.domains();
   prepare_force_buffers(in.n + list.ghosts(), nd, out);
   for (auto& o : out) std::fill(o.begin(), o.end(), Packed4{});  // zero on the other domains' particles
   std::vector<ContactSums> part(nd);
   if (nd == 1) {
-    contact_forces_domain(in, list, model, 0, out[0], sums ? &part[0] : nullptr);
+    contact_forces_domain(in, list, model, 0, out[0], sums ? &part[0] : nullptr, near);
   } else {
 #pragma omp parallel num_threads(static_cast<int>(nd))
     {
       const auto nt = static_cast<std::size_t>(omp_get_num_threads());
       for (std::size_t d = static_cast<std::size_t>(omp_get_thread_num()); d < nd; d += nt)
-        contact_forces_domain(in, list, model, d, out[d], sums ? &part[d] : nullptr);
+        contact_forces_domain(in, list, model, d, out[d], sums ? &part[d] : nullptr, near);
     }
   }
   if (sums) add_sums(part, *sums);

@@ -10,6 +10,8 @@
 
 namespace jamlines::producer {
 
+class NearList;  // near_list.hpp
+
 /// Four doubles per particle, 32-byte aligned: what the pair loop reads of one partner
 /// (x, y, z, radius or vx, vy, vz, 0) or writes (fx, fy, fz, 0), in one cache-line half.
 /// The integrator keeps the state itself as structure-of-arrays (particles.hpp) and fills
@@ -54,9 +56,11 @@ struct ContactSums {
 /// same domain count whatever OpenMP does, and depends only on the set of touching pairs,
 /// not on which extra pairs the list holds. d(alpha)/dt includes the affine part:
 /// -(v_i - v_j + rate x_ij) . n. With `sums` (not null), also the ContactSums of the
-/// touching pairs (each pair once), added in domain order.
+/// touching pairs (each pair once), added in domain order. With `near` (built from `list`
+/// at these positions or complete for them, near_list.hpp), the pairs are taken from the
+/// near list instead: the same forces and sums to the bit, fewer pairs tested.
 void contact_forces(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
-                    std::vector<Packed4Array>& out, ContactSums* sums = nullptr);
+                    std::vector<Packed4Array>& out, ContactSums* sums = nullptr, const NearList* near = nullptr);
 
 /// The pieces of contact_forces() for a caller that runs them inside its own parallel
 /// region: size the buffers (outside the region), one domain (its particles' records and
@@ -64,7 +68,8 @@ void contact_forces(const PairForceInput& in, const NeighborList& list, const Co
 /// and the sums of all domains in order.
 void prepare_force_buffers(std::size_t records, std::size_t domains, std::vector<Packed4Array>& out);
 void contact_forces_domain(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
-                           std::size_t domain, Packed4Array& out, ContactSums* sums);
+                           std::size_t domain, Packed4Array& out, ContactSums* sums,
+                           const NearList* near = nullptr);
 void add_sums(const std::vector<ContactSums>& part, ContactSums& sums);
 
 /// Copies domain d's exported records (list.exports(d)) of `records` (n particles, then

@@ -53,7 +53,9 @@ class SignalGuard {
 
 double gamma_b_of(const RunOptions& o) { return std::isnan(o.gamma_b) ? o.material.gamma_n : o.gamma_b; }
 
-double skin_of(const RunOptions& o, const Scene& s) { return o.skin * (s.n_small > 0 ? 2.0 * s.r_small : 2.0 * s.r_large); }
+/// The smallest diameter present, the unit of --skin and --near-shell (units of 2 r_L).
+double smallest_diameter(const Scene& s) { return s.n_small > 0 ? 2.0 * s.r_small : 2.0 * s.r_large; }
+double skin_of(const RunOptions& o, const Scene& s) { return o.skin * smallest_diameter(s); }
 
 /// Everything derived from the options once: scene, contact constants, protocol.
 struct Setup {
@@ -62,6 +64,7 @@ struct Setup {
   Protocol protocol;
   double gamma_b;
   double skin;
+  double near_shell;  // units of 2 r_L
 };
 
 Setup make_setup(const RunOptions& o) {
@@ -71,6 +74,9 @@ Setup make_setup(const RunOptions& o) {
   if (!(gb >= 0.0 && std::isfinite(gb))) throw std::invalid_argument(fmt::format("--gamma-b must be >= 0, got {}", gb));
   if (!(o.skin > 0.0 && o.skin <= 2.0 && std::isfinite(o.skin)))
     throw std::invalid_argument(fmt::format("--skin must be in (0, 2] (units of the smallest diameter), got {}", o.skin));
+  if (!(o.near_shell == 0.0 || (o.near_shell > 0.0 && o.near_shell < o.skin)))
+    throw std::invalid_argument(
+        fmt::format("--near-shell must be 0 (none) or in (0, --skin = {}), got {}", o.skin, o.near_shell));
   if (!(o.v_ini >= 0.0 && std::isfinite(o.v_ini)))
     throw std::invalid_argument(fmt::format("--v-ini must be >= 0, got {}", o.v_ini));
   if (o.threads < 1 || o.threads > 1024)
@@ -89,7 +95,8 @@ Setup make_setup(const RunOptions& o) {
         "--n {} is too small: at phimax the box edge {:.3g} is below twice the contact cutoff {:.3g}, which the "
         "minimum-image convention needs (use more particles)",
         o.scene.n, edge_min, 2.0 * r_max + skin));
-  return Setup{std::move(scene), contact, std::move(protocol), gb, skin};
+  const double near_shell = o.near_shell * smallest_diameter(scene);
+  return Setup{std::move(scene), contact, std::move(protocol), gb, skin, near_shell};
 }
 
 RunInfo make_info(const RunOptions& o, const Setup& s) {
@@ -144,6 +151,7 @@ RunInfo make_info(const RunOptions& o, const Setup& s) {
   p.set("trace_interval", pp.trace_interval);
   p.set("v_ini", o.v_ini);
   p.set("skin", s.skin);
+  p.set("near_shell", s.near_shell);
   p.set("total_steps", s.protocol.total_steps());
   p.set("version", std::string(JAMLINES_VERSION));
   p.set("command_line", o.command_line);
@@ -154,7 +162,8 @@ RunInfo make_info(const RunOptions& o, const Setup& s) {
 std::string fingerprint(const Parameters& p) {
   std::string s;
   for (const auto& [k, v] : p.all()) {
-    if (k == "command_line" || k == "version") continue;
+    // The near list changes the speed only (near_list.hpp): a run may resume with another.
+    if (k == "command_line" || k == "version" || k == "near_shell") continue;
     s += k + "=";
     if (const auto* i = std::get_if<std::int64_t>(&v)) s += std::to_string(*i);
     if (const auto* d = std::get_if<double>(&v)) s += fmt::format("{}", *d);  // shortest exact form
@@ -247,6 +256,7 @@ void run(const RunOptions& o) {
   dp.contact = s.contact;
   dp.gamma_b = s.gamma_b;
   dp.skin = s.skin;
+  dp.near_shell = s.near_shell;
   dp.threads = o.threads;
 
   Random rng(o.seed);

@@ -25,6 +25,9 @@ struct RunOptions {
   double v_ini = 0.1;                ///< initial velocity scale, units of 2 r_L / t_u (placement.hpp)
   /// Verlet skin in units of the smallest diameter present (2 r_S, or 2 r_L without small ones).
   double skin = 0.3;
+  /// Shell of the near list (near_list.hpp) in the same unit, below the skin; 0: none.
+  /// Changes the speed only, never the result.
+  double near_shell = 0.05;
   std::uint64_t seed = 1;
   int threads = 1;
   std::string output;          ///< the H5MD file; its checkpoint is output + ".ckpt"

@@ -139,6 +139,9 @@ INSTANTIATE_TEST_SUITE_P(
                       std::make_tuple(std::vector<std::string>{"--threads", "0"}, "--threads"),
                       std::make_tuple(std::vector<std::string>{"--n", "20", "--xs", "0"}, "--n"),
                       std::make_tuple(std::vector<std::string>{"--gamma-n", "-1"}, "--gamma-n"),
+                      std::make_tuple(std::vector<std::string>{"--near-shell", "0.3"}, "--near-shell"),
+                      std::make_tuple(std::vector<std::string>{"--near-shell", "-0.01"}, "--near-shell"),
+                      std::make_tuple(std::vector<std::string>{"--near-shell", "nan"}, "--near-shell"),
                       std::make_tuple(std::vector<std::string>{"--resume"}, "--resume")));
 
 TEST(Cli, ExistingOutputNeedsForce) {

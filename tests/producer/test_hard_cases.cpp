@@ -7,6 +7,7 @@
 #include <string>
 
 #include "producer/protocol.hpp"
+#include "producer/run.hpp"
 #include "producer_test_util.hpp"
 
 using namespace jamlines::producer;
@@ -38,7 +39,10 @@ Outcome run_protocol(const Scene& scene, ProtocolParams pp, std::uint64_t seed, 
   DynamicsParams dp;
   dp.contact = cp;
   dp.gamma_b = 0.0136;
-  dp.skin = 0.3 * (scene.n_small > 0 ? 2.0 * scene.r_small : 1.0);
+  // jamlines-produce's defaults: the skin and the near list's shell (RunOptions).
+  const double unit = scene.n_small > 0 ? 2.0 * scene.r_small : 1.0;
+  dp.skin = RunOptions{}.skin * unit;
+  dp.near_shell = RunOptions{}.near_shell * unit;
   Dynamics d(std::move(p), box, dp);
   Outcome o;
   const std::int64_t total = max_steps > 0 ? std::min(max_steps, pr.total_steps()) : pr.total_steps();

@@ -1,5 +1,6 @@
 // neighbor_list: finds every touching pair (brute force reference) over random
-// configurations and size ratios, also while the box is compressed step by step.
+// configurations and size ratios, also while the box is compressed step by step; and the
+// near list filtered from it (near_list.hpp) stays complete and changes no bit.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,6 +9,7 @@
 #include <random>
 #include <tuple>
 
+#include "producer/near_list.hpp"
 #include "producer_test_util.hpp"
 
 using namespace jamlines::producer;
@@ -82,6 +84,68 @@ TEST_P(ListVsBruteForce, StaysCompleteUnderCompressionAndMotion) {
       ASSERT_TRUE(listed(d.list(), i, j)) << "step " << k << " pair " << i << " " << j;
   }
   EXPECT_GT(d.list().builds(), 1);
+}
+
+TEST_P(ListVsBruteForce, NearListStaysCompleteAndLeavesTheTrajectoryBitIdentical) {
+  // The same compression with a near list (near_list.hpp) on 1 and 2 threads, from a hot
+  // start (velocities 0.5, shell 1/6 of the skin as jamlines-produce's defaults: the near
+  // list would not last, so most steps run over the Verlet list) and a cool one (0.02,
+  // strong background damping against the overlaps of the random start, slow compression,
+  // shell 1/2 of the skin: most steps run over the near list). Checked: every touching
+  // pair is in the near list a step used; in the cool run most checked steps used one,
+  // each build lasting several steps; positions and velocities are those of the run
+  // without a near list, bit for bit.
+  const auto [delta, x_s] = GetParam();
+  const std::int64_t n = count_for(delta);
+  const Scene scene = scene_of(n, delta, x_s);
+  DynamicsParams dp;
+  dp.contact = make_contact_params(scene, {}, 50.0);
+  dp.skin = 0.2 * (scene.n_small > 0 ? 2.0 * scene.r_small : 1.0);
+  const double phi_end = fitting_phi(scene, 0.6, dp.skin);
+  for (double v0 : {0.5, 0.02}) {
+    auto [p0, box] = random_start(n, delta, x_s, 0.3, 5, v0);
+    const double phi1 = v0 < 0.1 ? 0.3 + 0.1 * (phi_end - 0.3) : phi_end;  // the cool run: slowly
+    for (int threads : {1, 2}) {
+      DynamicsParams plain = dp, with_near = dp;
+      plain.threads = with_near.threads = threads;
+      if (v0 < 0.1) plain.gamma_b = with_near.gamma_b = 0.2;  // and it stays cool
+      with_near.near_shell = v0 < 0.1 ? dp.skin / 2.0 : dp.skin / 6.0;
+      Dynamics a(p0, box, plain), b(p0, box, with_near);
+      const int steps = 600;
+      const double s_end = std::cbrt(0.3 / phi1);
+      int near_checks = 0;
+      for (int k = 1; k <= steps; ++k) {
+        const double u = static_cast<double>(k) / steps, um = (k - 0.5) / steps;
+        a.step(1.0 + (s_end - 1.0) * u, 1.0 + (s_end - 1.0) * um, (s_end - 1.0) / (steps * a.dt()));
+        b.step(1.0 + (s_end - 1.0) * u, 1.0 + (s_end - 1.0) * um, (s_end - 1.0) / (steps * b.dt()));
+        if (k % 10 != 0 && k > 20) continue;
+        const NearList* near = b.near_list();
+        if (threads == 1 && near != nullptr) {  // one domain: the near list names particles directly
+          ++near_checks;
+          std::vector<std::uint64_t> held;
+          for (std::size_t q = 0; q < near->pairs(0); ++q)
+            held.push_back(static_cast<std::uint64_t>(near->owner(0)[q]) * static_cast<std::uint64_t>(n) +
+                           near->partner(0)[q]);
+          std::sort(held.begin(), held.end());
+          for (const auto& [i, j] : touching_pairs(b.particles(), b.box()))
+            ASSERT_TRUE(std::binary_search(held.begin(), held.end(), static_cast<std::uint64_t>(i) * n + j))
+                << "step " << k << " pair " << i << " " << j;
+        }
+        const Particles& pa = a.particles();
+        const Particles& pb = b.particles();
+        using Column = std::vector<double> Particles::*;
+        for (Column v : {&Particles::x, &Particles::y, &Particles::z, &Particles::vx, &Particles::vy, &Particles::vz})
+          ASSERT_TRUE(pa.*v == pb.*v) << "v0 " << v0 << ", " << threads << " thread(s), step " << k;
+      }
+      if (v0 < 0.1) {
+        EXPECT_GT(b.near_builds(), 0) << threads << " thread(s)";
+        EXPECT_LT(b.near_builds(), steps / 4) << threads << " thread(s): each build should last several steps";
+        if (threads == 1) {
+          EXPECT_GT(near_checks, 40);
+        }
+      }
+    }
+  }
 }
 
 TEST_P(ListVsBruteForce, DomainListsHoldEveryPairOnBothSidesOfADomainBoundary) {

@@ -1,6 +1,6 @@
 // pair_forces: the vectorised pair loop against a brute-force sum over all pairs with the
-// scalar ContactModel::normal_force, its independence of the list's extra pairs (bit
-// for bit), and normal_force_select() against normal_force() bit for bit.
+// scalar ContactModel::normal_force, its independence of the list's extra pairs and of
+// a near list (bit for bit), and normal_force_select() against normal_force() bit for bit.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "producer/contact_model.hpp"
+#include "producer/near_list.hpp"
 #include "producer/pair_forces.hpp"
 #include "producer/periodic.hpp"
 #include "producer_test_util.hpp"
@@ -48,8 +49,10 @@ Packed pack(const Particles& p) {
   return k;
 }
 
+/// contact_forces() over a list of `chunks` thread domains; with near_shell > 0 over a
+/// near list of that shell filtered from it.
 Forces library_forces(const Particles& p, const Box& box, const ContactModel::Params& m, double skin, double rate,
-                      double margin, int chunks) {
+                      double margin, int chunks, double near_shell = 0.0) {
   NeighborList list(skin, chunks);  // chunks thread domains
   list.build(p, box);
   Packed k = pack(p);
@@ -65,7 +68,13 @@ Forces library_forces(const Particles& p, const Box& box, const ContactModel::Pa
   in.touch_margin = margin;
   std::vector<Packed4Array> out;
   Forces r;
-  contact_forces(in, list, m, out, &r.sums);
+  NearList near(near_shell > 0.0 ? near_shell : 1.0);
+  if (near_shell > 0.0) {
+    near.prepare(p.size(), list.domains());
+    for (std::size_t d = 0; d < list.domains(); ++d) near.build_domain(in, list, d);
+    near.set_reference_box(box);
+  }
+  contact_forces(in, list, m, out, &r.sums, near_shell > 0.0 ? &near : nullptr);
   r.f.assign(3 * p.size(), 0.0);
   for (const auto& o : out)
     for (std::size_t i = 0; i < p.size(); ++i)
@@ -146,6 +155,33 @@ TEST_P(PairForcesVsBruteForce, ListExtrasAndChunksLeaveTheTouchingSumsAlone) {
   EXPECT_EQ(a.sums.contacts, c.sums.contacts);
 }
 
+TEST_P(PairForcesVsBruteForce, NearListGivesTheSameBits) {
+  // The pair loop over a near list (near_list.hpp) evaluates the same pairs in the same
+  // order as over the Verlet list it was filtered from: the same forces and sums to the
+  // bit, on 1, 2 and 3 thread domains (ghost slots in the near list), with particles on
+  // every face, for a shell that keeps many non-touching pairs and one that keeps few.
+  const auto [delta, x_s] = GetParam();
+  const std::int64_t n = delta < 0.3 ? 1500 : 400;
+  for (std::uint64_t seed = 1; seed <= 2; ++seed) {
+    auto [p, box] = random_start(n, delta, x_s, delta < 0.3 ? 0.3 : 0.55, 20 + seed);
+    const auto m = model_params(0.002);
+    const double skin = 0.3 * delta, rate = seed % 2 ? 1e-3 : -2e-3, margin = 1e-3;
+    for (int domains : {1, 2, 3})
+      for (double shell : {0.2 * skin, 0.02 * skin}) {
+        const Forces a = library_forces(p, box, m, skin, rate, margin, domains);
+        const Forces b = library_forces(p, box, m, skin, rate, margin, domains, shell);
+        ASSERT_GT(a.sums.contacts, p.size() / 4) << "too few contacts to test anything";
+        ASSERT_EQ(a.f.size(), b.f.size());
+        EXPECT_EQ(std::memcmp(a.f.data(), b.f.data(), a.f.size() * sizeof(double)), 0)
+            << domains << " domains, shell " << shell << ", seed " << seed;
+        EXPECT_EQ(a.sums.contacts, b.sums.contacts);
+        EXPECT_EQ(a.sums.potential_energy, b.sums.potential_energy);
+        EXPECT_EQ(a.sums.virial, b.sums.virial);
+        EXPECT_EQ(a.sums.virial_damping, b.sums.virial_damping);
+      }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Deltas, PairForcesVsBruteForce,
                          ::testing::Values(std::make_tuple(0.15, 0.2), std::make_tuple(0.41, 0.3),
                                            std::make_tuple(0.73, 0.3), std::make_tuple(1.0, 0.0),
@@ -184,8 +220,8 @@ TEST(PairForces, CoincidentCentresGetAFixedAntisymmetricForceAlongX) {
   // One domain, and 2 or 3 (index ranges: some pairs are then across two domains and
   // computed on both sides, which must agree on the direction).
   std::size_t across = 0;
-  for (int domains : {1, 2, 3}) {
-    const Forces lib = library_forces(p, box, m, 0.1, 0.0, 1e-3, domains);
+  for (int domains : {1, 2, 3, -1, -2}) {  // negative: that many domains over a near list
+    const Forces lib = library_forces(p, box, m, 0.1, 0.0, 1e-3, std::abs(domains), domains < 0 ? 0.02 : 0.0);
     for (double v : lib.f) ASSERT_TRUE(std::isfinite(v));
     EXPECT_EQ(lib.sums.contacts, before.sums.contacts) << "coincident pairs are left out of the sums";
     for (auto [a, b] : pairs) {
@@ -198,7 +234,7 @@ TEST(PairForces, CoincidentCentresGetAFixedAntisymmetricForceAlongX) {
       EXPECT_EQ(lib.f[3 * j], -fn) << "pair " << i << ", " << j << ", " << domains << " domains";
       EXPECT_EQ(lib.f[3 * j + 1], 0.0);
       EXPECT_EQ(lib.f[3 * j + 2], 0.0);
-      if (domains == 2) {
+      if (std::abs(domains) == 2) {
         auto dom = [&](std::size_t k) {
           std::size_t lo, hi;
           domain_range(0, 2, p.size(), p.n_large, k < p.n_large ? 0 : 1, lo, hi);

@@ -1,0 +1,119 @@
+// near_list: the filter of the Verlet list into the near list (near_list.hpp).
+#include "producer/near_list.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include <fmt/core.h>
+
+#include "producer/avx512_lanes.hpp"
+#include "producer/periodic.hpp"
+#include "producer/thread_domains.hpp"
+
+namespace jamlines::producer {
+
+NearList::NearList(double shell) : shell_(shell) {
+  if (!(shell > 0.0 && std::isfinite(shell)))
+    throw std::invalid_argument(fmt::format("the near-list shell must be > 0, got {}", shell));
+}
+
+void NearList::prepare(std::size_t n, std::size_t domains) {
+  if (dom_.size() != domains) dom_.resize(domains);
+  if (x1_.size() != n) x1_.assign(n, 0.0), y1_.assign(n, 0.0), z1_.assign(n, 0.0);
+}
+
+namespace {
+
+/// Appends particle i's listed pairs within r_i + r_j + shell to owner/partner[m..] and
+/// returns the new count (both arrays need 8 entries of room past the list's length).
+/// Always with the minimum image: correct for every particle, and the filter runs once in
+/// several steps.
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+JAMLINES_AVX512_BEGIN  // GCC 12 header warnings (avx512_lanes.hpp)
+inline std::size_t filter_particle(const Packed4* records, const MinimumImage& mi, double shell, std::uint32_t i,
+                                   const std::uint32_t* __restrict nb, std::uint32_t cnt,
+                                   std::uint32_t* __restrict owner, std::uint32_t* __restrict partner, std::size_t m) {
+  const double* base = records[0].v;
+  const double* pi = records[i].v;
+  const __m512d pix = _mm512_set1_pd(pi[0]), piy = _mm512_set1_pd(pi[1]), piz = _mm512_set1_pd(pi[2]);
+  const __m512d pir = _mm512_set1_pd(pi[3]), sh = _mm512_set1_pd(shell);
+  const __m512d lx = _mm512_set1_pd(mi.lx), ly = _mm512_set1_pd(mi.ly), lz = _mm512_set1_pd(mi.lz);
+  const __m512d hx = _mm512_set1_pd(mi.hx), hy = _mm512_set1_pd(mi.hy), hz = _mm512_set1_pd(mi.hz);
+  const __m512d nhx = _mm512_set1_pd(-mi.hx), nhy = _mm512_set1_pd(-mi.hy), nhz = _mm512_set1_pd(-mi.hz);
+  const __m256i own = _mm256_set1_epi32(static_cast<int>(i));
+  for (std::uint32_t k = 0; k < cnt; k += 8) {
+    const std::uint32_t left = cnt - k;
+    const __mmask8 live = left >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << left) - 1u);
+    const __m256i jj = _mm256_maskz_loadu_epi32(live, nb + k);  // dead lanes: index 0, a valid record
+    alignas(32) std::uint32_t idx[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(idx), jj);
+    auto rec = [&](int l) { return _mm256_load_pd(base + 4 * idx[l]); };
+    const lanes::Records pj = lanes::transpose(lanes::join(rec(0), rec(1)), lanes::join(rec(2), rec(3)),
+                                               lanes::join(rec(4), rec(5)), lanes::join(rec(6), rec(7)));
+    const __m512d dx = lanes::min_image(_mm512_sub_pd(pix, pj.x), lx, hx, nhx);
+    const __m512d dy = lanes::min_image(_mm512_sub_pd(piy, pj.y), ly, hy, nhy);
+    const __m512d dz = lanes::min_image(_mm512_sub_pd(piz, pj.z), lz, hz, nhz);
+    const __m512d r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+    const __m512d cut = _mm512_add_pd(_mm512_add_pd(pir, pj.r), sh);
+    const __mmask8 keep = _mm512_mask_cmp_pd_mask(live, r2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(partner + m), _mm256_maskz_compress_epi32(keep, jj));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(owner + m), own);
+    m += static_cast<std::size_t>(__builtin_popcount(keep));
+  }
+  return m;
+}
+JAMLINES_AVX512_END
+#else
+inline std::size_t filter_particle(const Packed4* records, const MinimumImage& mi, double shell, std::uint32_t i,
+                                   const std::uint32_t* __restrict nb, std::uint32_t cnt,
+                                   std::uint32_t* __restrict owner, std::uint32_t* __restrict partner, std::size_t m) {
+  const double* pi = records[i].v;
+  for (std::uint32_t k = 0; k < cnt; ++k) {
+    const std::uint32_t j = nb[k];
+    const double* pj = records[j].v;
+    const double dx = mi.x(pi[0] - pj[0]), dy = mi.y(pi[1] - pj[1]), dz = mi.z(pi[2] - pj[2]);
+    const double cut = (pi[3] + pj[3]) + shell;
+    owner[m] = i, partner[m] = j;  // written always, kept when it counts (no branch)
+    m += (dx * dx + dy * dy) + dz * dz < cut * cut ? 1u : 0u;
+  }
+  return m;
+}
+#endif
+
+}  // namespace
+
+void NearList::build_domain(const PairForceInput& in, const NeighborList& list, std::size_t d) {
+  Domain& dm = dom_[d];
+  const std::size_t nd = list.domains(), nl = list.n_large();
+  std::size_t need = 0;  // the domain's listed pairs: an upper bound
+  for (int sp = 0; sp < 2; ++sp) {
+    std::size_t begin, end;
+    domain_range(d, nd, in.n, nl, sp, begin, end);
+    for (std::size_t i = begin; i < end; ++i) need += list.domain_count(i);
+  }
+  if (dm.owner.size() < need + 8) dm.owner.resize(need + need / 4 + 16), dm.partner.resize(dm.owner.size());
+  dm.chunk_end.clear();
+  const MinimumImage mi(in.box);
+  std::uint32_t* owner = dm.owner.data();
+  std::uint32_t* partner = dm.partner.data();
+  std::size_t m = 0, chunk_begin = 0;
+  for (int sp = 0; sp < 2; ++sp) {
+    std::size_t begin, end;
+    domain_range(d, nd, in.n, nl, sp, begin, end);
+    for (std::size_t i = begin; i < end; ++i) {
+      m = filter_particle(in.position, mi, shell_, static_cast<std::uint32_t>(i), list.domain_neighbors(i),
+                          list.domain_count(i), owner, partner, m);
+      if (m - chunk_begin >= kChunkPairs) {
+        dm.chunk_end.push_back(static_cast<std::uint32_t>(m));
+        chunk_begin = m;
+      }
+      x1_[i] = in.position[i].v[0], y1_[i] = in.position[i].v[1], z1_[i] = in.position[i].v[2];
+    }
+  }
+  if (m > chunk_begin || dm.chunk_end.empty()) dm.chunk_end.push_back(static_cast<std::uint32_t>(m));
+  dm.pairs = m;
+  // Readable (valid particle 0) past the end, for the pair loop's last vector.
+  for (std::size_t k = m; k < m + 8; ++k) owner[k] = 0, partner[k] = 0;
+}
+
+}  // namespace jamlines::producer

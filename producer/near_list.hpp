@@ -1,0 +1,87 @@
+// near_list: the pairs of the Verlet list within a thin shell of contact, kept as flat
+// arrays per thread domain and rebuilt every few steps, so that the pair loop need not
+// test every listed pair in every step.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "formats/box.hpp"
+#include "producer/neighbor_list.hpp"
+#include "producer/pair_forces.hpp"
+
+namespace jamlines::producer {
+
+/// The Verlet list (neighbor_list.hpp) holds every pair within the contact distance plus a
+/// skin, and stays complete for dozens of steps; but in most of them only about half of
+/// its pairs touch, and the pair loop tested all of them one particle at a time (a
+/// particle's 3-8 listed pairs fill one 8-lane vector at most once: the cost is per
+/// particle, not per pair). The near list is the subset of the Verlet list within a much
+/// thinner shell, |x_ij| < r_i + r_j + shell, stored as two flat arrays (owner, partner)
+/// per domain in the domain list's order, so that the pair loop tests 8 of its pairs per
+/// vector whatever particle they belong to. It is rebuilt from the Verlet list (never from
+/// the grid) when the Verlet list is, and when its own displacement test fails: the same
+/// test as the Verlet list's, with its own reference positions and box.
+///
+/// The forces do not change: the pair loop evaluates exactly the pairs within the touch
+/// margin, in the same order, whichever list holds them (pair_forces.hpp), and the near
+/// list holds all of them while allowed_displacement() is not exceeded.
+class NearList {
+ public:
+  /// Pairs per chunk, at least (a chunk ends at the first particle boundary past this):
+  /// the pair loop evaluates one chunk's touching pairs as one batch.
+  static constexpr std::size_t kChunkPairs = 256;
+
+  /// shell: units of 2 r_L, > 0 and below the Verlet list's skin.
+  explicit NearList(double shell);
+
+  /// Domain d's part from the Verlet list `list` at in.position (whose ghost slots must be
+  /// filled), and d's particles' positions as the reference of the displacement test.
+  /// Domains may be built by different threads at once; then set_reference_box().
+  void build_domain(const PairForceInput& in, const NeighborList& list, std::size_t d);
+  /// The box of the last build_domain() calls (one call after all of them).
+  void set_reference_box(const Box& box) {
+    edges1_ = box.edges();
+    ++builds_;
+  }
+  /// Sizes the per-domain arrays for n particles and `domains` domains (outside a
+  /// parallel region, before build_domain()).
+  void prepare(std::size_t n, std::size_t domains);
+
+  /// The largest displacement (relative to the affine flow) since the last build that
+  /// keeps the near list complete in `box` for pairs within the touch margin (as
+  /// NeighborList::allowed_displacement with the shell and this list's reference box).
+  double allowed_displacement(const NeighborList& list, const Box& box, double touch_margin) const {
+    return list.allowed_displacement(edges1_, shell_, box, touch_margin);
+  }
+
+  double shell() const { return shell_; }
+  std::int64_t builds() const { return builds_; }
+  /// Domain d's pairs: owner(d)[k] is the particle whose list held partner(d)[k] (a
+  /// particle or a ghost slot n + s, as in the domain lists); both arrays have 8 readable
+  /// entries past pairs(d).
+  const std::uint32_t* owner(std::size_t d) const { return dom_[d].owner.data(); }
+  const std::uint32_t* partner(std::size_t d) const { return dom_[d].partner.data(); }
+  std::size_t pairs(std::size_t d) const { return dom_[d].pairs; }
+  /// Where domain d's chunks end (pair indices, increasing, the last one pairs(d)).
+  const std::vector<std::uint32_t>& chunk_ends(std::size_t d) const { return dom_[d].chunk_end; }
+  /// Positions at the last build (every particle, wrapped into the box of that build).
+  const std::vector<double>& ref_x() const { return x1_; }
+  const std::vector<double>& ref_y() const { return y1_; }
+  const std::vector<double>& ref_z() const { return z1_; }
+  const Vec3& ref_edges() const { return edges1_; }
+
+ private:
+  struct Domain {
+    std::vector<std::uint32_t> owner, partner, chunk_end;
+    std::size_t pairs = 0;
+  };
+  double shell_;
+  std::int64_t builds_ = 0;
+  std::vector<Domain> dom_;
+  std::vector<double> x1_, y1_, z1_;
+  Vec3 edges1_{0.0, 0.0, 0.0};
+};
+
+}  // namespace jamlines::producer

@@ -60,6 +60,7 @@ struct FloorOptions {
   double gamma_b = DynamicsParams{}.gamma_b;   ///< units of m_u / t_u
   double dt_factor = 50.0;
   double skin = RunOptions{}.skin;  ///< units of the smallest diameter present (as jamlines-produce --skin)
+  double near_shell = RunOptions{}.near_shell;  ///< the same unit (as jamlines-produce --near-shell)
 };
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
@@ -188,6 +189,7 @@ int run(const FloorOptions& o) {
   prm.gamma_b = o.gamma_b;
   // The producer's rule (run.cpp): the skin in units of the smallest diameter present.
   prm.skin = o.skin * 2.0 * (scene.n_small > 0 ? scene.r_small : scene.r_large);
+  prm.near_shell = o.near_shell * 2.0 * (scene.n_small > 0 ? scene.r_small : scene.r_large);
   prm.threads = o.threads;
   const Protocol pr(o.protocol, scene, prm.contact.dt);
 
@@ -276,6 +278,8 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1e6));
   app.add_option("--dt-factor", o.dt_factor, "dt = t_c / dt-factor")->capture_default_str();
+  app.add_option("--near-shell", o.near_shell, "near-list shell of the dynamics, same unit (0: none)")
+      ->capture_default_str();
   app.add_option("--skin", o.skin, "Verlet skin, units of the smallest diameter present")
       ->capture_default_str()
       ->check(CLI::Range(1e-6, 2.0));

@@ -6,6 +6,9 @@
 #if defined(__AVX512F__) && defined(__AVX512VL__)
 #include <immintrin.h>
 
+#include <cstddef>
+#include <cstdint>
+
 // GCC 12's own intrinsic headers pass _mm512_undefined_pd() (a variable initialised with
 // itself) as the unused source of insertf64x4 and unpack*_pd; inlined into our code, that
 // warns "may be used uninitialized" inside the header. Nothing of ours is uninitialised.
@@ -40,6 +43,13 @@ inline Records transpose(__m512d a01, __m512d a23, __m512d a45, __m512d a67) {
   const __m512i even = _mm512_setr_epi64(0, 4, 1, 5, 8, 12, 9, 13), odd = _mm512_setr_epi64(2, 6, 3, 7, 10, 14, 11, 15);
   return Records{_mm512_permutex2var_pd(t0, even, t2), _mm512_permutex2var_pd(t1, even, t3),
                  _mm512_permutex2var_pd(t0, odd, t2), _mm512_permutex2var_pd(t1, odd, t3)};
+}
+
+/// Records idx[0..7] of a packed (x, y, z, r) array (32-byte aligned records) as lanes:
+/// eight 32-byte loads and transpose().
+inline Records load_records(const double* base, const std::uint32_t* idx) {
+  auto rec = [&](int l) { return _mm256_load_pd(base + 4 * static_cast<std::size_t>(idx[l])); };
+  return transpose(join(rec(0), rec(1)), join(rec(2), rec(3)), join(rec(4), rec(5)), join(rec(6), rec(7)));
 }
 
 /// MinimumImage::shift (periodic.hpp) in every lane, with the same bits: d > h ? d - l : d,

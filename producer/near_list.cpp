@@ -47,9 +47,7 @@ inline std::size_t filter_particle(const Packed4* records, const MinimumImage& m
     const __m256i jj = _mm256_maskz_loadu_epi32(live, nb + k);  // dead lanes: index 0, a valid record
     alignas(32) std::uint32_t idx[8];
     _mm256_store_si256(reinterpret_cast<__m256i*>(idx), jj);
-    auto rec = [&](int l) { return _mm256_load_pd(base + 4 * idx[l]); };
-    const lanes::Records pj = lanes::transpose(lanes::join(rec(0), rec(1)), lanes::join(rec(2), rec(3)),
-                                               lanes::join(rec(4), rec(5)), lanes::join(rec(6), rec(7)));
+    const lanes::Records pj = lanes::load_records(base, idx);
     const __m512d dx = lanes::min_image(_mm512_sub_pd(pix, pj.x), lx, hx, nhx);
     const __m512d dy = lanes::min_image(_mm512_sub_pd(piy, pj.y), ly, hy, nhy);
     const __m512d dz = lanes::min_image(_mm512_sub_pd(piz, pj.z), lz, hz, nhz);

@@ -57,6 +57,14 @@ struct TouchBatch {
   std::vector<std::uint32_t> owner, owner_end;  // the batch's particles and the end of their pairs
   std::size_t pairs = 0, owners = 0;
 
+  /// Pass 1's output columns, as pointers taken once per call (stores through them cannot
+  /// move the vectors, which the compiler could not assume of b.dx.data() in a loop).
+  struct Columns {
+    double *dx, *dy, *dz, *rs, *r2;
+    std::uint32_t *j, *i;
+  };
+  Columns columns() { return {dx.data(), dy.data(), dz.data(), rs.data(), r2.data(), j.data(), i.data()}; }
+
   /// Ends pass 1 over a near-list chunk (collect_flat) whose touching pairs end at m: the
   /// owners from the pairs' owner column, as close() would have recorded them particle by
   /// particle (pairs of one owner are consecutive), without a branch.
@@ -86,9 +94,28 @@ struct TouchBatch {
   }
 };
 
+/// Pass 1's test of one pair (i, j) with records pi, pj: the separation x_i - x_j (with
+/// Periodic, the minimum image; H's 4th lane keeps r_i - r_j unshifted) and the pair's
+/// columns written at m without a branch (a branch on "touching" is mispredicted for a
+/// third to half of the pairs); returns m + 1 when the pair touches during this step.
+template <bool Periodic>
+inline std::size_t append_pair(const TouchBatch::Columns& c, v4d pi, v4d pj, v4d L, v4d H, double margin,
+                               std::uint32_t i, std::uint32_t j, std::size_t m) {
+  v4d d = pi - pj;  // lanes: x_ij (3), r_i - r_j
+  if constexpr (Periodic) {
+    d = d - (v4d)((v4l)(d > H) & (v4l)L);
+    d = d + (v4d)((v4l)(d < -H) & (v4l)L);
+  }
+  const v4d sq = d * d;
+  const double r2 = (sq[0] + sq[1]) + sq[2];
+  const double rsum = pi[3] + pj[3];
+  const double cut = rsum + margin;
+  c.dx[m] = d[0], c.dy[m] = d[1], c.dz[m] = d[2], c.rs[m] = rsum, c.r2[m] = r2, c.j[m] = j, c.i[m] = i;
+  return m + (r2 < cut * cut ? 1u : 0u);
+}
+
 /// Pass 1 for particle i: every listed separation (i, j < i); the touching pairs are
-/// appended to the batch's columns without a branch (a branch on "touching" is
-/// mispredicted for a third to half of the pairs). Periodic = false skips the minimum
+/// appended to the batch's columns (append_pair). Periodic = false skips the minimum
 /// image: valid when i lies at least r_i + r_max from every face, because then every
 /// partner j that can touch i is its own nearest image (a pair that needed a shift is far
 /// apart and contributes nothing), and the touching pairs get bit-identical separations
@@ -97,31 +124,11 @@ template <bool Periodic>
 inline void collect(const PairForceInput& in, v4d L, v4d H, std::uint32_t i, const std::uint32_t* __restrict nb,
                     std::uint32_t cnt, TouchBatch& b) {
   const Packed4* __restrict P = in.position;
-  const double margin = in.touch_margin;
   const v4d pi = load(P[i]);
-  double* __restrict bx = b.dx.data();
-  double* __restrict by = b.dy.data();
-  double* __restrict bz = b.dz.data();
-  double* __restrict brs = b.rs.data();
-  double* __restrict br2 = b.r2.data();
-  std::uint32_t* __restrict bj = b.j.data();
-  std::uint32_t* __restrict bi = b.i.data();
+  const TouchBatch::Columns c = b.columns();
   std::size_t m = b.pairs;
-  for (std::uint32_t k = 0; k < cnt; ++k) {
-    const std::uint32_t j = nb[k];
-    const v4d pj = load(P[j]);
-    v4d d = pi - pj;  // lanes: x_ij (3), r_i - r_j
-    if constexpr (Periodic) {
-      d = d - (v4d)((v4l)(d > H) & (v4l)L);
-      d = d + (v4d)((v4l)(d < -H) & (v4l)L);
-    }
-    const v4d sq = d * d;
-    const double r2 = (sq[0] + sq[1]) + sq[2];
-    const double rsum = pi[3] + pj[3];
-    const double cut = rsum + margin;
-    bx[m] = d[0], by[m] = d[1], bz[m] = d[2], brs[m] = rsum, br2[m] = r2, bj[m] = j, bi[m] = i;
-    m += r2 < cut * cut ? 1u : 0u;  // touching during this step: keep
-  }
+  for (std::uint32_t k = 0; k < cnt; ++k)
+    m = append_pair<Periodic>(c, pi, load(P[nb[k]]), L, H, in.touch_margin, i, nb[k], m);
   b.close(i, m);
 }
 
@@ -152,9 +159,7 @@ inline void collect_avx512(const PairForceInput& in, const Vec3& e, std::uint32_
     // (perf, delta = 0.41, 1 thread); with the loads the whole step is ~1.2x faster.
     alignas(32) std::uint32_t idx[8];
     _mm256_store_si256(reinterpret_cast<__m256i*>(idx), jj);
-    auto rec = [&](int l) { return _mm256_load_pd(base + 4 * idx[l]); };
-    const lanes::Records pj = lanes::transpose(lanes::join(rec(0), rec(1)), lanes::join(rec(2), rec(3)),
-                                               lanes::join(rec(4), rec(5)), lanes::join(rec(6), rec(7)));
+    const lanes::Records pj = lanes::load_records(base, idx);
     __m512d dx = _mm512_sub_pd(pix, pj.x), dy = _mm512_sub_pd(piy, pj.y), dz = _mm512_sub_pd(piz, pj.z);
     if constexpr (Periodic) {  // as collect()
       dx = lanes::min_image(dx, lx, hx, nhx), dy = lanes::min_image(dy, ly, hy, nhy), dz = lanes::min_image(dz, lz, hz, nhz);
@@ -186,29 +191,10 @@ JAMLINES_AVX512_END
 inline void collect_flat(const PairForceInput& in, v4d L, v4d H, const std::uint32_t* __restrict own,
                          const std::uint32_t* __restrict par, std::size_t begin, std::size_t end, TouchBatch& b) {
   const Packed4* __restrict P = in.position;
-  const double margin = in.touch_margin;
-  double* __restrict bx = b.dx.data();
-  double* __restrict by = b.dy.data();
-  double* __restrict bz = b.dz.data();
-  double* __restrict brs = b.rs.data();
-  double* __restrict br2 = b.r2.data();
-  std::uint32_t* __restrict bj = b.j.data();
-  std::uint32_t* __restrict bi = b.i.data();
+  const TouchBatch::Columns c = b.columns();
   std::size_t m = b.pairs;
-  for (std::size_t k = begin; k < end; ++k) {
-    const std::uint32_t i = own[k], j = par[k];
-    const v4d pi = load(P[i]);
-    const v4d pj = load(P[j]);
-    v4d d = pi - pj;
-    d = d - (v4d)((v4l)(d > H) & (v4l)L);
-    d = d + (v4d)((v4l)(d < -H) & (v4l)L);
-    const v4d sq = d * d;
-    const double r2 = (sq[0] + sq[1]) + sq[2];
-    const double rsum = pi[3] + pj[3];
-    const double cut = rsum + margin;
-    bx[m] = d[0], by[m] = d[1], bz[m] = d[2], brs[m] = rsum, br2[m] = r2, bj[m] = j, bi[m] = i;
-    m += r2 < cut * cut ? 1u : 0u;
-  }
+  for (std::size_t k = begin; k < end; ++k)
+    m = append_pair<true>(c, load(P[own[k]]), load(P[par[k]]), L, H, in.touch_margin, own[k], par[k], m);
   b.close_flat(m);
 }
 
@@ -225,13 +211,7 @@ inline void collect_flat_avx512(const PairForceInput& in, const Vec3& e, const s
   const __m512d lx = _mm512_set1_pd(e[0]), ly = _mm512_set1_pd(e[1]), lz = _mm512_set1_pd(e[2]);
   const __m512d hx = _mm512_set1_pd(0.5 * e[0]), hy = _mm512_set1_pd(0.5 * e[1]), hz = _mm512_set1_pd(0.5 * e[2]);
   const __m512d nhx = _mm512_set1_pd(-(0.5 * e[0])), nhy = _mm512_set1_pd(-(0.5 * e[1])), nhz = _mm512_set1_pd(-(0.5 * e[2]));
-  double* __restrict bx = b.dx.data();
-  double* __restrict by = b.dy.data();
-  double* __restrict bz = b.dz.data();
-  double* __restrict brs = b.rs.data();
-  double* __restrict br2 = b.r2.data();
-  std::uint32_t* __restrict bj = b.j.data();
-  std::uint32_t* __restrict bi = b.i.data();
+  const TouchBatch::Columns c = b.columns();
   std::size_t m = b.pairs;
   for (std::size_t k = begin; k < end; k += 8) {
     const std::size_t left = end - k;
@@ -241,12 +221,7 @@ inline void collect_flat_avx512(const PairForceInput& in, const Vec3& e, const s
     alignas(32) std::uint32_t ia[8], ja[8];
     _mm256_store_si256(reinterpret_cast<__m256i*>(ia), ii);
     _mm256_store_si256(reinterpret_cast<__m256i*>(ja), jj);
-    auto ri = [&](int l) { return _mm256_load_pd(base + 4 * ia[l]); };
-    auto rj = [&](int l) { return _mm256_load_pd(base + 4 * ja[l]); };
-    const lanes::Records pi = lanes::transpose(lanes::join(ri(0), ri(1)), lanes::join(ri(2), ri(3)),
-                                               lanes::join(ri(4), ri(5)), lanes::join(ri(6), ri(7)));
-    const lanes::Records pj = lanes::transpose(lanes::join(rj(0), rj(1)), lanes::join(rj(2), rj(3)),
-                                               lanes::join(rj(4), rj(5)), lanes::join(rj(6), rj(7)));
+    const lanes::Records pi = lanes::load_records(base, ia), pj = lanes::load_records(base, ja);
     const __m512d dx = lanes::min_image(_mm512_sub_pd(pi.x, pj.x), lx, hx, nhx);
     const __m512d dy = lanes::min_image(_mm512_sub_pd(pi.y, pj.y), ly, hy, nhy);
     const __m512d dz = lanes::min_image(_mm512_sub_pd(pi.z, pj.z), lz, hz, nhz);
@@ -254,13 +229,13 @@ inline void collect_flat_avx512(const PairForceInput& in, const Vec3& e, const s
     const __m512d rsum = _mm512_add_pd(pi.r, pj.r);
     const __m512d cut = _mm512_add_pd(rsum, margin);
     const __mmask8 touch = _mm512_mask_cmp_pd_mask(live, r2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
-    _mm512_storeu_pd(bx + m, _mm512_maskz_compress_pd(touch, dx));
-    _mm512_storeu_pd(by + m, _mm512_maskz_compress_pd(touch, dy));
-    _mm512_storeu_pd(bz + m, _mm512_maskz_compress_pd(touch, dz));
-    _mm512_storeu_pd(brs + m, _mm512_maskz_compress_pd(touch, rsum));
-    _mm512_storeu_pd(br2 + m, _mm512_maskz_compress_pd(touch, r2));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(bj + m), _mm256_maskz_compress_epi32(touch, jj));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(bi + m), _mm256_maskz_compress_epi32(touch, ii));
+    _mm512_storeu_pd(c.dx + m, _mm512_maskz_compress_pd(touch, dx));
+    _mm512_storeu_pd(c.dy + m, _mm512_maskz_compress_pd(touch, dy));
+    _mm512_storeu_pd(c.dz + m, _mm512_maskz_compress_pd(touch, dz));
+    _mm512_storeu_pd(c.rs + m, _mm512_maskz_compress_pd(touch, rsum));
+    _mm512_storeu_pd(c.r2 + m, _mm512_maskz_compress_pd(touch, r2));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(c.j + m), _mm256_maskz_compress_epi32(touch, jj));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(c.i + m), _mm256_maskz_compress_epi32(touch, ii));
     m += static_cast<std::size_t>(__builtin_popcount(touch));
   }
   b.close_flat(m);

@@ -91,6 +91,9 @@ void NearList::build_domain(const PairForceInput& in, const NeighborList& list, 
   }
   if (dm.owner.size() < need + 8) dm.owner.resize(need + need / 4 + 16), dm.partner.resize(dm.owner.size());
   dm.chunk_end.clear();
+  dm.chunk_seg_end.clear();
+  dm.seg_owner.clear();
+  dm.seg_end.clear();
   const MinimumImage mi(in.box);
   std::uint32_t* owner = dm.owner.data();
   std::uint32_t* partner = dm.partner.data();
@@ -99,16 +102,25 @@ void NearList::build_domain(const PairForceInput& in, const NeighborList& list, 
     std::size_t begin, end;
     domain_range(d, nd, in.n, nl, sp, begin, end);
     for (std::size_t i = begin; i < end; ++i) {
+      const std::size_t before = m;
       m = filter_particle(in.position, mi, shell_, static_cast<std::uint32_t>(i), list.domain_neighbors(i),
                           list.domain_count(i), owner, partner, m);
+      if (m > before) {
+        dm.seg_owner.push_back(static_cast<std::uint32_t>(i));
+        dm.seg_end.push_back(static_cast<std::uint32_t>(m));
+      }
       if (m - chunk_begin >= kChunkPairs) {
         dm.chunk_end.push_back(static_cast<std::uint32_t>(m));
+        dm.chunk_seg_end.push_back(static_cast<std::uint32_t>(dm.seg_end.size()));
         chunk_begin = m;
       }
       x1_[i] = in.position[i].v[0], y1_[i] = in.position[i].v[1], z1_[i] = in.position[i].v[2];
     }
   }
-  if (m > chunk_begin || dm.chunk_end.empty()) dm.chunk_end.push_back(static_cast<std::uint32_t>(m));
+  if (m > chunk_begin || dm.chunk_end.empty()) {
+    dm.chunk_end.push_back(static_cast<std::uint32_t>(m));
+    dm.chunk_seg_end.push_back(static_cast<std::uint32_t>(dm.seg_end.size()));
+  }
   dm.pairs = m;
   // Readable (valid particle 0) past the end, for the pair loop's last vector.
   for (std::size_t k = m; k < m + 8; ++k) owner[k] = 0, partner[k] = 0;

@@ -66,6 +66,12 @@ class NearList {
   std::size_t pairs(std::size_t d) const { return dom_[d].pairs; }
   /// Where domain d's chunks end (pair indices, increasing, the last one pairs(d)).
   const std::vector<std::uint32_t>& chunk_ends(std::size_t d) const { return dom_[d].chunk_end; }
+  /// Domain d's owners with at least one pair, in order: segment s holds pairs
+  /// [segment_end(d)[s - 1], segment_end(d)[s]) of particle segment_owner(d)[s]; chunk c's
+  /// segments end at chunk_segment_ends(d)[c].
+  const std::uint32_t* segment_owner(std::size_t d) const { return dom_[d].seg_owner.data(); }
+  const std::uint32_t* segment_end(std::size_t d) const { return dom_[d].seg_end.data(); }
+  const std::vector<std::uint32_t>& chunk_segment_ends(std::size_t d) const { return dom_[d].chunk_seg_end; }
   /// Positions at the last build (every particle, wrapped into the box of that build).
   const std::vector<double>& ref_x() const { return x1_; }
   const std::vector<double>& ref_y() const { return y1_; }
@@ -75,6 +81,7 @@ class NearList {
  private:
   struct Domain {
     std::vector<std::uint32_t> owner, partner, chunk_end;
+    std::vector<std::uint32_t> seg_owner, seg_end, chunk_seg_end;
     std::size_t pairs = 0;
   };
   double shell_;

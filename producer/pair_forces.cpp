@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <type_traits>
 #include <omp.h>
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -198,50 +199,6 @@ inline void collect_flat(const PairForceInput& in, v4d L, v4d H, const std::uint
   b.close_flat(m);
 }
 
-#if defined(__AVX512F__) && defined(__AVX512VL__)
-JAMLINES_AVX512_BEGIN
-/// collect_flat() with AVX-512, 8 pairs at a time whatever particle owns them: owners'
-/// and partners' records loaded and transposed as in collect_avx512, the same operations
-/// lane by lane.
-inline void collect_flat_avx512(const PairForceInput& in, const Vec3& e, const std::uint32_t* __restrict own,
-                                const std::uint32_t* __restrict par, std::size_t begin, std::size_t end,
-                                TouchBatch& b) {
-  const double* base = in.position[0].v;
-  const __m512d margin = _mm512_set1_pd(in.touch_margin);
-  const __m512d lx = _mm512_set1_pd(e[0]), ly = _mm512_set1_pd(e[1]), lz = _mm512_set1_pd(e[2]);
-  const __m512d hx = _mm512_set1_pd(0.5 * e[0]), hy = _mm512_set1_pd(0.5 * e[1]), hz = _mm512_set1_pd(0.5 * e[2]);
-  const __m512d nhx = _mm512_set1_pd(-(0.5 * e[0])), nhy = _mm512_set1_pd(-(0.5 * e[1])), nhz = _mm512_set1_pd(-(0.5 * e[2]));
-  const TouchBatch::Columns c = b.columns();
-  std::size_t m = b.pairs;
-  for (std::size_t k = begin; k < end; k += 8) {
-    const std::size_t left = end - k;
-    const __mmask8 live = left >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << left) - 1u);
-    const __m256i ii = _mm256_maskz_loadu_epi32(live, own + k);  // dead lanes: record 0
-    const __m256i jj = _mm256_maskz_loadu_epi32(live, par + k);
-    alignas(32) std::uint32_t ia[8], ja[8];
-    _mm256_store_si256(reinterpret_cast<__m256i*>(ia), ii);
-    _mm256_store_si256(reinterpret_cast<__m256i*>(ja), jj);
-    const lanes::Records pi = lanes::load_records(base, ia), pj = lanes::load_records(base, ja);
-    const __m512d dx = lanes::min_image(_mm512_sub_pd(pi.x, pj.x), lx, hx, nhx);
-    const __m512d dy = lanes::min_image(_mm512_sub_pd(pi.y, pj.y), ly, hy, nhy);
-    const __m512d dz = lanes::min_image(_mm512_sub_pd(pi.z, pj.z), lz, hz, nhz);
-    const __m512d r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
-    const __m512d rsum = _mm512_add_pd(pi.r, pj.r);
-    const __m512d cut = _mm512_add_pd(rsum, margin);
-    const __mmask8 touch = _mm512_mask_cmp_pd_mask(live, r2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
-    _mm512_storeu_pd(c.dx + m, _mm512_maskz_compress_pd(touch, dx));
-    _mm512_storeu_pd(c.dy + m, _mm512_maskz_compress_pd(touch, dy));
-    _mm512_storeu_pd(c.dz + m, _mm512_maskz_compress_pd(touch, dz));
-    _mm512_storeu_pd(c.rs + m, _mm512_maskz_compress_pd(touch, rsum));
-    _mm512_storeu_pd(c.r2 + m, _mm512_maskz_compress_pd(touch, r2));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(c.j + m), _mm256_maskz_compress_epi32(touch, jj));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(c.i + m), _mm256_maskz_compress_epi32(touch, ii));
-    m += static_cast<std::size_t>(__builtin_popcount(touch));
-  }
-  b.close_flat(m);
-}
-JAMLINES_AVX512_END
-#endif
 
 /// Pass 2's inputs that need the partners' records: dv = v~_i - v~_j of the batch's pairs
 /// [q, m), as columns (one pair at a time; relative_velocities() below does 8).
@@ -285,26 +242,28 @@ inline void relative_velocities(const Packed4* __restrict V, TouchBatch& b, std:
 
 /// pack_forces_from(0, m); with AVX-512 8 pairs at a time: unpacks and 128-bit shuffles
 /// (the inverse of lanes::transpose without the 4th component).
+/// Lanes x, y, z as eight records (x, y, z, 0) at out (32 doubles).
+inline void store_records(__m512d x, __m512d y, __m512d z, double* __restrict out) {
+  const __m512d zero = _mm512_setzero_pd();
+  // 128-bit chunks: t0 = [x0 y0 | x2 y2 | x4 y4 | x6 y6], t1 = the same of 1, 3, 5, 7;
+  // t2 = [z0 0 | z2 0 | ...], t3 = [z1 0 | ...]. Record k = [xy_k | z_k 0].
+  const __m512d t0 = _mm512_unpacklo_pd(x, y), t1 = _mm512_unpackhi_pd(x, y);
+  const __m512d t2 = _mm512_unpacklo_pd(z, zero), t3 = _mm512_unpackhi_pd(z, zero);
+  const __m512d p04 = _mm512_shuffle_f64x2(t0, t2, 0x88), q15 = _mm512_shuffle_f64x2(t1, t3, 0x88);  // [xy0 xy4 z0 z4], [xy1 xy5 z1 z5]
+  const __m512d p26 = _mm512_shuffle_f64x2(t0, t2, 0xdd), q37 = _mm512_shuffle_f64x2(t1, t3, 0xdd);  // [xy2 xy6 z2 z6], [xy3 xy7 z3 z7]
+  _mm512_storeu_pd(out, _mm512_shuffle_f64x2(p04, q15, 0x88));       // records 0, 1
+  _mm512_storeu_pd(out + 8, _mm512_shuffle_f64x2(p26, q37, 0x88));   // 2, 3
+  _mm512_storeu_pd(out + 16, _mm512_shuffle_f64x2(p04, q15, 0xdd));  // 4, 5
+  _mm512_storeu_pd(out + 24, _mm512_shuffle_f64x2(p26, q37, 0xdd));  // 6, 7
+}
+
 inline void pack_forces(TouchBatch& b, std::size_t m) {
   const double* __restrict fx = b.fx.data();
   const double* __restrict fy = b.fy.data();
   const double* __restrict fz = b.fz.data();
   double* __restrict out = b.f4.data()->v;
-  const __m512d zero = _mm512_setzero_pd();
   std::size_t q = 0;
-  for (; q + 8 <= m; q += 8) {
-    const __m512d x = _mm512_loadu_pd(fx + q), y = _mm512_loadu_pd(fy + q), z = _mm512_loadu_pd(fz + q);
-    // 128-bit chunks: t0 = [x0 y0 | x2 y2 | x4 y4 | x6 y6], t1 = the same of 1, 3, 5, 7;
-    // t2 = [z0 0 | z2 0 | ...], t3 = [z1 0 | ...]. Record k = [xy_k | z_k 0].
-    const __m512d t0 = _mm512_unpacklo_pd(x, y), t1 = _mm512_unpackhi_pd(x, y);
-    const __m512d t2 = _mm512_unpacklo_pd(z, zero), t3 = _mm512_unpackhi_pd(z, zero);
-    const __m512d p04 = _mm512_shuffle_f64x2(t0, t2, 0x88), q15 = _mm512_shuffle_f64x2(t1, t3, 0x88);  // [xy0 xy4 z0 z4], [xy1 xy5 z1 z5]
-    const __m512d p26 = _mm512_shuffle_f64x2(t0, t2, 0xdd), q37 = _mm512_shuffle_f64x2(t1, t3, 0xdd);  // [xy2 xy6 z2 z6], [xy3 xy7 z3 z7]
-    _mm512_storeu_pd(out + 4 * q, _mm512_shuffle_f64x2(p04, q15, 0x88));       // records 0, 1
-    _mm512_storeu_pd(out + 4 * q + 8, _mm512_shuffle_f64x2(p26, q37, 0x88));   // 2, 3
-    _mm512_storeu_pd(out + 4 * q + 16, _mm512_shuffle_f64x2(p04, q15, 0xdd));  // 4, 5
-    _mm512_storeu_pd(out + 4 * q + 24, _mm512_shuffle_f64x2(p26, q37, 0xdd));  // 6, 7
-  }
+  for (; q + 8 <= m; q += 8) store_records(_mm512_loadu_pd(fx + q), _mm512_loadu_pd(fy + q), _mm512_loadu_pd(fz + q), out + 4 * q);
   pack_forces_from(b, q, m);
 }
 JAMLINES_AVX512_END
@@ -456,6 +415,145 @@ void pair_loop(const PairForceInput& in, const NeighborList& list, const typenam
   flush<Model, Observe>(in, prm, b, out, sums, ghost_of);
 }
 
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+JAMLINES_AVX512_BEGIN
+/// ContactModel::normal_force_select in every lane: the same operations in the same order
+/// (so the same bits; the near-list tests compare the two paths bit for bit).
+inline __m512d normal_force_lanes(const ContactModel::Params& p, __m512d alpha, __m512d alpha_dot) {
+  const __m512d zero = _mm512_setzero_pd();
+  const __m512d kappa = _mm512_set1_pd(p.kappa_n), gamma = _mm512_set1_pd(p.gamma_n), dt = _mm512_set1_pd(p.dt);
+  const __m512d h = _mm512_mul_pd(_mm512_set1_pd(0.5 * p.dt), alpha_dot);
+  const __m512d ah = _mm512_abs_pd(h);  // only compared with alpha: the sign of a zero does not matter
+  const __m512d whole = _mm512_add_pd(_mm512_mul_pd(kappa, alpha), _mm512_mul_pd(gamma, alpha_dot));
+  const __m512d ap = _mm512_add_pd(alpha, h), am = _mm512_sub_pd(alpha, h);
+  const __m512d up = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(ap, zero, _CMP_GT_OQ), ap);
+  const __m512d down = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(am, zero, _CMP_GT_OQ), am);
+  const __m512d impulse = _mm512_sub_pd(up, down);
+  const __m512d spring = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(alpha, zero, _CMP_GT_OQ), _mm512_mul_pd(kappa, alpha));
+  const __m512d damp = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(impulse, zero, _CMP_NEQ_UQ),
+                                           _mm512_div_pd(_mm512_mul_pd(gamma, impulse), dt));
+  const __m512d part = _mm512_add_pd(spring, damp);
+  __m512d f = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(alpha, ah, _CMP_GT_OQ), part, whole);
+  if (p.clip_tensile) f = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(f, zero, _CMP_NLT_UQ), f);
+  return f;
+}
+
+/// One chunk of a near list (near_list.hpp) in one pass of 8 pairs per vector: pass 1's
+/// separations and test, pass 2's force (relative velocity, overlap, dashpot: the
+/// operations of flush(), lane by lane), zero for a pair that does not touch, packed into
+/// records; then pass 3 over the chunk's owners as the near list segments them. A pair
+/// that does not touch adds exactly +0 to its two sums, which changes no sum (a sum
+/// started at +0 is never -0), so every force and sum has the bits of the batched loop.
+template <bool Observe>
+inline void near_chunk_avx512(const PairForceInput& in, const ContactModel::Params& prm, const NearList& near,
+                              std::size_t d, std::size_t c, TouchBatch& b, Packed4* __restrict out, ContactSums& sums,
+                              const std::uint32_t* ghost_of) {
+  const std::vector<std::uint32_t>& ends = near.chunk_ends(d);
+  const std::size_t begin = c == 0 ? 0 : ends[c - 1], end = ends[c];
+  const std::uint32_t* __restrict own = near.owner(d);
+  const std::uint32_t* __restrict par = near.partner(d);
+  const double* pos = in.position[0].v;
+  const double* vel = in.velocity[0].v;
+  const Vec3& e = in.box.edges();
+  const std::size_t n = in.n;
+  const __m512d margin = _mm512_set1_pd(in.touch_margin), rate = _mm512_set1_pd(in.strain_rate);
+  const __m512d lx = _mm512_set1_pd(e[0]), ly = _mm512_set1_pd(e[1]), lz = _mm512_set1_pd(e[2]);
+  const __m512d hx = _mm512_set1_pd(0.5 * e[0]), hy = _mm512_set1_pd(0.5 * e[1]), hz = _mm512_set1_pd(0.5 * e[2]);
+  const __m512d nhx = _mm512_set1_pd(-(0.5 * e[0])), nhy = _mm512_set1_pd(-(0.5 * e[1])), nhz = _mm512_set1_pd(-(0.5 * e[2]));
+  const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0);
+  double* __restrict f4 = b.f4.data()->v;
+  double* __restrict oal = b.alpha.data();
+  double* __restrict ofn = b.fn.data();
+  double* __restrict orr = b.r.data();
+  for (std::size_t k = begin; k < end; k += 8) {
+    const std::size_t left = end - k;
+    const __mmask8 live = left >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << left) - 1u);
+    alignas(32) std::uint32_t ia[8], ja[8];
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ia), _mm256_maskz_loadu_epi32(live, own + k));  // dead lanes: record 0
+    _mm256_store_si256(reinterpret_cast<__m256i*>(ja), _mm256_maskz_loadu_epi32(live, par + k));
+    const lanes::Records pi = lanes::load_records(pos, ia), pj = lanes::load_records(pos, ja);
+    const __m512d dx = lanes::min_image(_mm512_sub_pd(pi.x, pj.x), lx, hx, nhx);
+    const __m512d dy = lanes::min_image(_mm512_sub_pd(pi.y, pj.y), ly, hy, nhy);
+    const __m512d dz = lanes::min_image(_mm512_sub_pd(pi.z, pj.z), lz, hz, nhz);
+    const __m512d r2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
+    const __m512d rsum = _mm512_add_pd(pi.r, pj.r);
+    const __m512d cut = _mm512_add_pd(rsum, margin);
+    const __mmask8 touch = _mm512_mask_cmp_pd_mask(live, r2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
+    // v~_i - v~_j: both records loaded, subtracted as 4-vectors, transposed (as relative_velocities()).
+    __m256d dv[8];
+    for (int l = 0; l < 8; ++l)
+      dv[l] = _mm256_sub_pd(_mm256_load_pd(vel + 4 * static_cast<std::size_t>(ia[l])),
+                            _mm256_load_pd(vel + 4 * static_cast<std::size_t>(ja[l])));
+    const lanes::Records v = lanes::transpose(lanes::join(dv[0], dv[1]), lanes::join(dv[2], dv[3]),
+                                              lanes::join(dv[4], dv[5]), lanes::join(dv[6], dv[7]));
+    // flush()'s pass 2, lane by lane.
+    const __mmask8 coincident = _mm512_cmp_pd_mask(r2, zero, _CMP_EQ_OQ);
+    const __m512d r = _mm512_sqrt_pd(r2);
+    const __m512d inv = _mm512_div_pd(one, r);
+    const __m512d wx = _mm512_mul_pd(v.x, dx), wy = _mm512_mul_pd(v.y, dy), wz = _mm512_mul_pd(v.z, dz);
+    const __m512d vn = _mm512_mul_pd(_mm512_add_pd(_mm512_add_pd(wx, wy), wz), inv);
+    const __m512d alpha = _mm512_sub_pd(rsum, r);
+    const __m512d sign = _mm512_set1_pd(-0.0);  // -x is a sign flip (0 - x would give +0 for +0)
+    const __m512d alpha_dot = _mm512_mask_blend_pd(coincident, _mm512_sub_pd(_mm512_xor_pd(vn, sign), _mm512_mul_pd(rate, r)),
+                                                   _mm512_xor_pd(v.x, sign));
+    const __m512d fn = normal_force_lanes(prm, alpha, alpha_dot);
+    const __m512d s = _mm512_mul_pd(fn, inv);
+    __m512d fx = _mm512_mask_blend_pd(coincident, _mm512_mul_pd(dx, s), fn);
+    __m512d fy = _mm512_maskz_mov_pd(static_cast<__mmask8>(~coincident), _mm512_mul_pd(dy, s));
+    __m512d fz = _mm512_maskz_mov_pd(static_cast<__mmask8>(~coincident), _mm512_mul_pd(dz, s));
+    const __mmask8 flip = coincident & touch;
+    if (flip != 0) {  // flush()'s direction rule for a coincident pair across two domains
+      alignas(64) double tx[8], trs[8], tdv[8];
+      _mm512_store_pd(tx, fx), _mm512_store_pd(trs, rsum), _mm512_store_pd(tdv, v.x);
+      for (int l = 0; l < 8; ++l) {
+        const std::uint32_t j = ja[l];
+        if (((flip >> l) & 1u) == 0 || j < n || ghost_of[j - n] < ia[l]) continue;
+        tx[l] = -ContactModel::normal_force_select(prm, trs[l], tdv[l]);
+      }
+      fx = _mm512_load_pd(tx);
+    }
+    fx = _mm512_maskz_mov_pd(touch, fx), fy = _mm512_maskz_mov_pd(touch, fy), fz = _mm512_maskz_mov_pd(touch, fz);
+    store_records(fx, fy, fz, f4 + 4 * (k - begin));
+    if constexpr (Observe) {
+      _mm512_storeu_pd(oal + (k - begin), _mm512_maskz_mov_pd(touch & static_cast<__mmask8>(~coincident), alpha));
+      _mm512_storeu_pd(ofn + (k - begin), fn);
+      _mm512_storeu_pd(orr + (k - begin), r);
+    }
+  }
+  // Pass 3 as in flush(), over the chunk's owners.
+  const std::uint32_t* __restrict seg_owner = near.segment_owner(d);
+  const std::uint32_t* __restrict seg_end = near.segment_end(d);
+  const std::vector<std::uint32_t>& seg_ends = near.chunk_segment_ends(d);
+  const std::size_t s0 = c == 0 ? 0 : seg_ends[c - 1], s1 = seg_ends[c];
+  const Packed4* __restrict F = b.f4.data() - begin;
+  std::size_t q = begin;
+  for (std::size_t sg = s0; sg < s1; ++sg) {
+    const std::uint32_t i = seg_owner[sg];
+    const std::size_t qe = seg_end[sg];
+    v4d fi = {0.0, 0.0, 0.0, 0.0};
+    for (; q < qe; ++q) {
+      const std::uint32_t j = par[q];
+      const v4d f = load(F[q]);
+      if constexpr (Observe) {
+        const double a = oal[q - begin];  // 0 for a pair that does not touch
+        const bool once = j < n || ghost_of[j - n] < i;
+        if (a > 0.0 && once) {
+          const double elastic = prm.kappa_n * a;
+          ++sums.contacts;
+          sums.potential_energy += 0.5 * elastic * a;
+          sums.virial += elastic * orr[q - begin];
+          sums.virial_damping += (ofn[q - begin] - elastic) * orr[q - begin];
+        }
+      }
+      fi += f;
+      store(out[j], load(out[j]) - f);
+    }
+    store(out[i], load(out[i]) + fi);
+  }
+}
+JAMLINES_AVX512_END
+#endif
+
 /// pair_loop() over domain d's near list instead: one batch per chunk (chunks end at
 /// particle boundaries, as pair_loop's flushes do, so each out[] record sees the same
 /// sequence of additions).
@@ -471,17 +569,19 @@ void pair_loop_near(const PairForceInput& in, const NeighborList& list, const Ne
   const std::uint32_t* ghost_of = list.ghost_particles();
   const std::uint32_t* own = near.owner(d);
   const std::uint32_t* par = near.partner(d);
-  std::size_t begin = 0;
-  for (const std::uint32_t end : near.chunk_ends(d)) {
+  const std::vector<std::uint32_t>& ends = near.chunk_ends(d);
+  for (std::size_t c = 0; c < ends.size(); ++c) {
+    const std::size_t begin = c == 0 ? 0 : ends[c - 1], end = ends[c];
 #if defined(__AVX512F__) && defined(__AVX512VL__)
-    collect_flat_avx512(in, e, own, par, begin, end, b);
-#else
+    if constexpr (std::is_same_v<Model, ContactModel>) {  // the evaluator the one-pass kernel spells out
+      near_chunk_avx512<Observe>(in, prm, near, d, c, b, out, sums, ghost_of);
+      continue;
+    }
+#endif
     const v4d L = {e[0], e[1], e[2], 0.0};
     const v4d H = {0.5 * e[0], 0.5 * e[1], 0.5 * e[2], 1e300};
     collect_flat(in, L, H, own, par, begin, end, b);
-#endif
     flush<Model, Observe>(in, prm, b, out, sums, ghost_of);
-    begin = end;
   }
 }
 

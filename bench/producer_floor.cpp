@@ -8,10 +8,11 @@
 // relaxation; the same --time-scale as jamlines-produce gives the same schedule), then the
 // loading/unloading cycle phi0 -> phimax -> phi0 stepped with Dynamics::step (timed:
 // "dynamics"). At --samples evenly spaced steps of the cycle a copy of the state is taken and
-//   floor        contact_forces() over the list of touching pairs (list skin 1e-9)
+//   floor        contact_forces() over the list of touching pairs (list skin 1e-9), as
+//                a near list holding all of them (the production pair loop's kernel)
 //                + the integrator's kick-drift-kick loops, for --sample-steps steps;
-//   floor_skin   the same over the list built with the production skin (what the real
-//                pair loop visits between rebuilds);
+//   floor_skin   the same over the list built with the production skin (every pair the
+//                Verlet list holds, not only the near list's);
 // are timed on it (the copies never feed back into the loading run).
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
@@ -31,6 +32,7 @@
 
 #include "producer/contact_model.hpp"
 #include "producer/integrator.hpp"
+#include "producer/near_list.hpp"
 #include "producer/neighbor_list.hpp"
 #include "producer/pair_forces.hpp"
 #include "producer/particles.hpp"
@@ -108,6 +110,12 @@ double time_floor(Particles p, const Box& box, const NeighborList& list, const D
 
   const std::size_t nd = list.domains(), nl = p.n_large;
   prepare_force_buffers(n + list.ghosts(), nd, force);
+  // The production pair loop runs over a near list (near_list.hpp): here one that holds
+  // every pair of the fixed list (a shell just below its skin), built once.
+  NearList near(0.999 * list.skin());
+  near.prepare(n, nd);
+  for (std::size_t d = 0; d < nd; ++d) near.build_domain(in, list, d);
+  near.set_reference_box(box);
 
   const auto t0 = Clock::now();
   for (int s = 0; s < steps; ++s) {
@@ -149,7 +157,7 @@ double time_floor(Particles p, const Box& box, const NeighborList& list, const D
           if (d % tn != tid) prefetch_ghosts(list, d, n, P), prefetch_ghosts(list, d, n, W);
       }
       for (std::size_t d = tid; d < nd; d += tn) {
-        contact_forces_domain(in, list, prm.contact, d, force[d], nullptr);
+        contact_forces_domain(in, list, prm.contact, d, force[d], nullptr, &near);
         const Packed4* F = force[d].data();
         for (int sp = 0; sp < 2; ++sp) {
           std::size_t begin, end;

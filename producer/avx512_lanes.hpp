@@ -52,6 +52,17 @@ inline Records load_records(const double* base, const std::uint32_t* idx) {
   return transpose(join(rec(0), rec(1)), join(rec(2), rec(3)), join(rec(4), rec(5)), join(rec(6), rec(7)));
 }
 
+/// Record a[l] minus record b[l] of a packed array, l = 0..7, as lanes: each difference
+/// taken as one 4-vector subtraction (the same bits as component by component), then
+/// transposed.
+inline Records load_differences(const double* base, const std::uint32_t* a, const std::uint32_t* b) {
+  __m256d d[8];
+  for (int l = 0; l < 8; ++l)
+    d[l] = _mm256_sub_pd(_mm256_load_pd(base + 4 * static_cast<std::size_t>(a[l])),
+                         _mm256_load_pd(base + 4 * static_cast<std::size_t>(b[l])));
+  return transpose(join(d[0], d[1]), join(d[2], d[3]), join(d[4], d[5]), join(d[6], d[7]));
+}
+
 /// MinimumImage::shift (periodic.hpp) in every lane, with the same bits: d > h ? d - l : d,
 /// then d < -h ? d + l : d. neg_h = -h.
 inline __m512d min_image(__m512d d, __m512d l, __m512d h, __m512d neg_h) {

@@ -30,7 +30,7 @@ namespace jamlines::producer {
 class NearList {
  public:
   /// Pairs per chunk, at least (a chunk ends at the first particle boundary past this):
-  /// the pair loop evaluates one chunk's touching pairs as one batch.
+  /// the pair loop's unit of work (one pass with AVX-512, one batch otherwise).
   static constexpr std::size_t kChunkPairs = 256;
 
   /// shell: units of 2 r_L, > 0 and below the Verlet list's skin.

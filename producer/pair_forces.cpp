@@ -199,7 +199,6 @@ inline void collect_flat(const PairForceInput& in, v4d L, v4d H, const std::uint
   b.close_flat(m);
 }
 
-
 /// Pass 2's inputs that need the partners' records: dv = v~_i - v~_j of the batch's pairs
 /// [q, m), as columns (one pair at a time; relative_velocities() below does 8).
 inline void relative_velocities_from(const Packed4* __restrict V, TouchBatch& b, std::size_t q, std::size_t m) {
@@ -229,10 +228,7 @@ inline void relative_velocities(const Packed4* __restrict V, TouchBatch& b, std:
   double* __restrict dvz = b.dvz.data();
   std::size_t q = 0;
   for (; q + 8 <= m; q += 8) {
-    __m256d d[8];
-    for (int l = 0; l < 8; ++l) d[l] = _mm256_sub_pd(_mm256_load_pd(V[bi[q + l]].v), _mm256_load_pd(V[bj[q + l]].v));
-    const lanes::Records t = lanes::transpose(lanes::join(d[0], d[1]), lanes::join(d[2], d[3]),
-                                              lanes::join(d[4], d[5]), lanes::join(d[6], d[7]));
+    const lanes::Records t = lanes::load_differences(V[0].v, bi + q, bj + q);
     _mm512_storeu_pd(dvx + q, t.x);
     _mm512_storeu_pd(dvy + q, t.y);
     _mm512_storeu_pd(dvz + q, t.z);
@@ -479,13 +475,7 @@ inline void near_chunk_avx512(const PairForceInput& in, const ContactModel::Para
     const __m512d rsum = _mm512_add_pd(pi.r, pj.r);
     const __m512d cut = _mm512_add_pd(rsum, margin);
     const __mmask8 touch = _mm512_mask_cmp_pd_mask(live, r2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
-    // v~_i - v~_j: both records loaded, subtracted as 4-vectors, transposed (as relative_velocities()).
-    __m256d dv[8];
-    for (int l = 0; l < 8; ++l)
-      dv[l] = _mm256_sub_pd(_mm256_load_pd(vel + 4 * static_cast<std::size_t>(ia[l])),
-                            _mm256_load_pd(vel + 4 * static_cast<std::size_t>(ja[l])));
-    const lanes::Records v = lanes::transpose(lanes::join(dv[0], dv[1]), lanes::join(dv[2], dv[3]),
-                                              lanes::join(dv[4], dv[5]), lanes::join(dv[6], dv[7]));
+    const lanes::Records v = lanes::load_differences(vel, ia, ja);  // v~_i - v~_j, as relative_velocities()
     // flush()'s pass 2, lane by lane.
     const __mmask8 coincident = _mm512_cmp_pd_mask(r2, zero, _CMP_EQ_OQ);
     const __m512d r = _mm512_sqrt_pd(r2);
@@ -554,9 +544,10 @@ inline void near_chunk_avx512(const PairForceInput& in, const ContactModel::Para
 JAMLINES_AVX512_END
 #endif
 
-/// pair_loop() over domain d's near list instead: one batch per chunk (chunks end at
-/// particle boundaries, as pair_loop's flushes do, so each out[] record sees the same
-/// sequence of additions).
+/// pair_loop() over domain d's near list instead, chunk by chunk: with AVX-512 each chunk
+/// in one pass (near_chunk_avx512), otherwise pass 1 over the chunk into a batch and
+/// flush(). Chunks end at particle boundaries, as pair_loop's flushes do, so each out[]
+/// record sees the same sequence of additions.
 template <class Model, bool Observe>
 void pair_loop_near(const PairForceInput& in, const NeighborList& list, const NearList& near,
                     const typename Model::Params& prm, std::size_t d, Packed4* __restrict out, ContactSums& sums) {

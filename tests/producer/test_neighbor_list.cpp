@@ -31,6 +31,20 @@ double fitting_phi(const Scene& s, double want, double skin) {
   const double cut = 2.0 * (s.n_large > 0 ? s.r_large : s.r_small) + skin;
   return std::min(want, solid / std::pow(2.05 * cut, 3));
 }
+
+/// The compression tests' dynamics (skin 0.2 of the smallest diameter) and how far they
+/// compress from 0.3 (towards 0.6, as far as the minimum image allows).
+struct Compression {
+  DynamicsParams dp;
+  double phi_end = 0.0;
+};
+Compression compression_of(const Scene& scene) {
+  Compression c;
+  c.dp.contact = make_contact_params(scene, {}, 50.0);
+  c.dp.skin = 0.2 * (scene.n_small > 0 ? 2.0 * scene.r_small : 1.0);
+  c.phi_end = fitting_phi(scene, 0.6, c.dp.skin);
+  return c;
+}
 }  // namespace
 
 TEST_P(ListVsBruteForce, HoldsEveryTouchingPairOfRandomConfigurations) {
@@ -66,11 +80,7 @@ TEST_P(ListVsBruteForce, StaysCompleteUnderCompressionAndMotion) {
   // (or is within the force loop's margin) must be in the list the integrator uses.
   const auto [delta, x_s] = GetParam();
   const std::int64_t n = count_for(delta);
-  const Scene scene = scene_of(n, delta, x_s);
-  DynamicsParams dp;
-  dp.contact = make_contact_params(scene, {}, 50.0);
-  dp.skin = 0.2 * (scene.n_small > 0 ? 2.0 * scene.r_small : 1.0);
-  const double phi_end = fitting_phi(scene, 0.6, dp.skin);
+  const auto [dp, phi_end] = compression_of(scene_of(n, delta, x_s));
   ASSERT_GT(phi_end, 0.4);
   auto [p, box] = random_start(n, delta, x_s, 0.3, 5, 0.5);
   Dynamics d(std::move(p), box, dp);
@@ -97,11 +107,7 @@ TEST_P(ListVsBruteForce, NearListStaysCompleteAndLeavesTheTrajectoryBitIdentical
   // without a near list, bit for bit.
   const auto [delta, x_s] = GetParam();
   const std::int64_t n = count_for(delta);
-  const Scene scene = scene_of(n, delta, x_s);
-  DynamicsParams dp;
-  dp.contact = make_contact_params(scene, {}, 50.0);
-  dp.skin = 0.2 * (scene.n_small > 0 ? 2.0 * scene.r_small : 1.0);
-  const double phi_end = fitting_phi(scene, 0.6, dp.skin);
+  const auto [dp, phi_end] = compression_of(scene_of(n, delta, x_s));
   for (double v0 : {0.5, 0.02}) {
     auto [p0, box] = random_start(n, delta, x_s, 0.3, 5, v0);
     const double phi1 = v0 < 0.1 ? 0.3 + 0.1 * (phi_end - 0.3) : phi_end;  // the cool run: slowly

@@ -167,7 +167,7 @@ TEST_P(PairForcesVsBruteForce, NearListGivesTheSameBits) {
     const auto m = model_params(0.002);
     const double skin = 0.3 * delta, rate = seed % 2 ? 1e-3 : -2e-3, margin = 1e-3;
     for (int domains : {1, 2, 3})
-      for (double shell : {0.2 * skin, 0.02 * skin}) {
+      for (double shell : {0.2 * skin, 1.5 * margin}) {  // the thinnest: just above the touch margin, as it must be
         const Forces a = library_forces(p, box, m, skin, rate, margin, domains);
         const Forces b = library_forces(p, box, m, skin, rate, margin, domains, shell);
         ASSERT_GT(a.sums.contacts, p.size() / 4) << "too few contacts to test anything";

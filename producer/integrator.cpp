@@ -142,6 +142,7 @@ PairForceInput Dynamics::force_input() const {
 }
 
 void Dynamics::compute_contact_forces(bool observe) {
+  forces_zeroed_ = false;  // force_ holds these forces
   const std::size_t n = p_.size();
   for (std::size_t d = 0; d < list_.domains(); ++d) {
     copy_ghosts(list_, d, n, pos4_.data());
@@ -308,13 +309,19 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
     near_stale_ = true;
   }
   // A stale near list is rebuilt only where it pays: when it would last a few steps at this
-  // step's drift (and so holds this step's pairs within the touch margin). In a hot gas
-  // (the random start) it would be rebuilt every step, a filter pass more than the pair
-  // loop's own; there the step runs over the Verlet list instead (the same forces).
+  // step's drift (and so holds this step's pairs within the touch margin). Where the
+  // nominal shell would not, the build's shell widens to what would, up to a fraction of
+  // the skin: at delta = 0.15 the fastest small particles' drift failed the nominal shell
+  // in ~30 % of the loading cycle's steps (bench schedule, N = 6000, X_S = 0.1), which then
+  // ran over the Verlet list. In a hot gas (the random start) even that shell would be
+  // rebuilt every step, a filter pass more than the pair loop's own; there the step runs
+  // over the Verlet list instead (the same forces).
+  const double near_need = kNearShellSlack * (margin_ + 2.0 * kNearMinSteps * std::sqrt(max_d2));
+  const double near_shell = near_.has_value() ? std::max(near_->shell(), near_need) : 0.0;
   const bool build_near = near_.has_value() && near_stale_ &&
-                          margin_ + 2.0 * kNearMinSteps * std::sqrt(max_d2) < near_->shell();
+                          near_need < std::max(near_->shell(), kNearMaxShell * list_.skin());
   NearList* const near_list = near_.has_value() && (build_near || !near_stale_) ? &*near_ : nullptr;
-  if (build_near) near_list->prepare(n, nd);
+  if (build_near) near_list->prepare(n, nd, near_shell);
   // One parallel region for the force loop and the final kick (one fork/join less per
   // step): each thread copies the records other domains read into their ghost slots, and
   // after the one barrier computes the forces on its domains' particles and kicks them
@@ -345,8 +352,9 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
     }
     for (std::size_t d = tid; d < nd; d += nt) {
       if (build_near) near_list->build_domain(in, list_, d);
-      contact_forces_domain(in, list_, prm_.contact, d, force_[d], observe ? &part_sums_[d] : nullptr, near_list);
-      const Packed4* __restrict F = force_[d].data();
+      contact_forces_domain(in, list_, prm_.contact, d, force_[d], observe ? &part_sums_[d] : nullptr, near_list,
+                            forces_zeroed_);
+      Packed4* __restrict F = force_[d].data();
       for (int sp = 0; sp < 2; ++sp) {
         std::size_t begin, end;
         domain_range(d, nd, n, nl, sp, begin, end);
@@ -357,10 +365,12 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
           fx[i] = tx, fy[i] = ty, fz[i] = tz;
           const double h = hdt * im[i];
           vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
+          F[i] = Packed4{};  // zero for the next step's sums: the line is at hand here
         }
       }
     }
   }
+  forces_zeroed_ = true;
   if (build_near) {
     near_list->set_reference_box(box_);
     near_stale_ = false;

@@ -81,6 +81,12 @@ class Dynamics {
   /// A near list is built only when it would last at least this many steps at the current
   /// step's largest drift (near_list.hpp; the pair loop falls back to the Verlet list).
   static constexpr double kNearMinSteps = 4.0;
+  /// The shell of a near-list build: the nominal one (DynamicsParams::near_shell), or
+  /// kNearShellSlack times what lasts kNearMinSteps steps when that is wider, if below
+  /// kNearMaxShell of the skin (else no near list in that step; a nominal shell wider than
+  /// that is always built).
+  static constexpr double kNearShellSlack = 1.0;
+  static constexpr double kNearMaxShell = 0.5;
   /// The particles in their own order (the order given to the constructor).
   const Particles& particles() const;
   /// The particles in the internal order, which list() indexes; order()[k] is the index
@@ -125,6 +131,7 @@ class Dynamics {
   NeighborList list_;
   std::optional<NearList> near_;    // with params.near_shell > 0
   bool near_stale_ = true;          // rebuild the near list before the next force evaluation
+  bool forces_zeroed_ = false;      // force_ is zero on every domain's own particles (the kick zeroes it)
   Packed4Array pos4_;              // (x, y, z, r): the pair loop's copy of the positions, then ghost slots
   Packed4Array vel4_;              // (v~, 0): predicted velocities, then ghost slots
   std::vector<Packed4Array> force_;  // per-domain contact forces (n + ghost slots each)

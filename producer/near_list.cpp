@@ -12,12 +12,16 @@
 
 namespace jamlines::producer {
 
-NearList::NearList(double shell) : shell_(shell) {
+NearList::NearList(double shell) : shell_(shell), built_shell_(shell) {
   if (!(shell > 0.0 && std::isfinite(shell)))
     throw std::invalid_argument(fmt::format("the near-list shell must be > 0, got {}", shell));
 }
 
-void NearList::prepare(std::size_t n, std::size_t domains) {
+void NearList::prepare(std::size_t n, std::size_t domains, double shell) {
+  if (shell == 0.0) shell = shell_;
+  if (!(shell >= shell_ && std::isfinite(shell)))
+    throw std::invalid_argument(fmt::format("a near-list build's shell must be at least {}, got {}", shell_, shell));
+  built_shell_ = shell;
   if (dom_.size() != domains) dom_.resize(domains);
   if (x1_.size() != n) x1_.assign(n, 0.0), y1_.assign(n, 0.0), z1_.assign(n, 0.0);
 }
@@ -103,7 +107,7 @@ void NearList::build_domain(const PairForceInput& in, const NeighborList& list, 
     domain_range(d, nd, in.n, nl, sp, begin, end);
     for (std::size_t i = begin; i < end; ++i) {
       const std::size_t before = m;
-      m = filter_particle(in.position, mi, shell_, static_cast<std::uint32_t>(i), list.domain_neighbors(i),
+      m = filter_particle(in.position, mi, built_shell_, static_cast<std::uint32_t>(i), list.domain_neighbors(i),
                           list.domain_count(i), owner, partner, m);
       if (m > before) {
         dm.seg_owner.push_back(static_cast<std::uint32_t>(i));

@@ -45,18 +45,22 @@ class NearList {
     edges1_ = box.edges();
     ++builds_;
   }
-  /// Sizes the per-domain arrays for n particles and `domains` domains (outside a
-  /// parallel region, before build_domain()).
-  void prepare(std::size_t n, std::size_t domains);
+  /// Sizes the per-domain arrays for n particles and `domains` domains, and sets the shell
+  /// of the builds that follow: `shell` (units of 2 r_L; at least shell(), below the Verlet
+  /// list's skin), or shell() when 0 (outside a parallel region, before build_domain()).
+  void prepare(std::size_t n, std::size_t domains, double shell = 0.0);
 
   /// The largest displacement (relative to the affine flow) since the last build that
   /// keeps the near list complete in `box` for pairs within the touch margin (as
-  /// NeighborList::allowed_displacement with the shell and this list's reference box).
+  /// NeighborList::allowed_displacement with the shell of that build and this list's
+  /// reference box).
   double allowed_displacement(const NeighborList& list, const Box& box, double touch_margin) const {
-    return list.allowed_displacement(edges1_, shell_, box, touch_margin);
+    return list.allowed_displacement(edges1_, built_shell_, box, touch_margin);
   }
 
+  /// The nominal shell (the constructor's), and the shell of the current build.
   double shell() const { return shell_; }
+  double built_shell() const { return built_shell_; }
   std::int64_t builds() const { return builds_; }
   /// Domain d's pairs: owner(d)[k] is the particle whose list held partner(d)[k] (a
   /// particle or a ghost slot n + s, as in the domain lists); both arrays have 8 readable
@@ -85,6 +89,7 @@ class NearList {
     std::size_t pairs = 0;
   };
   double shell_;
+  double built_shell_;
   std::int64_t builds_ = 0;
   std::vector<Domain> dom_;
   std::vector<double> x1_, y1_, z1_;

@@ -579,9 +579,10 @@ void pair_loop_near(const PairForceInput& in, const NeighborList& list, const Ne
 }  // namespace
 
 void contact_forces_domain(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
-                           std::size_t d, Packed4Array& out, ContactSums* sums, const NearList* near) {
+                           std::size_t d, Packed4Array& out, ContactSums* sums, const NearList* near,
+                           bool own_zeroed) {
   const std::size_t nl = list.n_large();
-  for (int sp = 0; sp < 2; ++sp) {
+  for (int sp = 0; sp < 2 && !own_zeroed; ++sp) {
     std::size_t begin, end;
     domain_range(d, list.domains(), in.n, nl, sp, begin, end);
     std::memset(static_cast<void*>(out.data() + begin), 0, (end - begin) * sizeof(Packed4));
@@ -606,8 +607,16 @@ void contact_forces_domain(const PairForceInput& in, const NeighborList& list, c
 void prepare_force_buffers(std::size_t records, std::size_t domains, std::vector<Packed4Array>& out) {
   const std::size_t nd = domains < 1 ? 1 : domains;
   if (out.size() != nd) out.resize(nd);
+  // Grow only, with headroom, and zero only what is new. The ghost count changes at every
+  // list rebuild: an exact reallocation (or a full zeroing) each time cost the caller's
+  // serial section ~13000 page faults a run at N = 6000 on 2 threads (perf -e page-faults).
+  // Entries past a domain's own particles and ghost slots are never written, so they stay
+  // zero; the slots past `records` are not read.
   for (auto& o : out)
-    if (o.size() != records) o.assign(records, Packed4{});
+    if (o.size() < records) {
+      if (o.capacity() < records) o.reserve(records + records / 8);
+      o.resize(records, Packed4{});
+    }
 }
 
 void add_sums(const std::vector<ContactSums>& part, ContactSums& sums) {

@@ -63,13 +63,15 @@ void contact_forces(const PairForceInput& in, const NeighborList& list, const Co
                     std::vector<Packed4Array>& out, ContactSums* sums = nullptr, const NearList* near = nullptr);
 
 /// The pieces of contact_forces() for a caller that runs them inside its own parallel
-/// region: size the buffers (outside the region), one domain (its particles' records and
-/// the ghost slots of out zeroed first, nothing else touched; its sums when not null),
-/// and the sums of all domains in order.
+/// region: size the buffers (outside the region; at least `records` each, entries outside
+/// every domain's own particles and ghost slots zero), one domain (its particles' records and
+/// the ghost slots of out zeroed first, nothing else touched; its sums when not null;
+/// with own_zeroed, the caller has left its particles' records zero, and only the ghost
+/// slots are zeroed), and the sums of all domains in order.
 void prepare_force_buffers(std::size_t records, std::size_t domains, std::vector<Packed4Array>& out);
 void contact_forces_domain(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
                            std::size_t domain, Packed4Array& out, ContactSums* sums,
-                           const NearList* near = nullptr);
+                           const NearList* near = nullptr, bool own_zeroed = false);
 void add_sums(const std::vector<ContactSums>& part, ContactSums& sums);
 
 /// Copies domain d's exported records (list.exports(d)) of `records` (n particles, then

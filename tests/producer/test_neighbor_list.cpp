@@ -99,16 +99,18 @@ TEST_P(ListVsBruteForce, StaysCompleteUnderCompressionAndMotion) {
 TEST_P(ListVsBruteForce, NearListStaysCompleteAndLeavesTheTrajectoryBitIdentical) {
   // The same compression with a near list (near_list.hpp) on 1 and 2 threads, from a hot
   // start (velocities 0.5, shell 1/6 of the skin as jamlines-produce's defaults: the near
-  // list would not last, so most steps run over the Verlet list) and a cool one (0.02,
-  // strong background damping against the overlaps of the random start, slow compression,
-  // shell 1/2 of the skin: most steps run over the near list). Checked: every touching
-  // pair is in the near list a step used; in the cool run most checked steps used one,
-  // each build lasting several steps; positions and velocities are those of the run
-  // without a near list, bit for bit.
+  // list would not last even widened, so most steps run over the Verlet list), a warm one
+  // (0.1: the nominal shell would not last, builds widen it, integrator.hpp) and a cool
+  // one (0.02, strong background damping against the overlaps of the random start, slow
+  // compression, shell 1/2 of the skin: most steps run over the near list). Checked: every
+  // touching pair is in the near list a step used; in the warm run some of those lists had
+  // a widened shell; in the cool run most checked steps used one, each build lasting
+  // several steps; positions and velocities are those of the run without a near list,
+  // bit for bit.
   const auto [delta, x_s] = GetParam();
   const std::int64_t n = count_for(delta);
   const auto [dp, phi_end] = compression_of(scene_of(n, delta, x_s));
-  for (double v0 : {0.5, 0.02}) {
+  for (double v0 : {0.5, 0.1, 0.02}) {
     auto [p0, box] = random_start(n, delta, x_s, 0.3, 5, v0);
     const double phi1 = v0 < 0.1 ? 0.3 + 0.1 * (phi_end - 0.3) : phi_end;  // the cool run: slowly
     for (int threads : {1, 2}) {
@@ -119,7 +121,7 @@ TEST_P(ListVsBruteForce, NearListStaysCompleteAndLeavesTheTrajectoryBitIdentical
       Dynamics a(p0, box, plain), b(p0, box, with_near);
       const int steps = 600;
       const double s_end = std::cbrt(0.3 / phi1);
-      int near_checks = 0;
+      int near_checks = 0, widened_checks = 0;
       for (int k = 1; k <= steps; ++k) {
         const double u = static_cast<double>(k) / steps, um = (k - 0.5) / steps;
         a.step(1.0 + (s_end - 1.0) * u, 1.0 + (s_end - 1.0) * um, (s_end - 1.0) / (steps * a.dt()));
@@ -128,6 +130,7 @@ TEST_P(ListVsBruteForce, NearListStaysCompleteAndLeavesTheTrajectoryBitIdentical
         const NearList* near = b.near_list();
         if (threads == 1 && near != nullptr) {  // one domain: the near list names particles directly
           ++near_checks;
+          if (near->built_shell() > near->shell()) ++widened_checks;
           std::vector<std::uint64_t> held;
           for (std::size_t q = 0; q < near->pairs(0); ++q)
             held.push_back(static_cast<std::uint64_t>(near->owner(0)[q]) * static_cast<std::uint64_t>(n) +
@@ -142,6 +145,9 @@ TEST_P(ListVsBruteForce, NearListStaysCompleteAndLeavesTheTrajectoryBitIdentical
         using Column = std::vector<double> Particles::*;
         for (Column v : {&Particles::x, &Particles::y, &Particles::z, &Particles::vx, &Particles::vy, &Particles::vz})
           ASSERT_TRUE(pa.*v == pb.*v) << "v0 " << v0 << ", " << threads << " thread(s), step " << k;
+      }
+      if (v0 == 0.1 && threads == 1) {
+        EXPECT_GT(widened_checks, 0) << "the warm run should check near lists of a widened shell";
       }
       if (v0 < 0.1) {
         EXPECT_GT(b.near_builds(), 0) << threads << " thread(s)";

@@ -174,10 +174,11 @@ struct DriftConstants {
 };
 
 /// The first kick and the drift of particles [begin, end) (Dynamics::step, integrator.hpp),
-/// with the maxima of the displacement since the Verlet list's build (u2), of one step's
-/// drift (d2), of the predicted velocity (p2) and, with Near, of the displacement since the
-/// near list's build (n2). A function of its own with its arrays as restrict locals: as a
-/// lambda (captures by reference) GCC vectorised it with gathers, 3x slower.
+/// with the maxima of one step's drift (d2), of the predicted velocity (p2) and of the
+/// displacement since the Verlet list's build (u2) or, with Near, since the near list's
+/// (n2; the caller bounds u2 from it, NearList::verlet_offset()). A function of its own
+/// with its arrays as restrict locals: as a lambda (captures by reference) GCC vectorised
+/// it with gathers, 3x slower.
 template <bool Near>
 void drift(const DriftArrays& arr, const DriftConstants& c, std::size_t begin, std::size_t end, double& max_u2,
            double& max_d2, double& max_p2, double& max_n2, double& probe) {
@@ -217,19 +218,37 @@ void drift(const DriftArrays& arr, const DriftConstants& c, std::size_t begin, s
     const double nz = wrap_once(s * z[i] + dts2 * wz, lz);
     x[i] = nx, y[i] = ny, z[i] = nz;
     P[i] = Packed4{{nx, ny, nz, rad[i]}};
-    const double ux = mi.x(nx - sx0 * x0[i]), uy = mi.y(ny - sy0 * y0[i]), uz = mi.z(nz - sz0 * z0[i]);
-    const double u2 = ux * ux + uy * uy + uz * uz;
     const double d2 = (wx * wx + wy * wy + wz * wz) * (dts2 * dts2);
-    pr += d2 + u2;  // only to catch NaN or inf (any order gives a finite sum of finite terms)
-    mu2 = std::max(mu2, u2);
     md2 = std::max(md2, d2);
     mp2 = std::max(mp2, px * px + py * py + pz * pz);
     if constexpr (Near) {
       const double qx = mi.x(nx - sx1 * x1[i]), qy = mi.y(ny - sy1 * y1[i]), qz = mi.z(nz - sz1 * z1[i]);
-      mn2 = std::max(mn2, qx * qx + qy * qy + qz * qz);
+      const double q2 = qx * qx + qy * qy + qz * qz;
+      pr += d2 + q2;  // only to catch NaN or inf (any order gives a finite sum of finite terms)
+      mn2 = std::max(mn2, q2);
+    } else {
+      const double ux = mi.x(nx - sx0 * x0[i]), uy = mi.y(ny - sy0 * y0[i]), uz = mi.z(nz - sz0 * z0[i]);
+      const double u2 = ux * ux + uy * uy + uz * uz;
+      pr += d2 + u2;
+      mu2 = std::max(mu2, u2);
     }
   }
   max_u2 = mu2, max_d2 = md2, max_p2 = mp2, max_n2 = mn2, probe = pr;
+}
+
+/// The largest |x - s0 x0|^2 (minimum image) over particles [begin, end): drift<false>'s
+/// u2, for steps whose drift loop bounded it instead.
+double max_displacement2(const double* __restrict x, const double* __restrict y, const double* __restrict z,
+                         const double* __restrict x0, const double* __restrict y0, const double* __restrict z0,
+                         double sx0, double sy0, double sz0, const MinimumImage& mi, std::size_t begin,
+                         std::size_t end) {
+  double m = 0.0;
+#pragma omp simd reduction(max : m)
+  for (std::size_t i = begin; i < end; ++i) {
+    const double ux = mi.x(x[i] - sx0 * x0[i]), uy = mi.y(y[i] - sy0 * y0[i]), uz = mi.z(z[i] - sz0 * z0[i]);
+    m = std::max(m, ux * ux + uy * uy + uz * uz);
+  }
+  return m;
 }
 
 }  // namespace
@@ -302,7 +321,30 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
   if (bad) return rep;  // the caller stops: nothing below is meaningful
   // |alpha_dot| dt/2 <= (2 max|v~| + |rate| 2 r_max) dt/2, with a little headroom.
   margin_ = 1.01 * (std::sqrt(max_p2) + std::abs(rate_) * r_max_) * dt;
-  if (!(std::sqrt(max_u2) < list_.allowed_displacement(box_, margin_))) {
+  const double verlet_allowed = list_.allowed_displacement(box_, margin_);
+  if (near) {
+    // The drift loop computed the displacement since the near list's build only. Since the
+    // Verlet list's build it is at most that plus the near build's offset from it (scaled
+    // by the box since): where that bound passes with room for round-off, so does the
+    // exact test; elsewhere (the last steps of a Verlet list) the exact maximum, in a
+    // pass of its own. Either way the decision is the exact test's.
+    const double s1 = std::max({sx1, sy1, sz1});
+    const double bound = std::sqrt(max_n2) + s1 * near_->verlet_offset();
+    max_u2 = 0.0;
+    if (!(bound < verlet_allowed * (1.0 - 1e-9))) {
+#pragma omp parallel num_threads(prm_.threads) reduction(max : max_u2)
+      {
+        const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+        for (std::size_t d = static_cast<std::size_t>(omp_get_thread_num()); d < nd; d += nt)
+          for (int sp = 0; sp < 2; ++sp) {
+            std::size_t begin, end;
+            domain_range(d, nd, n, nl, sp, begin, end);
+            max_u2 = std::max(max_u2, max_displacement2(x, y, z, x0, y0, z0, sx0, sy0, sz0, mi, begin, end));
+          }
+      }
+    }
+  }
+  if (!(std::sqrt(max_u2) < verlet_allowed)) {
     build_list();
     rep.rebuilt = true;
   } else if (near && !(std::sqrt(max_n2) < near_->allowed_displacement(list_, box_, margin_))) {

@@ -1,6 +1,7 @@
 // near_list: the filter of the Verlet list into the near list (near_list.hpp).
 #include "producer/near_list.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -99,6 +100,13 @@ void NearList::build_domain(const PairForceInput& in, const NeighborList& list, 
   dm.seg_owner.clear();
   dm.seg_end.clear();
   const MinimumImage mi(in.box);
+  const Vec3& e = in.box.edges();
+  const Vec3& e0 = list.ref_edges();
+  const double ax = e[0] / e0[0], ay = e[1] / e0[1], az = e[2] / e0[2];
+  const double* x0 = list.ref_x().data();
+  const double* y0 = list.ref_y().data();
+  const double* z0 = list.ref_z().data();
+  double offset2 = 0.0;
   std::uint32_t* owner = dm.owner.data();
   std::uint32_t* partner = dm.partner.data();
   std::size_t m = 0, chunk_begin = 0;
@@ -118,9 +126,13 @@ void NearList::build_domain(const PairForceInput& in, const NeighborList& list, 
         dm.chunk_seg_end.push_back(static_cast<std::uint32_t>(dm.seg_end.size()));
         chunk_begin = m;
       }
-      x1_[i] = in.position[i].v[0], y1_[i] = in.position[i].v[1], z1_[i] = in.position[i].v[2];
+      const double px = in.position[i].v[0], py = in.position[i].v[1], pz = in.position[i].v[2];
+      x1_[i] = px, y1_[i] = py, z1_[i] = pz;
+      const double ox = mi.x(px - ax * x0[i]), oy = mi.y(py - ay * y0[i]), oz = mi.z(pz - az * z0[i]);
+      offset2 = std::max(offset2, ox * ox + oy * oy + oz * oz);
     }
   }
+  dm.offset2 = offset2;
   if (m > chunk_begin || dm.chunk_end.empty()) {
     dm.chunk_end.push_back(static_cast<std::uint32_t>(m));
     dm.chunk_seg_end.push_back(static_cast<std::uint32_t>(dm.seg_end.size()));

@@ -3,6 +3,7 @@
 // test every listed pair in every step.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -43,6 +44,9 @@ class NearList {
   /// The box of the last build_domain() calls (one call after all of them).
   void set_reference_box(const Box& box) {
     edges1_ = box.edges();
+    double o2 = 0.0;
+    for (const Domain& dm : dom_) o2 = dm.offset2 > o2 ? dm.offset2 : o2;
+    offset_ = std::sqrt(o2);
     ++builds_;
   }
   /// Sizes the per-domain arrays for n particles and `domains` domains, and sets the shell
@@ -81,12 +85,19 @@ class NearList {
   const std::vector<double>& ref_y() const { return y1_; }
   const std::vector<double>& ref_z() const { return z1_; }
   const Vec3& ref_edges() const { return edges1_; }
+  /// The largest distance, in the box of the last build, between a particle's position at
+  /// that build and the affine image of its position at the Verlet list's build (minimum
+  /// image): a particle's displacement since the Verlet list's build is at most its
+  /// displacement since this build plus this distance (scaled by the box since), which
+  /// bounds the Verlet list's rebuild test (integrator.cpp) without computing it.
+  double verlet_offset() const { return offset_; }
 
  private:
   struct Domain {
     std::vector<std::uint32_t> owner, partner, chunk_end;
     std::vector<std::uint32_t> seg_owner, seg_end, chunk_seg_end;
     std::size_t pairs = 0;
+    double offset2 = 0.0;  // verlet_offset()'s square over the domain's particles
   };
   double shell_;
   double built_shell_;
@@ -94,6 +105,7 @@ class NearList {
   std::vector<Domain> dom_;
   std::vector<double> x1_, y1_, z1_;
   Vec3 edges1_{0.0, 0.0, 0.0};
+  double offset_ = 0.0;
 };
 
 }  // namespace jamlines::producer

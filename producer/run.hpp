@@ -24,7 +24,7 @@ struct RunOptions {
   ProtocolParams protocol;           ///< --phi-ini, --phi0, --phimax, durations, --dphi, ...
   double v_ini = 0.1;                ///< initial velocity scale, units of 2 r_L / t_u (placement.hpp)
   /// Verlet skin in units of the smallest diameter present (2 r_S, or 2 r_L without small ones).
-  double skin = 0.3;
+  double skin = 0.6;
   /// Shell of the near list (near_list.hpp) in the same unit, below the skin; 0: none.
   /// Changes the speed only, never the result.
   double near_shell = 0.05;

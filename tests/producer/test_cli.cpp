@@ -139,7 +139,7 @@ INSTANTIATE_TEST_SUITE_P(
                       std::make_tuple(std::vector<std::string>{"--threads", "0"}, "--threads"),
                       std::make_tuple(std::vector<std::string>{"--n", "20", "--xs", "0"}, "--n"),
                       std::make_tuple(std::vector<std::string>{"--gamma-n", "-1"}, "--gamma-n"),
-                      std::make_tuple(std::vector<std::string>{"--near-shell", "0.3"}, "--near-shell"),
+                      std::make_tuple(std::vector<std::string>{"--near-shell", "1"}, "--near-shell"),
                       std::make_tuple(std::vector<std::string>{"--near-shell", "-0.01"}, "--near-shell"),
                       std::make_tuple(std::vector<std::string>{"--near-shell", "nan"}, "--near-shell"),
                       std::make_tuple(std::vector<std::string>{"--resume"}, "--resume")));
@@ -299,9 +299,10 @@ TEST(Cli, UnstableRunStopsNamingTheStepAndARemedyAndKeepsTheFile) {
   TempDir dir;
   const std::string out = dir.file("run.h5");
   // dt = t_c / 5 cannot resolve the random start's overlaps: a particle jumps more than
-  // the skin in one step. --t-initial 0 writes a frame at step 0 first.
+  // a skin of 0.3 in one step (the default 0.6 it does not). --t-initial 0 writes a frame
+  // at step 0 first.
   std::vector<std::string> args = scene_args(out);
-  args.insert(args.end(), {"--dt-factor", "5", "--t-initial", "0"});
+  args.insert(args.end(), {"--dt-factor", "5", "--skin", "0.3", "--t-initial", "0"});
   const Result r = produce(args, dir.file("err.txt"));
   EXPECT_EQ(r.status, 3);
   EXPECT_EQ(count_lines(r.err), 1) << r.err;

@@ -101,12 +101,12 @@ TEST_P(ListVsBruteForce, NearListStaysCompleteAndLeavesTheTrajectoryBitIdentical
   // start (velocities 0.5, shell 1/6 of the skin, jamlines-produce's defaults when the skin
   // was 0.3: the near list would not last even widened, so most steps run over the Verlet
   // list), a warm one (0.1: the nominal shell would not last, builds widen it,
-  // integrator.hpp) and a cool one (0.02, strong background damping against the overlaps of the random start, slow
-  // compression, shell 1/2 of the skin: most steps run over the near list). Checked: every
-  // touching pair is in the near list a step used; in the warm run some of those lists had
-  // a widened shell; in the cool run most checked steps used one, each build lasting
-  // several steps; positions and velocities are those of the run without a near list,
-  // bit for bit.
+  // integrator.hpp) and a cool one (0.02, strong background damping against the overlaps
+  // of the random start, slow compression, shell 1/2 of the skin: most steps run over the
+  // near list). Checked: every touching pair is in the near list a step used; in the warm
+  // run some of those lists had a widened shell; in the cool run most checked steps used
+  // one, each build lasting several steps; positions and velocities are those of the run
+  // without a near list, bit for bit.
   const auto [delta, x_s] = GetParam();
   const std::int64_t n = count_for(delta);
   const auto [dp, phi_end] = compression_of(scene_of(n, delta, x_s));

@@ -20,7 +20,8 @@ Dynamics::Dynamics(Particles particles, const Box& box, const DynamicsParams& pa
       prm_(params),
       ref_edges_(box.edges()),
       box_(box),
-      list_(params.skin, params.threads) {
+      list_(params.skin, params.threads),
+      drift_max_(static_cast<std::size_t>(std::max(1, params.threads))) {
   if (params.near_shell != 0.0) {
     if (!(params.near_shell > 0.0 && params.near_shell < params.skin))
       throw std::invalid_argument(fmt::format("the near-list shell {} must be in (0, skin = {}) (units of 2 r_L)",
@@ -293,45 +294,122 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
   const Vec3& e1 = near ? near_->ref_edges() : e0;
   const double sx1 = lx / e1[0], sy1 = ly / e1[1], sz1 = lz / e1[2];
 
-  double max_u2 = 0.0, max_d2 = 0.0, max_p2 = 0.0, max_n2 = 0.0;
-  double probe = 0.0;  // a sum only to catch NaN or inf (any order gives a finite sum of finite terms)
-  // Each thread drifts the particles of its domains (neighbor_list.hpp), whose forces it
-  // computes and whose records it writes: they stay in its core's cache.
   const std::size_t nd = list_.domains(), nl = p_.n_large;
-#pragma omp parallel num_threads(prm_.threads) reduction(max : max_u2, max_d2, max_p2, max_n2) reduction(+ : probe)
-  {
-    const auto nt = static_cast<std::size_t>(omp_get_num_threads());
-    for (std::size_t d = static_cast<std::size_t>(omp_get_thread_num()); d < nd; d += nt)
-      for (int sp = 0; sp < 2; ++sp) {
-        std::size_t begin, end;
-        domain_range(d, nd, n, nl, sp, begin, end);
-        const DriftArrays a{x, y, z, vx, vy, vz, fx, fy, fz, im, rad, P, W, x0, y0, z0, x1, y1, z1};
-        const DriftConstants c{hdt, s, dts2, lx, ly, lz, sx0, sy0, sz0, sx1, sy1, sz1, mi};
-        if (near)
-          drift<true>(a, c, begin, end, max_u2, max_d2, max_p2, max_n2, probe);
-        else
-          drift<false>(a, c, begin, end, max_u2, max_d2, max_p2, max_n2, probe);
-      }
-  }
+  const DriftArrays arrays{x, y, z, vx, vy, vz, fx, fy, fz, im, rad, P, W, x0, y0, z0, x1, y1, z1};
+  const DriftConstants consts{hdt, s, dts2, lx, ly, lz, sx0, sy0, sz0, sx1, sy1, sz1, mi};
+  const double s1 = std::max({sx1, sy1, sz1});
+  // The new box is set before the drift's maxima are reduced: the rebuild tests and the
+  // pair loop see it.
   scale_ = scale_new;
   rate_ = rate_new;
   box_ = box_new;
-  const bool bad = !std::isfinite(probe);
-  rep.max_step_displacement = bad ? std::numeric_limits<double>::quiet_NaN() : std::sqrt(max_d2);
+  // Buffers for the forces (grow-only; their size changes only with a list rebuild, which
+  // sizes them again below) and the step's sums.
+  prepare_force_buffers(n + list_.ghosts(), nd, force_);
+  if (observe) part_sums_.assign(nd, ContactSums{});
+  const double gb = prm_.gamma_b;
+  const PairForceInput in0 = force_input();  // every field but the touch margin is final here
+  // The forces and the final kick of domain d's particles (no other thread writes those
+  // forces): background medium on the velocity relative to the affine flow,
+  // v(t+dt) = v' + dt/2 a(t+dt).
+  auto forces_and_kick = [&](std::size_t d, const PairForceInput& in, NearList* near_list, bool build_near) {
+    if (build_near) near_list->build_domain(in, list_, d);
+    contact_forces_domain(in, list_, prm_.contact, d, force_[d], observe ? &part_sums_[d] : nullptr, near_list,
+                          forces_zeroed_);
+    Packed4* __restrict F = force_[d].data();
+    const Packed4* __restrict Wk = vel4_.data();
+    for (int sp = 0; sp < 2; ++sp) {
+      std::size_t begin, end;
+      domain_range(d, nd, n, nl, sp, begin, end);
+#pragma omp simd
+      for (std::size_t i = begin; i < end; ++i) {
+        const double tx = F[i].v[0] - gb * Wk[i].v[0], ty = F[i].v[1] - gb * Wk[i].v[1];
+        const double tz = F[i].v[2] - gb * Wk[i].v[2];
+        fx[i] = tx, fy[i] = ty, fz[i] = tz;
+        const double h = hdt * im[i];
+        vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
+        F[i] = Packed4{};  // zero for the next step's sums: the line is at hand here
+      }
+    }
+  };
+  auto prefetch_other_ghosts = [&](std::size_t tid, std::size_t nt) {
+    for (std::size_t d = 0; d < nd; ++d)
+      if (d % nt != tid) {  // the other domains' copies, which this thread's pairs read
+        prefetch_ghosts(list_, d, n, pos4_.data());
+        prefetch_ghosts(list_, d, n, vel4_.data());
+      }
+  };
+
+  // One parallel region per step in most steps, with one barrier: each thread drifts the
+  // particles of its domains (neighbor_list.hpp), whose forces it computes and whose
+  // records it writes, so they stay in its core's cache, and copies those records that
+  // other domains read into their ghost slots. After the barrier every thread reduces the
+  // drift's maxima in thread order and makes the same plan (plan_step, a pure function of
+  // them); unless it rebuilds the Verlet list or needs the exact Verlet test, each thread
+  // goes on to its domains' forces and kick. Those steps finish below, outside the region:
+  // the list build runs parallel regions of its own.
+  StepPlan plan;
+  bool done = false;
+  StepMaxima* const red = drift_max_.data();
+#pragma omp parallel num_threads(prm_.threads)
+  {
+    const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+    const auto tid = static_cast<std::size_t>(omp_get_thread_num());
+    StepMaxima m;
+    for (std::size_t d = tid; d < nd; d += nt) {
+      for (int sp = 0; sp < 2; ++sp) {
+        std::size_t begin, end;
+        domain_range(d, nd, n, nl, sp, begin, end);
+        if (near)
+          drift<true>(arrays, consts, begin, end, m.u2, m.d2, m.p2, m.n2, m.probe);
+        else
+          drift<false>(arrays, consts, begin, end, m.u2, m.d2, m.p2, m.n2, m.probe);
+      }
+      if (nd > 1) {  // valid unless the list is rebuilt (then copied again below)
+        copy_ghosts(list_, d, n, P);
+        copy_ghosts(list_, d, n, W);
+      }
+    }
+    red[tid] = m;
+#pragma omp barrier
+    StepMaxima all;
+    for (std::size_t t = 0; t < nt; ++t) {  // thread order: every thread gets the same sums
+      all.u2 = std::max(all.u2, red[t].u2), all.d2 = std::max(all.d2, red[t].d2);
+      all.p2 = std::max(all.p2, red[t].p2), all.n2 = std::max(all.n2, red[t].n2);
+      all.probe += red[t].probe;
+    }
+    const StepPlan pl = plan_step(all, near, s1, !near);
+    if (!pl.bad && !pl.exact_needed && !pl.rebuild) {
+      if (pl.build_near) {
+        // Every thread has planned (plan_step reads the near list's shell), and the
+        // single's barrier is before any build_domain.
+#pragma omp barrier
+#pragma omp single
+        near_->prepare(n, nd, pl.near_shell);
+      }
+      NearList* const near_list = pl.uses_near ? &*near_ : nullptr;
+      PairForceInput in = in0;
+      in.touch_margin = pl.margin;
+      if (nd > 1) prefetch_other_ghosts(tid, nt);
+      for (std::size_t d = tid; d < nd; d += nt) forces_and_kick(d, in, near_list, pl.build_near);
+    }
+    if (tid == 0) {
+      plan = pl;
+      plan.maxima = all;
+      done = !pl.bad && !pl.exact_needed && !pl.rebuild;
+    }
+  }
+  const StepMaxima& mx = plan.maxima;
+  const bool bad = plan.bad;
+  rep.max_step_displacement = bad ? std::numeric_limits<double>::quiet_NaN() : std::sqrt(mx.d2);
   if (bad) return rep;  // the caller stops: nothing below is meaningful
-  // |alpha_dot| dt/2 <= (2 max|v~| + |rate| 2 r_max) dt/2, with a little headroom.
-  margin_ = 1.01 * (std::sqrt(max_p2) + std::abs(rate_) * r_max_) * dt;
-  const double verlet_allowed = list_.allowed_displacement(box_, margin_);
-  if (near) {
-    // The drift loop computed the displacement since the near list's build only. Since the
-    // Verlet list's build it is at most that plus the near build's offset from it (scaled
-    // by the box since): where that bound passes with room for round-off, so does the
-    // exact test; elsewhere (the last steps of a Verlet list) the exact maximum, in a
-    // pass of its own. Either way the decision is the exact test's.
-    const double s1 = std::max({sx1, sy1, sz1});
-    const double bound = std::sqrt(max_n2) + s1 * near_->verlet_offset();
-    max_u2 = 0.0;
-    if (!(bound < verlet_allowed * (1.0 - 1e-9))) {
+  if (!done) {
+    // The steps that rebuild the Verlet list or need its exact test.
+    if (plan.exact_needed) {
+      // The drift loop computed the displacement since the near list's build only; its
+      // bound on the displacement since the Verlet list's build (plan_step) did not pass:
+      // the exact maximum, in a pass of its own (the last steps of a Verlet list).
+      double max_u2 = 0.0;
 #pragma omp parallel num_threads(prm_.threads) reduction(max : max_u2)
       {
         const auto nt = static_cast<std::size_t>(omp_get_num_threads());
@@ -342,14 +420,77 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
             max_u2 = std::max(max_u2, max_displacement2(x, y, z, x0, y0, z0, sx0, sy0, sz0, mi, begin, end));
           }
       }
+      StepMaxima exact = mx;
+      exact.u2 = max_u2;
+      plan = plan_step(exact, near, s1, true);
+    }
+    if (plan.rebuild) {
+      build_list();
+      prepare_force_buffers(n + list_.ghosts(), nd, force_);
+    }
+    if (plan.build_near) near_->prepare(n, nd, plan.near_shell);
+    NearList* const near_list = plan.uses_near ? &*near_ : nullptr;
+    PairForceInput in = force_input();  // the records may have moved (build_list)
+    in.touch_margin = plan.margin;
+    Packed4* pos_records = pos4_.data();
+    Packed4* vel_records = vel4_.data();
+#pragma omp parallel num_threads(prm_.threads)
+    {
+      const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+      const auto tid = static_cast<std::size_t>(omp_get_thread_num());
+      if (nd > 1) {
+        for (std::size_t d = tid; d < nd; d += nt) {
+          copy_ghosts(list_, d, n, pos_records);
+          copy_ghosts(list_, d, n, vel_records);
+        }
+#pragma omp barrier
+        prefetch_other_ghosts(tid, nt);
+      }
+      for (std::size_t d = tid; d < nd; d += nt) forces_and_kick(d, in, near_list, plan.build_near);
     }
   }
-  if (!(std::sqrt(max_u2) < verlet_allowed)) {
-    build_list();
-    rep.rebuilt = true;
-  } else if (near && !(std::sqrt(max_n2) < near_->allowed_displacement(list_, box_, margin_))) {
-    near_stale_ = true;
+  rep.rebuilt = plan.rebuild;
+  margin_ = plan.margin;
+  near_stale_ = plan.near_stale && !plan.build_near;
+  forces_zeroed_ = true;
+  if (plan.build_near) near_->set_reference_box(box_);
+  if (observe) add_sums(part_sums_, sums_);
+  if (observe) {
+    double e = 0.0;
+    for (std::size_t i = 0; i < n; ++i) e += 0.5 * p_.mass[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
+    ekin_ = e;
   }
+  return rep;
+}
+
+Dynamics::StepPlan Dynamics::plan_step(const StepMaxima& m, bool near, double s1, bool u2_exact) const {
+  StepPlan pl;
+  pl.maxima = m;
+  pl.bad = !std::isfinite(m.probe);
+  if (pl.bad) return pl;
+  const double dt = prm_.contact.dt;
+  // |alpha_dot| dt/2 <= (2 max|v~| + |rate| 2 r_max) dt/2, with a little headroom.
+  pl.margin = 1.01 * (std::sqrt(m.p2) + std::abs(rate_) * r_max_) * dt;
+  const double verlet_allowed = list_.allowed_displacement(box_, pl.margin);
+  double u2 = m.u2;
+  if (near && !u2_exact) {
+    // The drift loop computed the displacement since the near list's build only. Since the
+    // Verlet list's build it is at most that plus the near build's offset from it (scaled
+    // by the box since): where that bound passes with room for round-off, so does the
+    // exact test; elsewhere the caller computes the exact maximum and plans again. Either
+    // way the decision is the exact test's.
+    const double bound = std::sqrt(m.n2) + s1 * near_->verlet_offset();
+    if (!(bound < verlet_allowed * (1.0 - 1e-9))) {
+      pl.exact_needed = true;
+      return pl;
+    }
+    u2 = 0.0;
+  }
+  pl.rebuild = !(std::sqrt(u2) < verlet_allowed);
+  // A rebuilt Verlet list makes the near list stale (it is a subset of the list it was
+  // filtered from); so does the near list's own displacement test.
+  pl.near_stale = near_stale_ || pl.rebuild ||
+                  (near && !(std::sqrt(m.n2) < near_->allowed_displacement(list_, box_, pl.margin)));
   // A stale near list is rebuilt only where it pays: when it would last a few steps at this
   // step's drift (and so holds this step's pairs within the touch margin). Where the
   // nominal shell would not, the build's shell widens to what would, up to a fraction of
@@ -358,72 +499,13 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
   // ran over the Verlet list. In a hot gas (the random start) even that shell would be
   // rebuilt every step, a filter pass more than the pair loop's own; there the step runs
   // over the Verlet list instead (the same forces).
-  const double near_need = kNearShellSlack * (margin_ + 2.0 * kNearMinSteps * std::sqrt(max_d2));
-  const double near_shell = near_.has_value() ? std::max(near_->shell(), near_need) : 0.0;
-  const bool build_near = near_.has_value() && near_stale_ &&
-                          near_need < std::max(near_->shell(), kNearMaxShell * list_.skin());
-  NearList* const near_list = near_.has_value() && (build_near || !near_stale_) ? &*near_ : nullptr;
-  if (build_near) near_list->prepare(n, nd, near_shell);
-  // One parallel region for the force loop and the final kick (one fork/join less per
-  // step): each thread copies the records other domains read into their ghost slots, and
-  // after the one barrier computes the forces on its domains' particles and kicks them
-  // right away (no other thread writes those forces): background medium on the velocity
-  // relative to the affine flow, v(t+dt) = v' + dt/2 a(t+dt).
-  const PairForceInput in = force_input();
-  prepare_force_buffers(n + list_.ghosts(), nd, force_);
-  part_sums_.assign(nd, ContactSums{});
-  const double gb = prm_.gamma_b;
-  Packed4* pos_records = pos4_.data();
-  Packed4* vel_records = vel4_.data();
-  const Packed4* __restrict Wk = vel4_.data();
-#pragma omp parallel num_threads(prm_.threads)
-  {
-    const auto nt = static_cast<std::size_t>(omp_get_num_threads());
-    const auto tid = static_cast<std::size_t>(omp_get_thread_num());
-    if (nd > 1) {
-      for (std::size_t d = tid; d < nd; d += nt) {
-        copy_ghosts(list_, d, n, pos_records);
-        copy_ghosts(list_, d, n, vel_records);
-      }
-#pragma omp barrier
-      for (std::size_t d = 0; d < nd; ++d)
-        if (d % nt != tid) {  // the other domains' copies, which this thread's pairs read
-          prefetch_ghosts(list_, d, n, pos_records);
-          prefetch_ghosts(list_, d, n, vel_records);
-        }
-    }
-    for (std::size_t d = tid; d < nd; d += nt) {
-      if (build_near) near_list->build_domain(in, list_, d);
-      contact_forces_domain(in, list_, prm_.contact, d, force_[d], observe ? &part_sums_[d] : nullptr, near_list,
-                            forces_zeroed_);
-      Packed4* __restrict F = force_[d].data();
-      for (int sp = 0; sp < 2; ++sp) {
-        std::size_t begin, end;
-        domain_range(d, nd, n, nl, sp, begin, end);
-#pragma omp simd
-        for (std::size_t i = begin; i < end; ++i) {
-          const double tx = F[i].v[0] - gb * Wk[i].v[0], ty = F[i].v[1] - gb * Wk[i].v[1];
-          const double tz = F[i].v[2] - gb * Wk[i].v[2];
-          fx[i] = tx, fy[i] = ty, fz[i] = tz;
-          const double h = hdt * im[i];
-          vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
-          F[i] = Packed4{};  // zero for the next step's sums: the line is at hand here
-        }
-      }
-    }
+  if (near_.has_value()) {
+    const double near_need = kNearShellSlack * (pl.margin + 2.0 * kNearMinSteps * std::sqrt(m.d2));
+    pl.near_shell = std::max(near_->shell(), near_need);
+    pl.build_near = pl.near_stale && near_need < std::max(near_->shell(), kNearMaxShell * list_.skin());
+    pl.uses_near = pl.build_near || !pl.near_stale;
   }
-  forces_zeroed_ = true;
-  if (build_near) {
-    near_list->set_reference_box(box_);
-    near_stale_ = false;
-  }
-  if (observe) add_sums(part_sums_, sums_);
-  if (observe) {
-    double e = 0.0;
-    for (std::size_t i = 0; i < n; ++i) e += 0.5 * p_.mass[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
-    ekin_ = e;
-  }
-  return rep;
+  return pl;
 }
 
 }  // namespace jamlines::producer

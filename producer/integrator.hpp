@@ -113,6 +113,30 @@ class Dynamics {
   void pack_positions();
   void build_list();  // the list, and room for its ghost slots in the packed records
   void repartition();  // a new slab order of the current positions, and the list
+  /// The drift loop's maxima over a thread's particles (squares, units of (2 r_L)^2): the
+  /// displacement since the Verlet list's build (u2) or the near list's (n2), one step's
+  /// drift (d2), the predicted velocity (p2); and a sum only to catch NaN or inf. A cache
+  /// line per thread.
+  struct alignas(64) StepMaxima {
+    double u2 = 0.0, d2 = 0.0, p2 = 0.0, n2 = 0.0, probe = 0.0;
+  };
+  /// What a step does after its drift, decided from the maxima over all particles.
+  struct StepPlan {
+    StepMaxima maxima;
+    bool bad = false;           ///< non-finite state: the step stops
+    bool exact_needed = false;  ///< the Verlet test's bound failed: plan again with the exact maximum
+    bool rebuild = false;       ///< rebuild the Verlet list
+    bool near_stale = false;    ///< the near list is stale after this step's tests
+    bool build_near = false;    ///< rebuild the near list, with shell near_shell (units of 2 r_L)
+    bool uses_near = false;     ///< the pair loop runs over the near list
+    double margin = 0.0;        ///< touch margin of this step's forces, units of 2 r_L
+    double near_shell = 0.0;
+  };
+  /// A pure function of the maxima and the state before the step (the box already the
+  /// new one), so that every thread of the step's region makes the same plan. near: the
+  /// drift tested the near list's displacement; s1: the largest box scale since its build;
+  /// u2_exact: m.u2 is the exact Verlet displacement (else it is bounded from m.n2).
+  StepPlan plan_step(const StepMaxima& m, bool near, double s1, bool u2_exact) const;
 
   Particles p_;  // internal order
   std::vector<std::uint32_t> order_, inverse_;  // internal -> own index and back (empty: identity)
@@ -135,6 +159,7 @@ class Dynamics {
   Packed4Array pos4_;              // (x, y, z, r): the pair loop's copy of the positions, then ghost slots
   Packed4Array vel4_;              // (v~, 0): predicted velocities, then ghost slots
   std::vector<Packed4Array> force_;  // per-domain contact forces (n + ghost slots each)
+  std::vector<StepMaxima> drift_max_;  // one per thread, reduced in thread order
 };
 
 }  // namespace jamlines::producer

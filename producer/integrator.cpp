@@ -349,7 +349,6 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
   // goes on to its domains' forces and kick. Those steps finish below, outside the region:
   // the list build runs parallel regions of its own.
   StepPlan plan;
-  bool done = false;
   StepMaxima* const red = drift_max_.data();
 #pragma omp parallel num_threads(prm_.threads)
   {
@@ -379,7 +378,7 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
       all.probe += red[t].probe;
     }
     const StepPlan pl = plan_step(all, near, s1, !near);
-    if (!pl.bad && !pl.exact_needed && !pl.rebuild) {
+    if (pl.forces_in_region()) {
       if (pl.build_near) {
         // Every thread has planned (plan_step reads the near list's shell), and the
         // single's barrier is before any build_domain.
@@ -393,17 +392,13 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
       if (nd > 1) prefetch_other_ghosts(tid, nt);
       for (std::size_t d = tid; d < nd; d += nt) forces_and_kick(d, in, near_list, pl.build_near);
     }
-    if (tid == 0) {
-      plan = pl;
-      plan.maxima = all;
-      done = !pl.bad && !pl.exact_needed && !pl.rebuild;
-    }
+    if (tid == 0) plan = pl;
   }
   const StepMaxima& mx = plan.maxima;
   const bool bad = plan.bad;
   rep.max_step_displacement = bad ? std::numeric_limits<double>::quiet_NaN() : std::sqrt(mx.d2);
   if (bad) return rep;  // the caller stops: nothing below is meaningful
-  if (!done) {
+  if (!plan.forces_in_region()) {
     // The steps that rebuild the Verlet list or need its exact test.
     if (plan.exact_needed) {
       // The drift loop computed the displacement since the near list's build only; its
@@ -439,11 +434,13 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
       const auto nt = static_cast<std::size_t>(omp_get_num_threads());
       const auto tid = static_cast<std::size_t>(omp_get_thread_num());
       if (nd > 1) {
-        for (std::size_t d = tid; d < nd; d += nt) {
-          copy_ghosts(list_, d, n, pos_records);
-          copy_ghosts(list_, d, n, vel_records);
-        }
+        if (plan.rebuild) {  // new ghost slots (else the first region's copies stand)
+          for (std::size_t d = tid; d < nd; d += nt) {
+            copy_ghosts(list_, d, n, pos_records);
+            copy_ghosts(list_, d, n, vel_records);
+          }
 #pragma omp barrier
+        }
         prefetch_other_ghosts(tid, nt);
       }
       for (std::size_t d = tid; d < nd; d += nt) forces_and_kick(d, in, near_list, plan.build_near);

@@ -131,6 +131,9 @@ class Dynamics {
     bool uses_near = false;     ///< the pair loop runs over the near list
     double margin = 0.0;        ///< touch margin of this step's forces, units of 2 r_L
     double near_shell = 0.0;
+    /// The step's forces are computed in its first parallel region (else after it: a list
+    /// rebuild or the exact Verlet test).
+    bool forces_in_region() const { return !bad && !exact_needed && !rebuild; }
   };
   /// A pure function of the maxima and the state before the step (the box already the
   /// new one), so that every thread of the step's region makes the same plan. near: the

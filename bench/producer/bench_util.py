@@ -206,7 +206,18 @@ def table(path):
             ref = ps(get(p, "jamlines", 1))
             break
 
-    head = ["delta", "X_S", "jamlines 1T", "jamlines 2T", "2T speed-up", "LAMMPS 1p (best)", "ratio 1T",
+    def per_cpu(point):
+        """The 1-thread rows pinned to each CPU (run_bench.sh: code jamlines-cpuC), by CPU."""
+        found = {}
+        for r in rows:
+            if r["point"] == point and r["code"].startswith("jamlines-cpu") and r["threads"] == 1:
+                c = int(r["code"][len("jamlines-cpu"):])
+                if c not in found or r["psps"] > found[c]["psps"]:
+                    found[c] = r
+        return [found[c] for c in sorted(found)]
+
+    head = ["delta", "X_S", "jamlines 1T", "jamlines 2T", "2T speed-up", "1T per CPU", "2T vs slower CPU",
+            "LAMMPS 1p (best)", "ratio 1T",
             "LAMMPS 2 ranks", "ratio 2T", "floor 1T", "Dynamics::step 1T", "full/floor 1T", "cost vs 0.73",
             "RSS jamlines MB", "RSS LAMMPS MB", "others (cores)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -224,7 +235,11 @@ def table(path):
         rss_l = max([r["rss_mb"] for r in (lb, lm) if r is not None], default=float("nan"))
         best = "NA" if lbest is None else f"{m(ps(lbest))} ({lbest['code'].split('-')[1]})"
         oth = get(p, "others", 0)
-        cells = [delta, xs, m(ps(j1)), m(ps(j2)), ratio(ps(j2), ps(j1)), best, ratio(ps(j1), ps(lbest)), m(ps(l2)),
+        cpus = per_cpu(p)
+        slower = min(cpus, key=lambda r: r["psps"]) if cpus else None
+        cells = [delta, xs, m(ps(j1)), m(ps(j2)), ratio(ps(j2), ps(j1)),
+                 " / ".join(m(ps(r)) for r in cpus) if cpus else "NA", ratio(ps(j2), ps(slower)),
+                 best, ratio(ps(j1), ps(lbest)), m(ps(l2)),
                  ratio(ps(j2), ps(l2)), m(ps(f1)), m(ps(d1)), ratio(ps(f1), ps(j1)), cost, mb(rss_j), mb(rss_l),
                  "NA" if oth is None else f"{oth['psps']:.2f}"]
         lines.append("| " + " | ".join(cells) + " |")
@@ -237,7 +252,11 @@ def table(path):
           "(best neighbour style and skin on 1 process; 2 MPI ranks with that setting). floor = the "
           "producer's force loop over a fixed list of touching pairs plus integration; Dynamics::step = "
           "the library step (neighbour list, rebuild test) without protocol or output; full/floor = floor "
-          "speed / jamlines-produce speed. cost vs 0.73 = time per particle-step relative to delta = 0.73, "
+          "speed / jamlines-produce speed. 1T per CPU = jamlines-produce on 1 thread pinned to CPU 0, 1, ... "
+          "(taskset), run with the others; 2T vs slower CPU = the 2-thread speed over the slower of those: the "
+          "two threads' domains are fixed, so the slower CPU sets the pace of a 2-thread step, and this ratio is "
+          "the speed-up the code gives on that host, where 2T speed-up also holds the CPUs' difference. "
+          "cost vs 0.73 = time per particle-step relative to delta = 0.73, "
           "1 thread. RSS = peak resident memory (/usr/bin/time -v). others = the largest number of cores "
           "other processes used during one of the point's measurements (/proc/stat minus the measured "
           "process's own CPU time): above ~0.2 the 2-thread figures are not trustworthy.")

@@ -22,7 +22,7 @@
 # Usage: bench/producer/run_bench.sh [--quick] [--build DIR] [--out DIR] [--n N]
 #          [--cycle-steps S] [--points "0.73:0.3 0.41:0.3 ..."] [--threads "1 2"]
 #          [--skins "F1 F2 ..."] [--dphi D] [--repeat R] [--wait-quiet S]
-#          [--no-lammps] [--no-mpi] [--no-jamlines]
+#          [--no-lammps] [--no-mpi] [--no-jamlines] [--no-per-cpu]
 #   --quick        N = 2000, 600 cycle steps, two points, one LAMMPS skin: checks the
 #                  script (under a minute on an idle machine); its numbers mean little
 #   --build DIR    build directory with bin/jamlines-produce and bin/producer_floor
@@ -36,6 +36,11 @@
 #                  quiet (other processes below 0.3 cores over 3 s; default 0: no wait).
 #                  Every measurement records the cores other processes used meanwhile
 #                  (/proc/stat minus its own CPU time): the table's "others" column.
+#   --no-per-cpu   skip the 1-thread runs pinned to each CPU (taskset -c C, run with the
+#                  others; default on with taskset and 2 or more CPUs). They give the
+#                  table's "1T per CPU" and "2T vs slower CPU" columns: the 2 threads'
+#                  domains are fixed, so the slower CPU sets the 2-thread step, and the
+#                  speed-up against one thread on that CPU is the part the code decides.
 set -euo pipefail
 
 HERE="$(cd "$(dirname "$0")" && pwd)"
@@ -57,6 +62,7 @@ QUICK=0
 USE_LAMMPS=1
 USE_MPI=1
 USE_JAMLINES=1
+PER_CPU=1
 BUILD=""
 OUT=""
 FLOOR_SAMPLES=5
@@ -86,6 +92,7 @@ while [ $# -gt 0 ]; do
     --no-lammps) USE_LAMMPS=0 ;;
     --no-mpi) USE_MPI=0 ;;
     --no-jamlines) USE_JAMLINES=0 ;;
+    --no-per-cpu) PER_CPU=0 ;;
     -h|--help) awk 'NR > 1 && /^#/ { sub(/^# ?/, ""); print; next } NR > 1 { exit }' "$0"; exit 0 ;;
     *) echo "run_bench.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -105,6 +112,10 @@ fi
 if [ "$USE_LAMMPS" = 1 ] && ! command -v lmp >/dev/null 2>&1; then
   echo "run_bench.sh: note: 'lmp' is not installed: LAMMPS columns skipped (NA)" >&2
   USE_LAMMPS=0
+fi
+if [ "$PER_CPU" = 1 ] && { ! command -v taskset >/dev/null 2>&1 || [ "$(nproc)" -lt 2 ]; }; then
+  echo "run_bench.sh: note: no taskset or one CPU: the per-CPU 1-thread runs are skipped" >&2
+  PER_CPU=0
 fi
 if [ "$USE_MPI" = 1 ] && ! command -v mpirun >/dev/null 2>&1; then USE_MPI=0; fi
 MPIRUN=(mpirun -np 2)
@@ -155,13 +166,15 @@ measure() {
 }
 
 # jamlines-produce REPEAT times; sets RUN_WALL (s, the shortest), RUN_STEPS, RUN_BUILDS,
-# RUN_FRAMES, RUN_RSS (MB), RUN_FOREIGN (others' cores during the kept run).
+# RUN_FRAMES, RUN_RSS (MB), RUN_FOREIGN (others' cores during the kept run). With PIN set
+# (e.g. "taskset -c 1"), the command runs under it.
+PIN=()
 run_produce() {
   local log=$1; shift
   local res r
   RUN_WALL=""
   for ((r = 0; r < REPEAT; r++)); do
-    measure "$log" "$PRODUCE" "$@" -o "$log.h5"
+    measure "$log" "${PIN[@]}" "$PRODUCE" "$@" -o "$log.h5"
     if [ -z "$RUN_WALL" ] || py "import sys; sys.exit(0 if $M_WALL < $RUN_WALL else 1)"; then
       RUN_WALL=$M_WALL; RUN_FOREIGN=$M_FOREIGN
     fi
@@ -178,22 +191,32 @@ CORE_LOG="before: $(core_probe)"
 echo "run_bench.sh: core probe (s per fixed loop on each CPU) $CORE_LOG" >&2
 
 # jamlines_runs PASS: the full and the preparation-only run on each thread count, one
-# results row per thread count (uses the point's variables).
+# results row per thread count (code "jamlines"), then (PER_CPU) on 1 thread pinned to
+# each CPU in turn (code "jamlines-cpuC") (uses the point's variables).
 jamlines_runs() {
-  local pass=$1
-  for t in $THREADS; do
+  local pass=$1 t code name cpu run c
+  local runs=()
+  for t in $THREADS; do runs+=("$t:"); done
+  if [ "$PER_CPU" = 1 ]; then
+    for ((c = 0; c < $(nproc); c++)); do runs+=("1:$c"); done
+  fi
+  for run in "${runs[@]}"; do
+    t=${run%%:*}; cpu=${run#*:}
+    if [ -n "$cpu" ]; then PIN=(taskset -c "$cpu"); code="jamlines-cpu$cpu"; name="cpu$cpu"
+    else PIN=(); code="jamlines"; name="t$t"; fi
     common=(--n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" --threads "$t" --force
             --trace-interval "$(kv "$sched" trace)")
-    run_produce "$OUT/${tag}_jamlines_t${t}_$pass"_full "${common[@]}" --dphi "$DPHI"
+    run_produce "$OUT/${tag}_jamlines_${name}_$pass"_full "${common[@]}" --dphi "$DPHI"
     w_full=$RUN_WALL; s_full=$RUN_STEPS; b_full=$RUN_BUILDS; f_full=$RUN_FRAMES; rss=$RUN_RSS; o_full=$RUN_FOREIGN
-    run_produce "$OUT/${tag}_jamlines_t${t}_$pass"_prep "${common[@]}" --phimax "$(py "print($phi0 + 2e-4)")" \
+    run_produce "$OUT/${tag}_jamlines_${name}_$pass"_prep "${common[@]}" --phimax "$(py "print($phi0 + 2e-4)")" \
       --dphi 1e-4 --period "$(kv "$sched" short_period)"
     w_prep=$RUN_WALL; s_prep=$RUN_STEPS; b_prep=$RUN_BUILDS; o_prep=$RUN_FOREIGN
     ps=$(py "print($N * ($s_full - $s_prep) / ($w_full - $w_prep))")
     note="cycle $((s_full - s_prep)) steps in $(py "print(round($w_full - $w_prep, 2))") s (runs of $(py "print(round($w_full, 2))") s and $(py "print(round($w_prep, 2))") s; others used $(py "print(round($o_full, 2))") and $(py "print(round($o_prep, 2))") cores), $((b_full - b_prep)) list builds, $f_full frames"
-    printf '%s\tjamlines\t%s\t%s\t%s\t%s\n' "$point" "$t" "$ps" "$rss" "$note" >> "$RESULTS"
-    echo "run_bench.sh:   jamlines ${t}T: $ps particle-steps/s, $rss MB ($note)" >&2
+    printf '%s\t%s\t%s\t%s\t%s\t%s\n' "$point" "$code" "$t" "$ps" "$rss" "$note" >> "$RESULTS"
+    echo "run_bench.sh:   $code ${t}T${cpu:+ on CPU $cpu}: $ps particle-steps/s, $rss MB ($note)" >&2
   done
+  PIN=()
 }
 
 for point in $POINTS; do

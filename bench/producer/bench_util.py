@@ -216,7 +216,8 @@ def table(path):
                     found[c] = r
         return [found[c] for c in sorted(found)]
 
-    head = ["delta", "X_S", "jamlines 1T", "jamlines 2T", "2T speed-up", "1T per CPU", "2T vs slower CPU",
+    head = ["delta", "X_S", "jamlines 1T", "jamlines 2T", "2T speed-up", "1T per CPU", "1T on each CPU at once",
+            "2T vs that",
             "LAMMPS 1p (best)", "ratio 1T",
             "LAMMPS 2 ranks", "ratio 2T", "floor 1T", "Dynamics::step 1T", "full/floor 1T", "cost vs 0.73",
             "RSS jamlines MB", "RSS LAMMPS MB", "others (cores)"]
@@ -236,9 +237,9 @@ def table(path):
         best = "NA" if lbest is None else f"{m(ps(lbest))} ({lbest['code'].split('-')[1]})"
         oth = get(p, "others", 0)
         cpus = per_cpu(p)
-        slower = min(cpus, key=lambda r: r["psps"]) if cpus else None
+        once = get(p, "jamlines-at-once", 1)
         cells = [delta, xs, m(ps(j1)), m(ps(j2)), ratio(ps(j2), ps(j1)),
-                 " / ".join(m(ps(r)) for r in cpus) if cpus else "NA", ratio(ps(j2), ps(slower)),
+                 " / ".join(m(ps(r)) for r in cpus) if cpus else "NA", m(ps(once)), ratio(ps(j2), ps(once)),
                  best, ratio(ps(j1), ps(lbest)), m(ps(l2)),
                  ratio(ps(j2), ps(l2)), m(ps(f1)), m(ps(d1)), ratio(ps(f1), ps(j1)), cost, mb(rss_j), mb(rss_l),
                  "NA" if oth is None else f"{oth['psps']:.2f}"]
@@ -253,9 +254,11 @@ def table(path):
           "producer's force loop over a fixed list of touching pairs plus integration; Dynamics::step = "
           "the library step (neighbour list, rebuild test) without protocol or output; full/floor = floor "
           "speed / jamlines-produce speed. 1T per CPU = jamlines-produce on 1 thread pinned to CPU 0, 1, ... "
-          "(taskset), run with the others; 2T vs slower CPU = the 2-thread speed over the slower of those: the "
-          "two threads' domains are fixed, so the slower CPU sets the pace of a 2-thread step, and this ratio is "
-          "the speed-up the code gives on that host, where 2T speed-up also holds the CPUs' difference. "
+          "(taskset), one at a time; 1T on each CPU at once = the slower of such runs started on every CPU at "
+          "the same time (both CPUs busy, as in a 2-thread run); 2T vs that = the 2-thread speed over it: the two "
+          "threads' domains are fixed, so the thread on the slower CPU sets the pace of a 2-thread step, and this "
+          "ratio is the part of the speed-up the code decides on this host (2T speed-up also holds the CPUs' "
+          "difference). "
           "cost vs 0.73 = time per particle-step relative to delta = 0.73, "
           "1 thread. RSS = peak resident memory (/usr/bin/time -v). others = the largest number of cores "
           "other processes used during one of the point's measurements (/proc/stat minus the measured "

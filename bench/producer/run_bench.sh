@@ -36,11 +36,14 @@
 #                  quiet (other processes below 0.3 cores over 3 s; default 0: no wait).
 #                  Every measurement records the cores other processes used meanwhile
 #                  (/proc/stat minus its own CPU time): the table's "others" column.
-#   --no-per-cpu   skip the 1-thread runs pinned to each CPU (taskset -c C, run with the
-#                  others; default on with taskset and 2 or more CPUs). They give the
-#                  table's "1T per CPU" and "2T vs slower CPU" columns: the 2 threads'
-#                  domains are fixed, so the slower CPU sets the 2-thread step, and the
-#                  speed-up against one thread on that CPU is the part the code decides.
+#   --no-per-cpu   skip the 1-thread runs pinned to each CPU (taskset -c C; default on
+#                  with taskset and 2 or more CPUs): one CPU at a time (the table's "1T
+#                  per CPU"), and one run on every CPU at once ("1T on each CPU at once":
+#                  the slower of those simultaneous runs). The 2 threads' domains are
+#                  fixed, so the thread on the slower CPU sets the pace of a 2-thread step;
+#                  with every CPU busy at once, as in a 2-thread run, the slower job's
+#                  speed is the reference of "2T vs that", the part of the speed-up that
+#                  the code decides on this host.
 set -euo pipefail
 
 HERE="$(cd "$(dirname "$0")" && pwd)"
@@ -217,6 +220,50 @@ jamlines_runs() {
     echo "run_bench.sh:   $code ${t}T${cpu:+ on CPU $cpu}: $ps particle-steps/s, $rss MB ($note)" >&2
   done
   PIN=()
+  [ "$PER_CPU" = 1 ] && concurrent_runs "$pass"
+  return 0
+}
+
+# concurrent_runs PASS: jamlines-produce on 1 thread on every CPU at once (taskset), the
+# full and then the preparation-only run, REPEAT times; one results row (code
+# "jamlines-at-once", threads 1) with the slower job's cycle speed of the best repeat.
+concurrent_runs() {
+  local pass=$1 r c kind ps best=0 note="" cpus wf wp extra pid
+  cpus=$(nproc)
+  common=(--n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" --threads 1 --force
+          --trace-interval "$(kv "$sched" trace)")
+  for ((r = 0; r < REPEAT; r++)); do
+    for kind in full prep; do
+      local pids=()
+      for ((c = 0; c < cpus; c++)); do
+        local log="$OUT/${tag}_jamlines_once_cpu${c}_${pass}_$kind"
+        if [ "$kind" = full ]; then extra=(--dphi "$DPHI")
+        else extra=(--phimax "$(py "print($phi0 + 2e-4)")" --dphi 1e-4 --period "$(kv "$sched" short_period)"); fi
+        /usr/bin/time -f "%e" -o "$log.wall" taskset -c "$c" "$PRODUCE" "${common[@]}" "${extra[@]}" -o "$log.h5" \
+          >"$log.out" 2>"$log.err" &
+        pids+=($!)
+      done
+      for pid in "${pids[@]}"; do
+        wait "$pid" || { echo "run_bench.sh: failed: concurrent jamlines-produce (see $OUT/${tag}_jamlines_once_*_${pass}_$kind.err)" >&2; exit 1; }
+      done
+    done
+    local slowest="" speeds=""
+    for ((c = 0; c < cpus; c++)); do
+      local base="$OUT/${tag}_jamlines_once_cpu${c}_${pass}"
+      wf=$(tail -1 "${base}_full.wall"); wp=$(tail -1 "${base}_prep.wall")
+      local sf sp
+      sf=$(kv "$($PY "$UTIL" produce "${base}_full.err")" steps); sp=$(kv "$($PY "$UTIL" produce "${base}_prep.err")" steps)
+      ps=$(py "print($N * ($sf - $sp) / ($wf - $wp))")
+      speeds="$speeds cpu$c $(py "print(round($ps / 1e6, 2))")"
+      if [ -z "$slowest" ] || py "import sys; sys.exit(0 if $ps < $slowest else 1)"; then slowest=$ps; fi
+      rm -f "${base}_full.h5" "${base}_prep.h5"
+    done
+    if py "import sys; sys.exit(0 if $slowest > $best else 1)"; then
+      best=$slowest; note="one 1-thread run on each CPU at once, million particle-steps/s:$speeds (the best of $REPEAT by the slower)"
+    fi
+  done
+  printf '%s\tjamlines-at-once\t1\t%s\tNA\t%s\n' "$point" "$best" "$note" >> "$RESULTS"
+  echo "run_bench.sh:   jamlines 1T on every CPU at once: slower $best particle-steps/s ($note)" >&2
 }
 
 for point in $POINTS; do

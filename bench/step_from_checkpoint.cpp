@@ -5,7 +5,7 @@
 // most repeatable figure. For A/B comparisons of the pair loop and the integrator
 // (producer/README_producer.md, "Performance"); not a test.
 //
-// Usage: step_from_checkpoint CKPT --n N --delta D --xs X [--threads T] [--blocks B]
+// Usage: step_from_checkpoint CKPT --n N --delta D --xs X [--threads T] [--blocks B] [--ghost-stores K]
 //          [--steps S] [--skin F] [--near-shell F] [--dt-factor F] [--builds]
 // --builds times the neighbour-list build at that state instead (steps = builds per block).
 // The scene flags must be those of the run that wrote CKPT (the particle count is checked).
@@ -47,6 +47,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--builds", builds, "time NeighborList::build at the state (a copy of the dynamics' list) instead of the step");
   app.add_option("--dt-factor", dt_factor, "dt = t_c / dt-factor (as jamlines-produce)")->capture_default_str();
+  std::string stores = "auto";
+  app.add_option("--ghost-stores", stores, "ghost copies' stores with threads > 1: auto (timed), plain or streaming "
+                                           "(producer/ghost_stores.hpp)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "plain", "streaming"}));
   CLI11_PARSE(app, argc, argv);
   try {
     const Checkpoint c = load_checkpoint(path);
@@ -60,6 +65,9 @@ int main(int argc, char** argv) {
     dp.skin = skin * unit;
     dp.near_shell = near_shell * unit;
     dp.threads = threads;
+    dp.ghost_stores = stores == "plain"       ? GhostStores::Plain
+                      : stores == "streaming" ? GhostStores::Streaming
+                                              : GhostStores::Auto;
     const jamlines::Box box({c.ref_edges[0] * c.scale, c.ref_edges[1] * c.scale, c.ref_edges[2] * c.scale});
     Dynamics d(p, box, dp);
     for (int s = 0; s < warm; ++s) d.step();
@@ -82,9 +90,11 @@ int main(int argc, char** argv) {
     }
     if (!std::isfinite(d.particles().x[0])) throw std::runtime_error("the dynamics became non-finite");
     std::printf("%s: %d thread(s): %.1f us per step (fastest of %d blocks of %d), %.3e particle-steps/s, %lld list "
-                "builds, %lld near-list builds\n",
+                "builds, %lld near-list builds, ghost-store trials %lld (streaming chosen %lld)\n",
                 path.c_str(), threads, best * 1e6, blocks, steps, static_cast<double>(sp.n) / best,
-                static_cast<long long>(d.list().builds()), static_cast<long long>(d.near_builds()));
+                static_cast<long long>(d.list().builds()), static_cast<long long>(d.near_builds()),
+                static_cast<long long>(d.ghost_tuner().trials()),
+                static_cast<long long>(d.ghost_tuner().streaming_choices()));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "step_from_checkpoint: %s\n", e.what());
     return 1;

@@ -2,6 +2,7 @@
 #include "producer/integrator.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -255,7 +256,12 @@ double max_displacement2(const double* __restrict x, const double* __restrict y,
 }  // namespace
 
 StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, bool observe) {
-  if (list_.domains() > 1 && steps_ > 0 && steps_ % kRepartitionSteps == 0) repartition();
+  // The ghost copies' store kind: fixed, or the tuner's (timed over this whole step).
+  const bool tune = list_.domains() > 1 && prm_.ghost_stores == GhostStores::Auto;
+  const auto t_start = tune ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
+  const GhostStores stores = tune ? ghost_tuner_.current() : prm_.ghost_stores;
+  const bool repartitioned = list_.domains() > 1 && steps_ > 0 && steps_ % kRepartitionSteps == 0;
+  if (repartitioned) repartition();
   ++steps_;
   own_order_valid_ = false;
   StepReport rep;
@@ -365,8 +371,8 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
           drift<false>(arrays, consts, begin, end, m.u2, m.d2, m.p2, m.n2, m.probe);
       }
       if (nd > 1) {  // valid unless the list is rebuilt (then copied again below)
-        copy_ghosts(list_, d, n, P);
-        copy_ghosts(list_, d, n, W);
+        copy_ghosts(list_, d, n, P, stores);
+        copy_ghosts(list_, d, n, W, stores);
       }
     }
     red[tid] = m;
@@ -436,8 +442,8 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
       if (nd > 1) {
         if (plan.rebuild) {  // new ghost slots (else the first region's copies stand)
           for (std::size_t d = tid; d < nd; d += nt) {
-            copy_ghosts(list_, d, n, pos_records);
-            copy_ghosts(list_, d, n, vel_records);
+            copy_ghosts(list_, d, n, pos_records, stores);
+            copy_ghosts(list_, d, n, vel_records, stores);
           }
 #pragma omp barrier
         }
@@ -457,6 +463,9 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
     for (std::size_t i = 0; i < n; ++i) e += 0.5 * p_.mass[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
     ekin_ = e;
   }
+  if (tune)
+    ghost_tuner_.record(std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count(),
+                        plan.rebuild || repartitioned);
   return rep;
 }
 

@@ -22,6 +22,9 @@ struct DynamicsParams {
   /// every pair of the Verlet list in every step). Must be below the skin.
   double near_shell = 0.0;
   int threads = 1;               ///< OpenMP threads; also the number of thread domains (neighbor_list.hpp)
+  /// How the ghost copies are stored (threads > 1; ghost_stores.hpp): Auto picks the faster
+  /// kind from the steps' own timing. Never changes a result.
+  GhostStores ghost_stores = GhostStores::Auto;
 };
 
 /// What one step saw, for the instability test and the statistics.
@@ -62,6 +65,8 @@ class Dynamics {
   /// dashpot part with the predicted velocities v~), and its sum m v^2 / 2.
   const ContactSums& last_sums() const { return sums_; }
   double last_kinetic_energy() const { return ekin_; }
+  /// The tuner of the ghost copies' stores (GhostStores::Auto with threads > 1).
+  const GhostStoreTuner& ghost_tuner() const { return ghost_tuner_; }
 
   /// Replaces the whole dynamical state (checkpoint restore): positions, velocities and
   /// forces exactly as saved (in the particles' own order), the box scale and rate, and,
@@ -163,6 +168,7 @@ class Dynamics {
   Packed4Array vel4_;              // (v~, 0): predicted velocities, then ghost slots
   std::vector<Packed4Array> force_;  // per-domain contact forces (n + ghost slots each)
   std::vector<StepMaxima> drift_max_;  // one per thread, reduced in thread order
+  GhostStoreTuner ghost_tuner_;        // GhostStores::Auto: the kind of the next step's copies
 };
 
 }  // namespace jamlines::producer

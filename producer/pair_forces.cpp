@@ -648,12 +648,16 @@ void contact_forces(const PairForceInput& in, const NeighborList& list, const Co
   if (sums) add_sums(part, *sums);
 }
 
-void copy_ghosts(const NeighborList& list, std::size_t d, std::size_t n, Packed4* records) {
+void copy_ghosts(const NeighborList& list, std::size_t d, std::size_t n, Packed4* records, GhostStores stores) {
   if (list.domains() < 2) return;  // one domain: no ghosts
   const std::vector<std::uint32_t>& ex = list.exports(d);
   Packed4* __restrict dst = records + n + list.ghost_offset(d);
   const Packed4* __restrict src = records;
   const std::size_t m = ex.size();
+  if (stores == GhostStores::Plain) {
+    for (std::size_t k = 0; k < m; ++k) dst[k] = src[ex[k]];
+    return;
+  }
 #if defined(__SSE2__)
   for (std::size_t k = 0; k < m; ++k) {
     const double* a = src[ex[k]].v;

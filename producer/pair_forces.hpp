@@ -6,6 +6,7 @@
 
 #include "formats/box.hpp"
 #include "producer/contact_model.hpp"
+#include "producer/ghost_stores.hpp"
 #include "producer/neighbor_list.hpp"
 
 namespace jamlines::producer {
@@ -76,10 +77,12 @@ void add_sums(const std::vector<ContactSums>& part, ContactSums& sums);
 
 /// Copies domain d's exported records (list.exports(d)) of `records` (n particles, then
 /// the ghost slots) into their ghost slots. Run by the thread that owns domain d, after it
-/// wrote the records and before a barrier: the other domains read the copies. Streaming
-/// (non-temporal) stores where the target has them, then a store fence: a block handed to
-/// the other core that way costs 1/3 of plain stores on this VM (bench/core_transfer).
-void copy_ghosts(const NeighborList& list, std::size_t d, std::size_t n, Packed4* records);
+/// wrote the records and before a barrier: the other domains read the copies. With
+/// Streaming (and Auto), non-temporal stores where the target has them, then a store
+/// fence; with Plain, ordinary stores. The same bits either way; which is faster depends
+/// on the host's placement of the cores (ghost_stores.hpp).
+void copy_ghosts(const NeighborList& list, std::size_t d, std::size_t n, Packed4* records,
+                 GhostStores stores = GhostStores::Streaming);
 /// Prefetches domain d's ghost slots of `records` into this core's cache: called after the
 /// barrier by each thread for the domains it does not own, so that the streamed copies
 /// arrive as one sequential block instead of a miss at each partner's first read (~5 %

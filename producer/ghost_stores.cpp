@@ -22,7 +22,8 @@ void GhostStoreTuner::record(double seconds, bool rebuilt) {
     current_ = block_ % 2 == 0 ? GhostStores::Streaming : GhostStores::Plain;
     return;
   }
-  // Both kinds measured (a kind whose steps all rebuilt keeps the mean of the other).
+  // The smaller mean; streaming (the kind used before the tuner) when either kind had no
+  // counted step (every one of its steps rebuilt).
   const bool both = count_[0] > 0 && count_[1] > 0;
   const bool streaming = !both || sum_[1] / static_cast<double>(count_[1]) <= sum_[0] / static_cast<double>(count_[0]);
   current_ = streaming ? GhostStores::Streaming : GhostStores::Plain;

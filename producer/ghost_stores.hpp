@@ -10,9 +10,10 @@ namespace jamlines::producer {
 /// threads. Both write the same bits, so the choice never changes a result. Which is faster
 /// depends on how far apart the host has put the two cores, and on this VM that changes
 /// within minutes: in a window with a 450-590 ns ping-pong a streamed block handed to the
-/// other core cost 1/3 of plain stores; in one with a 170-230 ns ping-pong streaming made a
-/// 2-thread step at a fixed box 1.1x slower (bench/step_from_checkpoint: 102 against 92 us
-/// at (0.41, 0.3), 120 against 106 us at (0.73, 0.3), 66 against 58 us at (0.15, 0.1)).
+/// other core cost 1/3 of plain stores; in one with a 170-260 ns ping-pong streaming made a
+/// 2-thread step at a fixed box 1.1x slower (bench/step_from_checkpoint: 95-102 against
+/// 87-92 us at (0.41, 0.3), 120-122 against 106 us at (0.73, 0.3), 66 against 58 us at
+/// (0.15, 0.1)).
 enum class GhostStores {
   Auto,       ///< GhostStoreTuner's choice, retried every few thousand steps
   Plain,      ///< ordinary stores: the lines stay in the writer's cache until read

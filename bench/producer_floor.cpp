@@ -108,7 +108,7 @@ double time_floor(Particles p, const Box& box, const NeighborList& list, const D
   Packed4* __restrict W = vel4.data();
   const int nt = prm.threads;
 
-  const std::size_t nd = list.domains(), nl = p.n_large;
+  const std::size_t nd = list.domains();
   prepare_force_buffers(n + list.ghosts(), nd, force);
   // The production pair loop runs over a near list (near_list.hpp): here one that holds
   // every pair of the fixed list (a shell just below its skin), built once.
@@ -126,7 +126,7 @@ double time_floor(Particles p, const Box& box, const NeighborList& list, const D
       for (std::size_t d = static_cast<std::size_t>(omp_get_thread_num()); d < nd; d += tn)
         for (int sp = 0; sp < 2; ++sp) {
           std::size_t begin, end;
-          domain_range(d, nd, n, nl, sp, begin, end);
+          list.range(d, sp, begin, end);
 #pragma omp simd reduction(max : max_p2)
           for (std::size_t i = begin; i < end; ++i) {
             const double h = hdt * im[i];
@@ -161,7 +161,7 @@ double time_floor(Particles p, const Box& box, const NeighborList& list, const D
         const Packed4* F = force[d].data();
         for (int sp = 0; sp < 2; ++sp) {
           std::size_t begin, end;
-          domain_range(d, nd, n, nl, sp, begin, end);
+          list.range(d, sp, begin, end);
 #pragma omp simd
           for (std::size_t i = begin; i < end; ++i) {
             const double tx = F[i].v[0] - gb * W[i].v[0], ty = F[i].v[1] - gb * W[i].v[1];

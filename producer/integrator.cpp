@@ -22,7 +22,8 @@ Dynamics::Dynamics(Particles particles, const Box& box, const DynamicsParams& pa
       ref_edges_(box.edges()),
       box_(box),
       list_(params.skin, params.threads),
-      drift_max_(static_cast<std::size_t>(std::max(1, params.threads))) {
+      drift_max_(static_cast<std::size_t>(std::max(1, params.threads))),
+      balancer_(static_cast<std::size_t>(std::max(1, params.threads))) {
   if (params.near_shell != 0.0) {
     if (!(params.near_shell > 0.0 && params.near_shell < params.skin))
       throw std::invalid_argument(fmt::format("the near-list shell {} must be in (0, skin = {}) (units of 2 r_L)",
@@ -57,8 +58,20 @@ Dynamics::Dynamics(Particles particles, const Box& box, const DynamicsParams& pa
 }
 
 void Dynamics::build_list() {
+  // The domains' shares from the threads' busy time since the last build (the split
+  // changes no result: domain_balance.hpp).
+  if (list_.domains() > 1 && !next_shares_.empty()) {
+    list_.set_shares(std::move(next_shares_));
+    next_shares_.clear();
+  } else if (list_.domains() > 1 && prm_.balance_domains) {
+    list_.set_shares(balancer_.next_shares(list_.shares()));
+  }
   list_.build(p_, box_);
   near_stale_ = true;  // a near list is a subset of the list it was filtered from
+  // The domains' ranges may have moved: a domain's force buffer is zero outside its own
+  // range only up to the particles it owned (the kick zeroes those), so the next force
+  // evaluation zeroes the new ranges first.
+  forces_zeroed_ = false;
   // Room for the ghost copies after the n particles (filled in every force evaluation).
   const std::size_t records = p_.size() + list_.ghosts();
   pos4_.resize(records);
@@ -300,7 +313,7 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
   const Vec3& e1 = near ? near_->ref_edges() : e0;
   const double sx1 = lx / e1[0], sy1 = ly / e1[1], sz1 = lz / e1[2];
 
-  const std::size_t nd = list_.domains(), nl = p_.n_large;
+  const std::size_t nd = list_.domains();
   const DriftArrays arrays{x, y, z, vx, vy, vz, fx, fy, fz, im, rad, P, W, x0, y0, z0, x1, y1, z1};
   const DriftConstants consts{hdt, s, dts2, lx, ly, lz, sx0, sy0, sz0, sx1, sy1, sz1, mi};
   const double s1 = std::max({sx1, sy1, sz1});
@@ -312,7 +325,7 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
   // Buffers for the forces (grow-only; their size changes only with a list rebuild, which
   // sizes them again below) and the step's sums.
   prepare_force_buffers(n + list_.ghosts(), nd, force_);
-  if (observe) part_sums_.assign(nd, ContactSums{});
+  if (observe && row_sums_.size() != n) row_sums_.resize(n);
   const double gb = prm_.gamma_b;
   const PairForceInput in0 = force_input();  // every field but the touch margin is final here
   // The forces and the final kick of domain d's particles (no other thread writes those
@@ -320,13 +333,13 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
   // v(t+dt) = v' + dt/2 a(t+dt).
   auto forces_and_kick = [&](std::size_t d, const PairForceInput& in, NearList* near_list, bool build_near) {
     if (build_near) near_list->build_domain(in, list_, d);
-    contact_forces_domain(in, list_, prm_.contact, d, force_[d], observe ? &part_sums_[d] : nullptr, near_list,
+    contact_forces_domain(in, list_, prm_.contact, d, force_[d], observe ? row_sums_.data() : nullptr, near_list,
                           forces_zeroed_);
     Packed4* __restrict F = force_[d].data();
     const Packed4* __restrict Wk = vel4_.data();
     for (int sp = 0; sp < 2; ++sp) {
       std::size_t begin, end;
-      domain_range(d, nd, n, nl, sp, begin, end);
+      list_.range(d, sp, begin, end);
 #pragma omp simd
       for (std::size_t i = begin; i < end; ++i) {
         const double tx = F[i].v[0] - gb * Wk[i].v[0], ty = F[i].v[1] - gb * Wk[i].v[1];
@@ -356,15 +369,20 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
   // the list build runs parallel regions of its own.
   StepPlan plan;
   StepMaxima* const red = drift_max_.data();
+  // Each thread's busy time, for the domains' split (domain_balance.hpp): the drift and
+  // copies, then the forces and kick, without the barriers between them.
+  const bool balance = nd > 1 && prm_.balance_domains;
+  using Clock = std::chrono::steady_clock;
 #pragma omp parallel num_threads(prm_.threads)
   {
     const auto nt = static_cast<std::size_t>(omp_get_num_threads());
     const auto tid = static_cast<std::size_t>(omp_get_thread_num());
+    const Clock::time_point t0 = balance ? Clock::now() : Clock::time_point{};
     StepMaxima m;
     for (std::size_t d = tid; d < nd; d += nt) {
       for (int sp = 0; sp < 2; ++sp) {
         std::size_t begin, end;
-        domain_range(d, nd, n, nl, sp, begin, end);
+        list_.range(d, sp, begin, end);
         if (near)
           drift<true>(arrays, consts, begin, end, m.u2, m.d2, m.p2, m.n2, m.probe);
         else
@@ -376,6 +394,7 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
       }
     }
     red[tid] = m;
+    const Clock::time_point t1 = balance ? Clock::now() : Clock::time_point{};
 #pragma omp barrier
     StepMaxima all;
     for (std::size_t t = 0; t < nt; ++t) {  // thread order: every thread gets the same sums
@@ -392,14 +411,18 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
 #pragma omp single
         near_->prepare(n, nd, pl.near_shell);
       }
+      const Clock::time_point t2 = balance ? Clock::now() : Clock::time_point{};
       NearList* const near_list = pl.uses_near ? &*near_ : nullptr;
       PairForceInput in = in0;
       in.touch_margin = pl.margin;
       if (nd > 1) prefetch_other_ghosts(tid, nt);
       for (std::size_t d = tid; d < nd; d += nt) forces_and_kick(d, in, near_list, pl.build_near);
+      if (balance && nt == nd)
+        balancer_.record(tid, std::chrono::duration<double>((t1 - t0) + (Clock::now() - t2)).count());
     }
     if (tid == 0) plan = pl;
   }
+  if (balance && plan.forces_in_region()) balancer_.count_step();
   const StepMaxima& mx = plan.maxima;
   const bool bad = plan.bad;
   rep.max_step_displacement = bad ? std::numeric_limits<double>::quiet_NaN() : std::sqrt(mx.d2);
@@ -417,7 +440,7 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
         for (std::size_t d = static_cast<std::size_t>(omp_get_thread_num()); d < nd; d += nt)
           for (int sp = 0; sp < 2; ++sp) {
             std::size_t begin, end;
-            domain_range(d, nd, n, nl, sp, begin, end);
+            list_.range(d, sp, begin, end);
             max_u2 = std::max(max_u2, max_displacement2(x, y, z, x0, y0, z0, sx0, sy0, sz0, mi, begin, end));
           }
       }
@@ -457,7 +480,7 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
   near_stale_ = plan.near_stale && !plan.build_near;
   forces_zeroed_ = true;
   if (plan.build_near) near_->set_reference_box(box_);
-  if (observe) add_sums(part_sums_, sums_);
+  if (observe) sums_ = sum_rows(row_sums_.data(), n);
   if (observe) {
     double e = 0.0;
     for (std::size_t i = 0; i < n; ++i) e += 0.5 * p_.mass[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);

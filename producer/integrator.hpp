@@ -7,6 +7,7 @@
 
 #include "formats/box.hpp"
 #include "producer/contact_model.hpp"
+#include "producer/domain_balance.hpp"
 #include "producer/near_list.hpp"
 #include "producer/neighbor_list.hpp"
 #include "producer/pair_forces.hpp"
@@ -25,6 +26,10 @@ struct DynamicsParams {
   /// How the ghost copies are stored (threads > 1; ghost_stores.hpp): Auto picks the faster
   /// kind from the steps' own timing. Never changes a result.
   GhostStores ghost_stores = GhostStores::Auto;
+  /// Split the particles between the thread domains by the threads' measured speed, at
+  /// each list build (threads > 1; domain_balance.hpp); false: equal shares. Never changes
+  /// a result.
+  bool balance_domains = true;
 };
 
 /// What one step saw, for the instability test and the statistics.
@@ -67,6 +72,12 @@ class Dynamics {
   double last_kinetic_energy() const { return ekin_; }
   /// The tuner of the ghost copies' stores (GhostStores::Auto with threads > 1).
   const GhostStoreTuner& ghost_tuner() const { return ghost_tuner_; }
+  /// The balancer of the domains' shares (balance_domains with threads > 1); the current
+  /// shares are list().shares().
+  const DomainBalancer& balancer() const { return balancer_; }
+  /// The domains' shares for the next list build only, instead of the balancer's (tests:
+  /// any split must give the same bits; one positive weight per domain).
+  void set_next_shares(std::vector<double> shares) { next_shares_ = std::move(shares); }
 
   /// Replaces the whole dynamical state (checkpoint restore): positions, velocities and
   /// forces exactly as saved (in the particles' own order), the box scale and rate, and,
@@ -157,7 +168,7 @@ class Dynamics {
   double r_max_ = 0.0;
   double margin_ = 0.0;  // touch margin of the current forces (PairForceInput::touch_margin)
   ContactSums sums_;
-  std::vector<ContactSums> part_sums_;
+  std::vector<ContactSums> row_sums_;  // per particle: the sums of its own row (observed steps)
   double ekin_ = 0.0;
   Box box_;
   NeighborList list_;
@@ -169,6 +180,8 @@ class Dynamics {
   std::vector<Packed4Array> force_;  // per-domain contact forces (n + ghost slots each)
   std::vector<StepMaxima> drift_max_;  // one per thread, reduced in thread order
   GhostStoreTuner ghost_tuner_;        // GhostStores::Auto: the kind of the next step's copies
+  DomainBalancer balancer_;            // the domains' shares (balance_domains, threads > 1)
+  std::vector<double> next_shares_;    // set_next_shares(): for the next build only
 };
 
 }  // namespace jamlines::producer

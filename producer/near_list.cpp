@@ -9,7 +9,6 @@
 
 #include "producer/avx512_lanes.hpp"
 #include "producer/periodic.hpp"
-#include "producer/thread_domains.hpp"
 
 namespace jamlines::producer {
 
@@ -87,19 +86,34 @@ inline std::size_t filter_particle(const Packed4* records, const MinimumImage& m
 
 void NearList::build_domain(const PairForceInput& in, const NeighborList& list, std::size_t d) {
   Domain& dm = dom_[d];
-  const std::size_t nd = list.domains(), nl = list.n_large();
+  const std::vector<NeighborList::Row>& rows = list.rows(d);
   std::size_t need = 0;  // the domain's listed pairs: an upper bound
-  for (int sp = 0; sp < 2; ++sp) {
-    std::size_t begin, end;
-    domain_range(d, nd, in.n, nl, sp, begin, end);
-    for (std::size_t i = begin; i < end; ++i) need += list.domain_count(i);
-  }
+  for (const NeighborList::Row& row : rows) need += row.count;
   if (dm.owner.size() < need + 8) dm.owner.resize(need + need / 4 + 16), dm.partner.resize(dm.owner.size());
   dm.chunk_end.clear();
   dm.chunk_seg_end.clear();
   dm.seg_owner.clear();
   dm.seg_end.clear();
   const MinimumImage mi(in.box);
+  std::uint32_t* owner = dm.owner.data();
+  std::uint32_t* partner = dm.partner.data();
+  std::size_t m = 0, chunk_begin = 0;
+  // The rows in the domain list's order (own and ghost rows, neighbor_list.hpp), so that
+  // the pair loop adds in the same order whichever list it runs over.
+  for (const NeighborList::Row& row : rows) {
+    const std::size_t before = m;
+    m = filter_particle(in.position, mi, built_shell_, row.owner, row.partners, row.count, owner, partner, m);
+    if (m > before) {
+      dm.seg_owner.push_back(row.owner);
+      dm.seg_end.push_back(static_cast<std::uint32_t>(m));
+    }
+    if (m - chunk_begin >= kChunkPairs) {
+      dm.chunk_end.push_back(static_cast<std::uint32_t>(m));
+      dm.chunk_seg_end.push_back(static_cast<std::uint32_t>(dm.seg_end.size()));
+      chunk_begin = m;
+    }
+  }
+  // The reference of the displacement test: the domain's own particles.
   const Vec3& e = in.box.edges();
   const Vec3& e0 = list.ref_edges();
   const double ax = e[0] / e0[0], ay = e[1] / e0[1], az = e[2] / e0[2];
@@ -107,25 +121,10 @@ void NearList::build_domain(const PairForceInput& in, const NeighborList& list, 
   const double* y0 = list.ref_y().data();
   const double* z0 = list.ref_z().data();
   double offset2 = 0.0;
-  std::uint32_t* owner = dm.owner.data();
-  std::uint32_t* partner = dm.partner.data();
-  std::size_t m = 0, chunk_begin = 0;
   for (int sp = 0; sp < 2; ++sp) {
     std::size_t begin, end;
-    domain_range(d, nd, in.n, nl, sp, begin, end);
+    list.range(d, sp, begin, end);
     for (std::size_t i = begin; i < end; ++i) {
-      const std::size_t before = m;
-      m = filter_particle(in.position, mi, built_shell_, static_cast<std::uint32_t>(i), list.domain_neighbors(i),
-                          list.domain_count(i), owner, partner, m);
-      if (m > before) {
-        dm.seg_owner.push_back(static_cast<std::uint32_t>(i));
-        dm.seg_end.push_back(static_cast<std::uint32_t>(m));
-      }
-      if (m - chunk_begin >= kChunkPairs) {
-        dm.chunk_end.push_back(static_cast<std::uint32_t>(m));
-        dm.chunk_seg_end.push_back(static_cast<std::uint32_t>(dm.seg_end.size()));
-        chunk_begin = m;
-      }
       const double px = in.position[i].v[0], py = in.position[i].v[1], pz = in.position[i].v[2];
       x1_[i] = px, y1_[i] = py, z1_[i] = pz;
       const double ox = mi.x(px - ax * x0[i]), oy = mi.y(py - ay * y0[i]), oz = mi.z(pz - az * z0[i]);

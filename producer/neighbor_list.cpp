@@ -24,6 +24,43 @@ NeighborList::NeighborList(double skin, int threads, LargeSmallSide side)
   if (!(skin > 0.0 && std::isfinite(skin))) throw std::invalid_argument(fmt::format("--skin must be > 0, got {}", skin));
 }
 
+void NeighborList::set_shares(std::vector<double> shares) {
+  if (!shares.empty()) {
+    if (shares.size() != domains())
+      throw std::invalid_argument(fmt::format("{} domain shares for {} domains", shares.size(), domains()));
+    double sum = 0.0;
+    for (double w : shares) {
+      if (!(w > 0.0 && std::isfinite(w))) throw std::invalid_argument(fmt::format("a domain share must be > 0, got {}", w));
+      sum += w;
+    }
+    for (double& w : shares) w /= sum;
+  }
+  next_shares_ = std::move(shares);
+}
+
+void NeighborList::make_ranges(std::size_t n, std::size_t nl) {
+  const std::size_t nd = domains();
+  if (next_shares_.size() == nd) {
+    shares_ = next_shares_;
+  } else {
+    shares_.assign(nd, 1.0 / static_cast<double>(nd));
+  }
+  for (auto& r : range_) r.resize(nd);
+  for (int sp = 0; sp < 2; ++sp) {
+    const std::size_t base = sp == 0 ? 0 : nl, count = sp == 0 ? nl : n - nl;
+    double cum = 0.0;
+    std::size_t b = base;
+    for (std::size_t d = 0; d < nd; ++d) {
+      cum += shares_[d];
+      const auto cut = static_cast<std::size_t>(std::llround(cum * static_cast<double>(count)));
+      const std::size_t e = d + 1 == nd ? base + count : std::max(b, base + std::min(count, cut));
+      range_[2 * sp][d] = b;
+      range_[2 * sp + 1][d] = e;
+      b = e;
+    }
+  }
+}
+
 namespace {
 /// The expected cost of one culled search of radius `cut` in grid g holding `count`
 /// particles, from a particle at a cell centre: 4 per row of cells (one slot range) plus
@@ -57,6 +94,8 @@ void NeighborList::build(const Particles& p, const Box& box) {
   const std::size_t nl = p.n_large;
   n_large_ = nl;
   count_n_ = n;
+  make_ranges(n, nl);
+  rows_.resize(domains());
   has_[0] = nl > 0;
   has_[1] = n > nl;
   rmax_[0] = rmax_[1] = 0.0;
@@ -107,6 +146,9 @@ void NeighborList::build(const Particles& p, const Box& box) {
     }
     pairs_ = 0;
     for (std::size_t i = 0; i < n; ++i) pairs_ += count_[i];
+    rows_[0].resize(n);
+    for (std::size_t i = 0; i < n; ++i)
+      rows_[0][i] = Row{static_cast<std::uint32_t>(i), count_[i], nb_.data() + i * stride_};
   } else {
     const std::size_t nd = domains();
     dcount_.resize(n);
@@ -116,6 +158,8 @@ void NeighborList::build(const Particles& p, const Box& box) {
     exports_.resize(nd);
     goff_.assign(nd, 0);
     outbox_.resize(nd * nd);
+    gpairs_.resize(nd);
+    gnb_.resize(nd);
     if (dnb_.size() < n * dstride_) dnb_.resize(n * dstride_);
     for (;;) {
       const std::size_t need = fill_domains(p, box);
@@ -412,7 +456,7 @@ std::size_t NeighborList::fill_domains(const Particles& p, const Box& box) {
   // cost model picked), which keeps it in its own row and posts it to the other domain,
   // whose thread appends it after a barrier. Like pairs across domains are found by both
   // searches (the distance test is symmetric to the bit), each keeping it.
-  const std::size_t n = p.size(), nl = p.n_large, nd = domains();
+  const std::size_t n = p.size(), nd = domains();
   const double* __restrict x = p.x.data();
   const double* __restrict y = p.y.data();
   const double* __restrict z = p.z.data();
@@ -426,11 +470,6 @@ std::size_t NeighborList::fill_domains(const Particles& p, const Box& box) {
   const std::size_t stride = dstride_;
   const bool from_large = ls_from_large_;
   const auto n32 = static_cast<std::uint32_t>(n);
-  for (auto& r : range_) r.resize(nd);
-  for (std::size_t d = 0; d < nd; ++d) {
-    domain_range(d, nd, n, nl, 0, range_[0][d], range_[1][d]);
-    domain_range(d, nd, n, nl, 1, range_[2][d], range_[3][d]);
-  }
   thread_need_.assign(static_cast<std::size_t>(threads_), 0);
   thread_pairs_.assign(static_cast<std::size_t>(threads_), 0);
   // Appends entry e to row r (counting past the stride: the caller grows the rows).
@@ -553,15 +592,47 @@ std::size_t NeighborList::fill_domains(const Particles& p, const Box& box) {
         off += exports_[d].size();
       }
 #pragma omp barrier
-      // A partner in another domain becomes its ghost slot, in place (the row stays in
-      // the partners' index order).
-      for (std::size_t d = tid; d < nd; d += nt)
+      // The rows take the half list's form: the partners above i (all in other domains,
+      // the sorted row's tail) move to ghost rows of theirs; a partner below i in another
+      // domain becomes its ghost slot, in place (the row stays in the partners' order).
+      for (std::size_t d = tid; d < nd; d += nt) {
+        std::vector<std::uint64_t>& gp = gpairs_[d];
+        gp.clear();
         for (int sp = 0; sp < 2; ++sp)
           for (std::size_t i = sp == 0 ? bl[d] : bs[d]; i < (sp == 0 ? el[d] : es[d]); ++i) {
             std::uint32_t* row = nb + i * stride;
-            for (std::uint32_t k = 0; k < cnt[i]; ++k)
+            std::uint32_t below = cnt[i];
+            while (below > 0 && row[below - 1] > i) --below;
+            for (std::uint32_t k = below; k < cnt[i]; ++k)
+              gp.push_back(static_cast<std::uint64_t>(row[k]) << 32 | static_cast<std::uint64_t>(i));
+            cnt[i] = below;
+            for (std::uint32_t k = 0; k < below; ++k)
               if (dom[row[k]] != d) row[k] = n32 + slot[row[k]];
           }
+        // Ghost rows: by owner, each in ascending partner order (i ascended above).
+        std::sort(gp.begin(), gp.end());
+        std::vector<std::uint32_t>& g = gnb_[d];
+        g.resize(gp.size());
+        for (std::size_t k = 0; k < gp.size(); ++k) g[k] = static_cast<std::uint32_t>(gp[k] & 0xffffffffu);
+        // The traversal: own rows and ghost rows merged by the index they belong to.
+        std::vector<Row>& rows = rows_[d];
+        rows.clear();
+        std::size_t k = 0;
+        auto ghost_rows_below = [&](std::size_t limit) {
+          while (k < gp.size() && (gp[k] >> 32) < limit) {
+            const auto owner = static_cast<std::uint32_t>(gp[k] >> 32);
+            const std::size_t k0 = k;
+            while (k < gp.size() && (gp[k] >> 32) == owner) ++k;
+            rows.push_back(Row{n32 + slot[owner], static_cast<std::uint32_t>(k - k0), g.data() + k0});
+          }
+        };
+        for (int sp = 0; sp < 2; ++sp)
+          for (std::size_t i = sp == 0 ? bl[d] : bs[d]; i < (sp == 0 ? el[d] : es[d]); ++i) {
+            ghost_rows_below(i);
+            rows.push_back(Row{static_cast<std::uint32_t>(i), cnt[i], nb + i * stride});
+          }
+        ghost_rows_below(n);
+      }
       if (tid == 0) nghost_ = off;
     }
   }

@@ -31,21 +31,31 @@ namespace jamlines::producer {
 /// Every search is culled to the sphere of its cutoff (rows of cells beyond it skipped,
 /// long rows trimmed) and tests 8 candidates per AVX-512 instruction where available.
 ///
-/// Thread domains (threads > 1): domain d owns the index slice domain_range(d) of each
-/// species (thread_domains.hpp; the integrator orders the particles so that a slice is a
-/// slab of the box). Each domain gets lists of its own (domain_neighbors()):
-/// the half-list pairs inside the domain, plus every pair with a partner in another domain,
-/// stored on both sides, so that a thread computes all the forces on its particles and
-/// writes no other domain's. Such a partner is read from a ghost copy, not from the other
-/// domain's record: the list holds n + slot, and the owner of the partner copies its
+/// Thread domains (threads > 1): domain d owns an index slice of each species (range();
+/// the integrator orders the particles so that a slice is a slab of the box, and sets the
+/// slices' shares with set_shares(), at a build). Each domain gets rows of its own
+/// (rows(d)), built so that every force is summed in the half list's order whatever the
+/// slices are:
+/// - an own row for each of its particles i: the half list's row of i (partners j < i,
+///   ascending), a partner in another domain read from a ghost copy (n + slot, in place);
+/// - a ghost row for each particle p of another domain with partners in this one below it:
+///   those partners (the half list's row of p, restricted to this domain), owned by p's
+///   ghost slot n + s, whose own force is scratch;
+/// - all of them in ascending index of the particle they belong to.
+/// The pair loop sums a row's forces on its owner in a register and subtracts each from
+/// its partner's record, row after row: every record sees the additions of the half list
+/// (its own row's sum, then the pairs of its partners above it in ascending order). So a
+/// particle's force has the same bits for every split of the same particle order, which is
+/// what lets the split follow the CPUs' measured speed (domain_balance.hpp) without
+/// changing a file. A pair across two domains is computed on both sides (in the own row of
+/// its larger index and in the ghost row of it on the other side), from the same records.
+/// The ghost copies: the list holds n + slot, and the owner of the partner copies its
 /// record there each step (pair_forces: copy_ghosts), one sequential stream instead of
-/// random reads of cache lines the other core has just written. Domain lists are sorted by
-/// the partner's index (the slot replaces it in place), so the force sums depend only on
-/// which pairs touch, as with the half list. With threads > 1 the domain lists are built
-/// directly, each domain by its own thread (no half list is made): like pairs across a
-/// boundary are found by both sides' searches (the distance test is symmetric to the
-/// bit), a large-small pair across one by the searching side only, which posts it to the
-/// other domain's thread; the lists equal those of the half list split by domain.
+/// random reads of cache lines the other core has just written. With threads > 1 the
+/// domain rows are built directly, each domain by its own thread (no half list is made):
+/// like pairs across a boundary are found by both sides' searches (the distance test is
+/// symmetric to the bit), a large-small pair across one by the searching side only, which
+/// posts it to the other domain's thread.
 class NeighborList {
  public:
   /// From which side large-small pairs are searched: the cheaper by the cost model, or
@@ -88,12 +98,31 @@ class NeighborList {
   /// Thread domains: threads (1: one domain, whose lists are the half list).
   std::size_t domains() const { return static_cast<std::size_t>(threads_); }
   std::size_t n_large() const { return n_large_; }  ///< of the last build
-  /// Domain lists (see above); one domain: the half list.
+  /// Domain d's index range [begin, end) of species sp (0 large, 1 small) at the last build.
+  void range(std::size_t d, int sp, std::size_t& begin, std::size_t& end) const {
+    begin = range_[2 * sp][d], end = range_[2 * sp + 1][d];
+  }
+  /// The domains' shares of each species for the builds that follow: one positive weight
+  /// per domain (normalised here; empty: equal shares). Domain d then owns about
+  /// share_d of the large and of the small particles (rounded to whole particles).
+  void set_shares(std::vector<double> shares);
+  /// The shares of the last build (sum 1).
+  const std::vector<double>& shares() const { return shares_; }
+  /// An own row (partner < owner) of particle i; one domain: the half list.
   std::uint32_t domain_count(std::size_t i) const { return domains() > 1 ? dcount_[i] : count_[i]; }
   const std::uint32_t* domain_neighbors(std::size_t i) const {
     return domains() > 1 ? dnb_.data() + i * dstride_ : neighbors(i);
   }
   std::size_t domain_stride() const { return domains() > 1 ? dstride_ : stride_; }
+  /// A row of a domain's traversal: its owner (a particle, or a ghost slot n + s), its
+  /// partners (particles or ghost slots) and their count.
+  struct Row {
+    std::uint32_t owner;
+    std::uint32_t count;
+    const std::uint32_t* partners;
+  };
+  /// Domain d's own and ghost rows in ascending index of the particle they belong to.
+  const std::vector<Row>& rows(std::size_t d) const { return rows_[d]; }
   /// Ghost slots in all (records n .. n + ghosts() - 1 of the packed arrays).
   std::size_t ghosts() const { return domains() > 1 ? nghost_ : 0; }
   /// The particle a domain-list entry names (a ghost slot n + s: the particle copied there).
@@ -137,6 +166,12 @@ class NeighborList {
   std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> outbox_;  // [from * domains + to]: (row, partner)
   std::vector<std::size_t> thread_need_, thread_pairs_;
   std::vector<std::size_t> range_[4];  // per domain: first and end large, first and end small
+  std::vector<double> shares_;         // per domain, sum 1
+  std::vector<double> next_shares_;    // set_shares(): for the next build
+  std::vector<std::vector<std::uint64_t>> gpairs_;  // per domain: (p << 32 | j), p's partner j below it
+  std::vector<std::vector<std::uint32_t>> gnb_;     // per domain: the ghost rows' partners
+  std::vector<std::vector<Row>> rows_;
+  void make_ranges(std::size_t n, std::size_t nl);
 };
 
 }  // namespace jamlines::producer

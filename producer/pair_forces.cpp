@@ -282,7 +282,7 @@ inline void pack_forces(TouchBatch& b, std::size_t m) { pack_forces_from(b, 0, m
 /// subtracted from out[j].
 template <class Model, bool Observe>
 inline void flush(const PairForceInput& in, const typename Model::Params& prm, TouchBatch& b, Packed4* __restrict out,
-                  ContactSums& sums, const std::uint32_t* ghost_of) {
+                  ContactSums* __restrict row_sums) {
   const std::size_t m = b.pairs;
   if (m == 0) return;
   const std::size_t n = in.n;
@@ -321,21 +321,9 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
     ofz[q] = coincident ? 0.0 : bz[q] * s;
     if constexpr (Observe) oal[q] = coincident ? 0.0 : alpha, ofn[q] = fn, orr[q] = r;  // coincident: not in the sums
   }
-  // A loop of its own: a reduction in the loop above stopped GCC from vectorising it
-  // (the step 1.5x slower).
-  int any_coincident = 0;
-#pragma omp simd reduction(| : any_coincident)
-  for (std::size_t q = 0; q < m; ++q) any_coincident |= br2[q] == 0.0 ? 1 : 0;
-  if (any_coincident != 0) {
-    // The direction (1, 0, 0) above is from the smaller index to the larger. A pair across
-    // two thread domains is also computed from its smaller index (the partner a ghost
-    // slot): there the direction, and with it alpha_dot, flips, so that both sides agree.
-    for (std::size_t q = 0; q < m; ++q) {
-      const std::uint32_t j = bj[q];
-      if (br2[q] != 0.0 || j < n || ghost_of[j - n] < b.i[q]) continue;
-      ofx[q] = -Model::normal_force_select(prm, brs[q], dvx[q]);  // (not in the sums: alpha is 0 there)
-    }
-  }
+  // The direction (1, 0, 0) above is from the smaller index to the larger: every pair is
+  // computed from its larger index, in an own row or in a ghost row (neighbor_list.hpp),
+  // so both sides of a pair across two domains agree.
   pack_forces(b, m);
   const Packed4* __restrict F = b.f4.data();
   std::size_t q = 0;
@@ -343,26 +331,28 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
     const std::uint32_t i = b.owner[o];
     const std::size_t qe = b.owner_end[o];
     v4d fi = {0.0, 0.0, 0.0, 0.0};
+    ContactSums rs;
     for (; q < qe; ++q) {
       const std::uint32_t j = bj[q];
       const v4d f = load(F[q]);
       if constexpr (Observe) {
-        // A pair across domains is in both lists: counted at the larger index, as in the
-        // half list (a ghost slot names its particle in ghost_of).
         const double alpha = oal[q];
-        const bool once = j < n || ghost_of[j - n] < i;
-        if (alpha > 0.0 && once) {
+        if (alpha > 0.0) {
           const double elastic = prm.kappa_n * alpha;
-          ++sums.contacts;
-          sums.potential_energy += 0.5 * elastic * alpha;
-          sums.virial += elastic * orr[q];
-          sums.virial_damping += (ofn[q] - elastic) * orr[q];
+          ++rs.contacts;
+          rs.potential_energy += 0.5 * elastic * alpha;
+          rs.virial += elastic * orr[q];
+          rs.virial_damping += (ofn[q] - elastic) * orr[q];
         }
       }
       fi += f;
       store(out[j], load(out[j]) - f);
     }
     store(out[i], load(out[i]) + fi);
+    // A pair is counted in the row of its larger index, as in the half list: the own row
+    // (a ghost row, owner n + s, is the other side of pairs counted there).
+    if constexpr (Observe)
+      if (i < n) row_sums[i] = rs;
   }
   b.pairs = 0;
   b.owners = 0;
@@ -372,7 +362,7 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
 /// its domain list.
 template <class Model, bool Observe>
 void pair_loop(const PairForceInput& in, const NeighborList& list, const typename Model::Params& prm, std::size_t d,
-               std::size_t n_large, Packed4* __restrict out, ContactSums& sums) {
+               Packed4* __restrict out, ContactSums* __restrict row_sums) {
   thread_local TouchBatch batch;
   TouchBatch& b = batch;
   b.reserve(list.domain_stride());
@@ -381,34 +371,29 @@ void pair_loop(const PairForceInput& in, const NeighborList& list, const typenam
   const v4d L = {e[0], e[1], e[2], 0.0};
   const v4d H = {0.5 * e[0], 0.5 * e[1], 0.5 * e[2], 1e300};
   const Packed4* __restrict P = in.position;
-  const std::uint32_t* ghost_of = list.ghost_particles();
-  for (int sp = 0; sp < 2; ++sp) {
-    std::size_t begin, end;
-    domain_range(d, list.domains(), in.n, n_large, sp, begin, end);
-    for (std::size_t i = begin; i < end; ++i) {
-      // Interior particles (most of them) need no minimum image.
-      const double c = P[i].v[3] + in.r_max + in.touch_margin;
-      const double* x = P[i].v;
-      const bool interior = x[0] >= c && x[0] <= e[0] - c && x[1] >= c && x[1] <= e[1] - c && x[2] >= c &&
-                            x[2] <= e[2] - c;
-      const auto ii = static_cast<std::uint32_t>(i);
+  for (const NeighborList::Row& row : list.rows(d)) {
+    // Interior owners (most of them) need no minimum image.
+    const std::uint32_t ii = row.owner;
+    const double c = P[ii].v[3] + in.r_max + in.touch_margin;
+    const double* x = P[ii].v;
+    const bool interior = x[0] >= c && x[0] <= e[0] - c && x[1] >= c && x[1] <= e[1] - c && x[2] >= c &&
+                          x[2] <= e[2] - c;
 #if defined(__AVX512F__) && defined(__AVX512VL__)
-      (void)L, (void)H;
-      if (interior)
-        collect_avx512<false>(in, e, ii, list.domain_neighbors(i), list.domain_count(i), b);
-      else
-        collect_avx512<true>(in, e, ii, list.domain_neighbors(i), list.domain_count(i), b);
+    (void)L, (void)H;
+    if (interior)
+      collect_avx512<false>(in, e, ii, row.partners, row.count, b);
+    else
+      collect_avx512<true>(in, e, ii, row.partners, row.count, b);
 #else
-      if (interior)
-        collect<false>(in, L, H, ii, list.domain_neighbors(i), list.domain_count(i), b);
-      else
-        collect<true>(in, L, H, ii, list.domain_neighbors(i), list.domain_count(i), b);
+    if (interior)
+      collect<false>(in, L, H, ii, row.partners, row.count, b);
+    else
+      collect<true>(in, L, H, ii, row.partners, row.count, b);
 #endif
-      if (b.pairs >= TouchBatch::kTarget || b.owners == TouchBatch::kTarget)
-        flush<Model, Observe>(in, prm, b, out, sums, ghost_of);
-    }
+    if (b.pairs >= TouchBatch::kTarget || b.owners == TouchBatch::kTarget)
+      flush<Model, Observe>(in, prm, b, out, row_sums);
   }
-  flush<Model, Observe>(in, prm, b, out, sums, ghost_of);
+  flush<Model, Observe>(in, prm, b, out, row_sums);
 }
 
 #if defined(__AVX512F__) && defined(__AVX512VL__)
@@ -442,8 +427,8 @@ inline __m512d normal_force_lanes(const ContactModel::Params& p, __m512d alpha, 
 /// started at +0 is never -0), so every force and sum has the bits of the batched loop.
 template <bool Observe>
 inline void near_chunk_avx512(const PairForceInput& in, const ContactModel::Params& prm, const NearList& near,
-                              std::size_t d, std::size_t c, TouchBatch& b, Packed4* __restrict out, ContactSums& sums,
-                              const std::uint32_t* ghost_of) {
+                              std::size_t d, std::size_t c, TouchBatch& b, Packed4* __restrict out,
+                              ContactSums* __restrict row_sums) {
   const std::vector<std::uint32_t>& ends = near.chunk_ends(d);
   const std::size_t begin = c == 0 ? 0 : ends[c - 1], end = ends[c];
   const std::uint32_t* __restrict own = near.owner(d);
@@ -491,17 +476,6 @@ inline void near_chunk_avx512(const PairForceInput& in, const ContactModel::Para
     __m512d fx = _mm512_mask_blend_pd(coincident, _mm512_mul_pd(dx, s), fn);
     __m512d fy = _mm512_maskz_mov_pd(static_cast<__mmask8>(~coincident), _mm512_mul_pd(dy, s));
     __m512d fz = _mm512_maskz_mov_pd(static_cast<__mmask8>(~coincident), _mm512_mul_pd(dz, s));
-    const __mmask8 flip = coincident & touch;
-    if (flip != 0) {  // flush()'s direction rule for a coincident pair across two domains
-      alignas(64) double tx[8], trs[8], tdv[8];
-      _mm512_store_pd(tx, fx), _mm512_store_pd(trs, rsum), _mm512_store_pd(tdv, v.x);
-      for (int l = 0; l < 8; ++l) {
-        const std::uint32_t j = ja[l];
-        if (((flip >> l) & 1u) == 0 || j < n || ghost_of[j - n] < ia[l]) continue;
-        tx[l] = -ContactModel::normal_force_select(prm, trs[l], tdv[l]);
-      }
-      fx = _mm512_load_pd(tx);
-    }
     fx = _mm512_maskz_mov_pd(touch, fx), fy = _mm512_maskz_mov_pd(touch, fy), fz = _mm512_maskz_mov_pd(touch, fz);
     store_records(fx, fy, fz, f4 + 4 * (k - begin));
     if constexpr (Observe) {
@@ -521,24 +495,26 @@ inline void near_chunk_avx512(const PairForceInput& in, const ContactModel::Para
     const std::uint32_t i = seg_owner[sg];
     const std::size_t qe = seg_end[sg];
     v4d fi = {0.0, 0.0, 0.0, 0.0};
+    ContactSums rs;
     for (; q < qe; ++q) {
       const std::uint32_t j = par[q];
       const v4d f = load(F[q]);
       if constexpr (Observe) {
         const double a = oal[q - begin];  // 0 for a pair that does not touch
-        const bool once = j < n || ghost_of[j - n] < i;
-        if (a > 0.0 && once) {
+        if (a > 0.0) {
           const double elastic = prm.kappa_n * a;
-          ++sums.contacts;
-          sums.potential_energy += 0.5 * elastic * a;
-          sums.virial += elastic * orr[q - begin];
-          sums.virial_damping += (ofn[q - begin] - elastic) * orr[q - begin];
+          ++rs.contacts;
+          rs.potential_energy += 0.5 * elastic * a;
+          rs.virial += elastic * orr[q - begin];
+          rs.virial_damping += (ofn[q - begin] - elastic) * orr[q - begin];
         }
       }
       fi += f;
       store(out[j], load(out[j]) - f);
     }
     store(out[i], load(out[i]) + fi);
+    if constexpr (Observe)
+      if (i < n) row_sums[i] = rs;  // flush()'s rule: counted in the own row
   }
 }
 JAMLINES_AVX512_END
@@ -550,14 +526,14 @@ JAMLINES_AVX512_END
 /// record sees the same sequence of additions.
 template <class Model, bool Observe>
 void pair_loop_near(const PairForceInput& in, const NeighborList& list, const NearList& near,
-                    const typename Model::Params& prm, std::size_t d, Packed4* __restrict out, ContactSums& sums) {
+                    const typename Model::Params& prm, std::size_t d, Packed4* __restrict out,
+                    ContactSums* __restrict row_sums) {
   static_assert(NearList::kChunkPairs <= TouchBatch::kTarget, "a chunk must fit a batch");
   thread_local TouchBatch batch;
   TouchBatch& b = batch;
   b.reserve(list.domain_stride());
   b.pairs = b.owners = 0;
   const Vec3& e = in.box.edges();
-  const std::uint32_t* ghost_of = list.ghost_particles();
   const std::uint32_t* own = near.owner(d);
   const std::uint32_t* par = near.partner(d);
   const std::vector<std::uint32_t>& ends = near.chunk_ends(d);
@@ -565,43 +541,40 @@ void pair_loop_near(const PairForceInput& in, const NeighborList& list, const Ne
     const std::size_t begin = c == 0 ? 0 : ends[c - 1], end = ends[c];
 #if defined(__AVX512F__) && defined(__AVX512VL__)
     if constexpr (std::is_same_v<Model, ContactModel>) {  // the evaluator the one-pass kernel spells out
-      near_chunk_avx512<Observe>(in, prm, near, d, c, b, out, sums, ghost_of);
+      near_chunk_avx512<Observe>(in, prm, near, d, c, b, out, row_sums);
       continue;
     }
 #endif
     const v4d L = {e[0], e[1], e[2], 0.0};
     const v4d H = {0.5 * e[0], 0.5 * e[1], 0.5 * e[2], 1e300};
     collect_flat(in, L, H, own, par, begin, end, b);
-    flush<Model, Observe>(in, prm, b, out, sums, ghost_of);
+    flush<Model, Observe>(in, prm, b, out, row_sums);
   }
 }
 
 }  // namespace
 
 void contact_forces_domain(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
-                           std::size_t d, Packed4Array& out, ContactSums* sums, const NearList* near,
+                           std::size_t d, Packed4Array& out, ContactSums* row_sums, const NearList* near,
                            bool own_zeroed) {
-  const std::size_t nl = list.n_large();
-  for (int sp = 0; sp < 2 && !own_zeroed; ++sp) {
+  for (int sp = 0; sp < 2; ++sp) {
     std::size_t begin, end;
-    domain_range(d, list.domains(), in.n, nl, sp, begin, end);
-    std::memset(static_cast<void*>(out.data() + begin), 0, (end - begin) * sizeof(Packed4));
+    list.range(d, sp, begin, end);
+    if (!own_zeroed) std::memset(static_cast<void*>(out.data() + begin), 0, (end - begin) * sizeof(Packed4));
+    // A row without touching pairs writes no sums.
+    if (row_sums) std::fill(row_sums + begin, row_sums + end, ContactSums{});
   }
   std::memset(static_cast<void*>(out.data() + in.n), 0, list.ghosts() * sizeof(Packed4));
-  // Sums in a local (stack) object, copied once: the sums of several threads side by side
-  // in one vector would share cache lines, and every contact would move them.
-  ContactSums local;
   if (near) {
-    if (sums)
-      pair_loop_near<ContactModel, true>(in, list, *near, model, d, out.data(), local);
+    if (row_sums)
+      pair_loop_near<ContactModel, true>(in, list, *near, model, d, out.data(), row_sums);
     else
-      pair_loop_near<ContactModel, false>(in, list, *near, model, d, out.data(), local);
-  } else if (sums) {
-    pair_loop<ContactModel, true>(in, list, model, d, nl, out.data(), local);
+      pair_loop_near<ContactModel, false>(in, list, *near, model, d, out.data(), nullptr);
+  } else if (row_sums) {
+    pair_loop<ContactModel, true>(in, list, model, d, out.data(), row_sums);
   } else {
-    pair_loop<ContactModel, false>(in, list, model, d, nl, out.data(), local);
+    pair_loop<ContactModel, false>(in, list, model, d, out.data(), nullptr);
   }
-  if (sums) *sums = local;
 }
 
 void prepare_force_buffers(std::size_t records, std::size_t domains, std::vector<Packed4Array>& out) {
@@ -619,14 +592,16 @@ void prepare_force_buffers(std::size_t records, std::size_t domains, std::vector
     }
 }
 
-void add_sums(const std::vector<ContactSums>& part, ContactSums& sums) {
-  sums = ContactSums{};
-  for (const ContactSums& s : part) {  // chunk order: reproducible
+ContactSums sum_rows(const ContactSums* row_sums, std::size_t n) {
+  ContactSums sums;
+  for (std::size_t i = 0; i < n; ++i) {  // index order: the same bits for every split
+    const ContactSums& s = row_sums[i];
     sums.potential_energy += s.potential_energy;
     sums.virial += s.virial;
     sums.virial_damping += s.virial_damping;
     sums.contacts += s.contacts;
   }
+  return sums;
 }
 
 void contact_forces(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
@@ -634,18 +609,19 @@ void contact_forces(const PairForceInput& in, const NeighborList& list, const Co
   const std::size_t nd = list.domains();
   prepare_force_buffers(in.n + list.ghosts(), nd, out);
   for (auto& o : out) std::fill(o.begin(), o.end(), Packed4{});  // zero on the other domains' particles
-  std::vector<ContactSums> part(nd);
+  std::vector<ContactSums> rows(sums ? in.n : 0);
+  ContactSums* const row_sums = sums ? rows.data() : nullptr;
   if (nd == 1) {
-    contact_forces_domain(in, list, model, 0, out[0], sums ? &part[0] : nullptr, near);
+    contact_forces_domain(in, list, model, 0, out[0], row_sums, near);
   } else {
 #pragma omp parallel num_threads(static_cast<int>(nd))
     {
       const auto nt = static_cast<std::size_t>(omp_get_num_threads());
       for (std::size_t d = static_cast<std::size_t>(omp_get_thread_num()); d < nd; d += nt)
-        contact_forces_domain(in, list, model, d, out[d], sums ? &part[d] : nullptr, near);
+        contact_forces_domain(in, list, model, d, out[d], row_sums, near);
     }
   }
-  if (sums) add_sums(part, *sums);
+  if (sums) *sums = sum_rows(row_sums, in.n);
 }
 
 void copy_ghosts(const NeighborList& list, std::size_t d, std::size_t n, Packed4* records, GhostStores stores) {

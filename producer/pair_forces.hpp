@@ -53,12 +53,14 @@ struct ContactSums {
 /// out[d] (resized to n + ghosts records) gets the forces on domain d's particles and zero
 /// on every other particle (scratch in the ghost slots): particle i's force is
 /// out[domain of i][i], or the sum over all out[d][i] in domain order. Each force is
-/// accumulated in list order over the touching pairs only, so it is bit-identical for the
-/// same domain count whatever OpenMP does, and depends only on the set of touching pairs,
-/// not on which extra pairs the list holds. d(alpha)/dt includes the affine part:
+/// accumulated in the half list's order over the touching pairs only (the domain rows keep
+/// it, neighbor_list.hpp), so it has the same bits for every split of the same particle
+/// order and whatever OpenMP does, and depends only on the set of touching pairs, not on
+/// which extra pairs the list holds. d(alpha)/dt includes the affine part:
 /// -(v_i - v_j + rate x_ij) . n. With `sums` (not null), also the ContactSums of the
-/// touching pairs (each pair once), added in domain order. With `near` (built from `list`
-/// at these positions or complete for them, near_list.hpp), the pairs are taken from the
+/// touching pairs (each pair once, in its larger index's row; the rows' sums added in index
+/// order, so these too are the same for every split). With `near` (built from `list` at
+/// these positions or complete for them, near_list.hpp), the pairs are taken from the
 /// near list instead: the same forces and sums to the bit, fewer pairs tested.
 void contact_forces(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
                     std::vector<Packed4Array>& out, ContactSums* sums = nullptr, const NearList* near = nullptr);
@@ -66,14 +68,15 @@ void contact_forces(const PairForceInput& in, const NeighborList& list, const Co
 /// The pieces of contact_forces() for a caller that runs them inside its own parallel
 /// region: size the buffers (outside the region; at least `records` each, entries outside
 /// every domain's own particles and ghost slots zero), one domain (its particles' records and
-/// the ghost slots of out zeroed first, nothing else touched; its sums when not null;
-/// with own_zeroed, the caller has left its particles' records zero, and only the ghost
-/// slots are zeroed), and the sums of all domains in order.
+/// the ghost slots of out zeroed first, nothing else touched; with own_zeroed, the caller has
+/// left its particles' records zero, and only the ghost slots are zeroed), and the sums.
+/// row_sums (n entries, or null): each of the domain's particles gets the ContactSums of
+/// the pairs in its own row (zero without any); sum_rows() adds them in index order.
 void prepare_force_buffers(std::size_t records, std::size_t domains, std::vector<Packed4Array>& out);
 void contact_forces_domain(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
-                           std::size_t domain, Packed4Array& out, ContactSums* sums,
+                           std::size_t domain, Packed4Array& out, ContactSums* row_sums,
                            const NearList* near = nullptr, bool own_zeroed = false);
-void add_sums(const std::vector<ContactSums>& part, ContactSums& sums);
+ContactSums sum_rows(const ContactSums* row_sums, std::size_t n);
 
 /// Copies domain d's exported records (list.exports(d)) of `records` (n particles, then
 /// the ghost slots) into their ghost slots. Run by the thread that owns domain d, after it

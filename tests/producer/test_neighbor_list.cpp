@@ -160,21 +160,35 @@ TEST_P(ListVsBruteForce, NearListStaysCompleteAndLeavesTheTrajectoryBitIdentical
   }
 }
 
-TEST_P(ListVsBruteForce, DomainListsHoldEveryPairOnBothSidesOfADomainBoundary) {
-  // Thread domains (2 and 3, as slabs of the positions): a pair inside a domain is in the
-  // list of its larger index only, a pair across two domains in both lists, the partner
-  // there named by a ghost slot that maps back to it; lists sorted by partner.
+TEST_P(ListVsBruteForce, DomainRowsAreTheHalfListSplitByDomain) {
+  // Thread domains (2 and 3, as slabs of the positions, equal and unequal shares): each
+  // domain's own row of i is the half list's row of i (partners below i, in order), a
+  // partner in another domain named by a ghost slot that maps back to it; each particle p
+  // of another domain with partners below it in this one has a ghost row of exactly those
+  // partners, owned by p's ghost slot; and the rows come in ascending index of the particle
+  // they belong to. Every pair across two domains is so in both (neighbor_list.hpp).
   const auto [delta, x_s] = GetParam();
   const std::int64_t n = count_for(delta);
   const double skin = 0.1 * delta;
   const double phi = fitting_phi(scene_of(n, delta, x_s), 0.6, skin);
   using Side = NeighborList::LargeSmallSide;
-  for (const auto& [domains, side] : {std::pair{2u, Side::Auto}, std::pair{3u, Side::Auto},
-                                      std::pair{2u, Side::FromLarge}, std::pair{3u, Side::FromSmall}}) {
-    SCOPED_TRACE(::testing::Message() << domains << " domains, side " << static_cast<int>(side));
+  struct Case {
+    unsigned domains;
+    Side side;
+    std::vector<double> shares;
+  };
+  const std::vector<Case> cases = {{2u, Side::Auto, {}},          {3u, Side::Auto, {}},
+                                   {2u, Side::FromLarge, {}},     {3u, Side::FromSmall, {}},
+                                   {2u, Side::Auto, {0.7, 0.3}},  {3u, Side::FromLarge, {0.2, 0.3, 0.5}}};
+  for (const Case& cs : cases) {
+    const unsigned domains = cs.domains;
+    const Side side = cs.side;
+    SCOPED_TRACE(::testing::Message() << domains << " domains, side " << static_cast<int>(side) << ", "
+                                      << cs.shares.size() << " shares");
     auto [p0, box] = random_start(n, delta, x_s, phi, 7);
     const Particles p = p0.permuted(slab_order(p0, box, domains));
     NeighborList list(skin, static_cast<int>(domains), side);
+    list.set_shares(cs.shares);
     list.build(p, box);
     ASSERT_EQ(list.domains(), domains);
     if (side != Side::Auto && p.n_large > 0 && p.n_large < p.size()) {
@@ -184,46 +198,62 @@ TEST_P(ListVsBruteForce, DomainListsHoldEveryPairOnBothSidesOfADomainBoundary) {
     half.build(p, box);
     EXPECT_EQ(list.pairs(), half.pairs());
     const std::size_t np = p.size();
-    std::vector<std::size_t> dom(np);
+    std::vector<std::size_t> dom(np, domains);
     for (std::size_t d = 0; d < domains; ++d)
       for (int sp = 0; sp < 2; ++sp) {
         std::size_t b, e;
-        domain_range(d, domains, np, p.n_large, sp, b, e);
-        for (std::size_t i = b; i < e; ++i) dom[i] = d;
+        list.range(d, sp, b, e);
+        for (std::size_t i = b; i < e; ++i) {
+          EXPECT_EQ(dom[i], domains) << "particle " << i << " in two domains";
+          dom[i] = d;
+        }
+        if (!cs.shares.empty() && sp == 1 && np - p.n_large > 100) {
+          const double want = cs.shares[d] * static_cast<double>(np - p.n_large);
+          EXPECT_NEAR(static_cast<double>(e - b), want, 1.0) << "domain " << d << "'s share";
+        }
       }
+    for (std::size_t i = 0; i < np; ++i) ASSERT_LT(dom[i], domains) << "particle " << i << " in no domain";
     auto decode = [&](std::uint32_t e) -> std::size_t { return e < np ? e : list.ghost_particles()[e - np]; };
-    std::size_t entries = 0, cross = 0, intra = 0;
-    for (std::size_t i = 0; i < np; ++i) {
-      std::vector<std::size_t> got;
-      for (std::uint32_t k = 0; k < list.domain_count(i); ++k) {
-        const std::uint32_t e = list.domain_neighbors(i)[k];
-        const std::size_t j = decode(e);
-        got.push_back(j);
-        if (e < np) {
-          EXPECT_EQ(dom[j], dom[i]) << "a partner in another domain read directly: " << i << " " << j;
-          EXPECT_LT(j, i);
-        } else {
-          EXPECT_NE(dom[j], dom[i]) << "a ghost of the own domain: " << i << " " << j;
+    std::size_t cross = 0, ghost_entries = 0;
+    for (std::size_t d = 0; d < domains; ++d) {
+      std::size_t own_rows = 0, last = 0;
+      bool first = true;
+      for (const NeighborList::Row& row : list.rows(d)) {
+        const std::size_t q = decode(row.owner);  // the particle the row belongs to
+        EXPECT_TRUE(first || q > last) << "rows out of order at " << q;
+        first = false, last = q;
+        std::vector<std::size_t> got;
+        for (std::uint32_t k = 0; k < row.count; ++k) got.push_back(decode(row.partners[k]));
+        std::vector<std::size_t> want;
+        for (std::uint32_t k = 0; k < half.count(q); ++k) want.push_back(half.neighbors(q)[k]);
+        if (row.owner < np) {  // own row: the half list's row, foreign partners as ghosts
+          ++own_rows;
+          EXPECT_EQ(dom[q], d);
+          EXPECT_EQ(got, want) << "own row " << q;
+          for (std::uint32_t k = 0; k < row.count; ++k) {
+            const std::uint32_t e = row.partners[k];
+            EXPECT_EQ(e < np, dom[decode(e)] == d) << "partner " << decode(e) << " of " << q;
+            cross += e >= np ? 1u : 0u;
+          }
+        } else {  // ghost row: the half list's row of q restricted to this domain
+          EXPECT_NE(dom[q], d);
+          std::vector<std::size_t> mine;
+          for (std::size_t j : want)
+            if (dom[j] == d) mine.push_back(j);
+          EXPECT_FALSE(mine.empty()) << "an empty ghost row " << q;
+          EXPECT_EQ(got, mine) << "ghost row " << q;
+          for (std::uint32_t k = 0; k < row.count; ++k) EXPECT_LT(row.partners[k], np) << "ghost row " << q;
+          ghost_entries += row.count;
         }
       }
-      EXPECT_TRUE(std::is_sorted(got.begin(), got.end())) << i;
-      entries += got.size();
-      for (std::uint32_t k = 0; k < half.count(i); ++k) {
-        const std::size_t j = half.neighbors(i)[k];
-        EXPECT_TRUE(std::find(got.begin(), got.end(), j) != got.end()) << "pair " << i << " " << j << " not at " << i;
-        if (dom[j] != dom[i]) {
-          ++cross;
-          const std::uint32_t* nj = list.domain_neighbors(j);
-          bool at_j = false;
-          for (std::uint32_t q = 0; q < list.domain_count(j); ++q) at_j = at_j || (nj[q] >= np && decode(nj[q]) == i);
-          EXPECT_TRUE(at_j) << "cross pair " << i << " " << j << " not at " << j;
-        } else {
-          ++intra;
-        }
-      }
+      std::size_t owned = 0;
+      for (std::size_t i = 0; i < np; ++i) owned += dom[i] == d ? 1u : 0u;
+      EXPECT_EQ(own_rows, owned) << "domain " << d << ": one own row per particle";
     }
-    EXPECT_EQ(entries, intra + 2 * cross) << domains << " domains";
+    // Each pair across two domains: once as a ghost partner in the own row of its larger
+    // index, once in the ghost row of that index on the other side.
     EXPECT_GT(cross, 0u);
+    EXPECT_EQ(ghost_entries, cross);
     // Every ghost slot holds an exported particle of its own domain, in index order.
     std::size_t slots = 0;
     for (std::size_t d = 0; d < domains; ++d) {

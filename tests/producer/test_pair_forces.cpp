@@ -13,6 +13,7 @@
 #include "producer/near_list.hpp"
 #include "producer/pair_forces.hpp"
 #include "producer/periodic.hpp"
+#include "producer/thread_domains.hpp"
 #include "producer_test_util.hpp"
 
 using namespace jamlines::producer;
@@ -52,8 +53,9 @@ Packed pack(const Particles& p) {
 /// contact_forces() over a list of `chunks` thread domains; with near_shell > 0 over a
 /// near list of that shell filtered from it.
 Forces library_forces(const Particles& p, const Box& box, const ContactModel::Params& m, double skin, double rate,
-                      double margin, int chunks, double near_shell = 0.0) {
+                      double margin, int chunks, double near_shell = 0.0, std::vector<double> shares = {}) {
   NeighborList list(skin, chunks);  // chunks thread domains
+  list.set_shares(std::move(shares));
   list.build(p, box);
   Packed k = pack(p);
   fill_ghosts(list, p.size(), k.pos);
@@ -153,6 +155,39 @@ TEST_P(PairForcesVsBruteForce, ListExtrasAndChunksLeaveTheTouchingSumsAlone) {
   for (double v : a.f) fmax = std::max(fmax, std::abs(v));
   for (std::size_t k = 0; k < a.f.size(); ++k) ASSERT_NEAR(a.f[k], c.f[k], 1e-13 * fmax);
   EXPECT_EQ(a.sums.contacts, c.sums.contacts);
+}
+
+TEST_P(PairForcesVsBruteForce, EverySplitOfTheDomainsGivesTheHalfListsBits) {
+  // The domain rows (own rows and ghost rows, neighbor_list.hpp) add every force in the
+  // half list's order: for the same particle order, 2 and 3 domains with equal or unequal
+  // shares give the one-domain forces and sums to the bit, over the Verlet list and over a
+  // near list. This is what lets the split follow the threads' speed (domain_balance.hpp).
+  const auto [delta, x_s] = GetParam();
+  const std::int64_t n = delta < 0.3 ? 1500 : 400;
+  for (std::uint64_t seed = 1; seed <= 2; ++seed) {
+    auto [p0, box] = random_start(n, delta, x_s, delta < 0.3 ? 0.3 : 0.55, 40 + seed);
+    const Particles p = p0.permuted(slab_order(p0, box, 2));
+    const auto m = model_params(0.002);
+    const double skin = 0.3 * delta, rate = seed % 2 ? 1e-3 : -2e-3, margin = 1e-3;
+    for (double shell : {0.0, 0.2 * skin}) {
+      const Forces one = library_forces(p, box, m, skin, rate, margin, 1, shell);
+      ASSERT_GT(one.sums.contacts, p.size() / 4) << "too few contacts to test anything";
+      const std::vector<std::vector<double>> splits = {{}, {0.6, 0.4}, {0.27, 0.73}, {}, {0.2, 0.5, 0.3}, {0.5, 0.1, 0.4}};
+      for (std::size_t k = 0; k < splits.size(); ++k) {
+        const int domains = k < 3 ? 2 : 3;
+        SCOPED_TRACE(::testing::Message() << domains << " domains, split " << k << ", shell " << shell << ", seed " << seed);
+        const Forces a = library_forces(p, box, m, skin, rate, margin, domains, shell, splits[k]);
+        ASSERT_EQ(a.f.size(), one.f.size());
+        std::size_t differ = 0;
+        for (std::size_t q = 0; q < a.f.size(); ++q) differ += a.f[q] == one.f[q] ? 0u : 1u;
+        EXPECT_EQ(differ, 0u) << "force components that differ from the half list's";
+        EXPECT_EQ(a.sums.contacts, one.sums.contacts);
+        EXPECT_EQ(a.sums.potential_energy, one.sums.potential_energy);
+        EXPECT_EQ(a.sums.virial, one.sums.virial);
+        EXPECT_EQ(a.sums.virial_damping, one.sums.virial_damping);
+      }
+    }
+  }
 }
 
 TEST_P(PairForcesVsBruteForce, NearListGivesTheSameBits) {

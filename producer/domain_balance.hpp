@@ -1,0 +1,51 @@
+// domain_balance: the split of the particles between the thread domains, from the
+// threads' measured busy time, so that a slower CPU gets a smaller domain.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace jamlines::producer {
+
+/// The host of this VM runs its two vCPUs at unequal speeds for minutes at a time (the
+/// slower at 0.70-0.78 of the faster in benchmark runs 20-22), and with equal domains a
+/// 2-thread step runs at the slower one's pace. This balancer sets the domains' shares of
+/// the particles (NeighborList::set_shares) from the busy time each thread spent in the
+/// steps since the last list build (drift, ghost copies, forces and kick; not the waits):
+/// thread t did share a_t of the particles at speed a_t / T_t, and the shares that would
+/// have finished together are proportional to those speeds. The new shares move half way
+/// there (the timings are noisy), each between kMinShare and kMaxShare of an equal share.
+/// The split changes no result: every force and sum is added in the same order for every
+/// split of the same particle order (neighbor_list.hpp), so the timing decides only which
+/// thread does which part of the work.
+class DomainBalancer {
+ public:
+  static constexpr double kMinShare = 0.5, kMaxShare = 1.5;  // of 1 / domains
+  static constexpr double kGain = 0.5;
+  static constexpr int kMinSteps = 16;  // fewer timed steps since the last build: no change
+  /// A share that would move by less than this stays (units of a whole, 1).
+  static constexpr double kDeadband = 0.004;
+
+  explicit DomainBalancer(std::size_t domains = 1);
+  /// Thread t's busy seconds in one step (every thread of the step calls it once, for its
+  /// own t; different threads may call at once).
+  void record(std::size_t t, double seconds) { busy_[t].seconds += seconds; }
+  /// One more timed step (after all threads recorded theirs).
+  void count_step() { ++steps_; }
+  /// The shares for the next build, given those of the last (sum 1); clears the timings.
+  /// Unchanged when too few steps were timed or a thread recorded no time.
+  std::vector<double> next_shares(const std::vector<double>& shares);
+  /// Shares changed so far (diagnostics and tests).
+  std::int64_t changes() const { return changes_; }
+
+ private:
+  struct alignas(64) Busy {  // one cache line per thread
+    double seconds = 0.0;
+  };
+  std::vector<Busy> busy_;
+  int steps_ = 0;
+  std::int64_t changes_ = 0;
+};
+
+}  // namespace jamlines::producer

@@ -18,9 +18,13 @@ std::vector<std::uint32_t> slab_order(const Particles& p, const Box& box, std::s
     const auto first = from.begin() + static_cast<std::ptrdiff_t>(sp == 0 ? 0 : nl);
     const auto last = sp == 0 ? from.begin() + static_cast<std::ptrdiff_t>(nl) : from.end();
     std::sort(first, last, [&](std::uint32_t a, std::uint32_t b) { return p.x[a] < p.x[b] || (p.x[a] == p.x[b] && a < b); });
-    for (std::size_t d = 0; d < domains; ++d) {
+    // kSlabsPerDomain thin slabs per domain, each in Morton order: a split that is not
+    // at a share's end (domain_balance.hpp) then cuts one thin slab, not a share's
+    // Morton order, and the boundary stays nearly a plane.
+    const std::size_t slabs = domains * kSlabsPerDomain;
+    for (std::size_t d = 0; d < slabs; ++d) {
       std::size_t b, e;
-      domain_range(d, domains, n, nl, sp, b, e);
+      domain_range(d, slabs, n, nl, sp, b, e);
       key.clear();
       for (std::size_t k = b; k < e; ++k) {
         const std::uint32_t i = from[k];

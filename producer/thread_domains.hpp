@@ -22,11 +22,15 @@ inline void domain_range(std::size_t d, std::size_t domains, std::size_t n, std:
   end = base + count * (d + 1) / domains;
 }
 
+/// Thin slabs per domain in slab_order().
+inline constexpr std::size_t kSlabsPerDomain = 8;
+
 /// The order that makes the domains slabs of the current positions: from[k] is the index
 /// of the particle that goes to place k. Each species (large ones first, as they are) is
-/// sorted by x (ties by index) and cut into `domains` equal shares (domain_range); within
-/// a share, Morton order of the positions, so that neighbours in space are neighbours in
-/// memory. Slabs across x: at N = 6000, delta = 0.41 in the loading cycle, 6 % of the
+/// sorted by x (ties by index) and cut into `domains` x kSlabsPerDomain equal thin slabs
+/// (domain_range); within one, Morton order of the positions, so that neighbours in space
+/// are neighbours in memory. Equal shares of the domains are then whole thin slabs, and a
+/// domain of another share (NeighborList::set_shares) ends inside one thin slab. Slabs across x: at N = 6000, delta = 0.41 in the loading cycle, 6 % of the
 /// pairs cross between two slabs and 22 % of the particles have a partner across, against
 /// 17 % and 51 % for halves of the Morton order of the random start (bench
 /// step_from_checkpoint), after the compression has mixed it.

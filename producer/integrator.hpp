@@ -89,8 +89,9 @@ class Dynamics {
   void restore(const Particles& state, double scale, double rate, const std::vector<std::uint32_t>& order = {},
                std::int64_t steps = 0);
 
-  /// With threads > 1 the particles are kept in an internal order in which every thread
-  /// domain is a contiguous slab (thread_domains.hpp), made at construction and every
+  /// With threads > 1 the particles are kept in an internal order of thin slabs
+  /// (thread_domains.hpp) in which every thread domain is a contiguous slab whatever its
+  /// share (domain_balance.hpp), made at construction and every
   /// kRepartitionSteps steps counted from it (a step count, not a list rebuild, so that a
   /// resumed run repartitions at the same steps). One thread: the given order, always.
   static constexpr std::int64_t kRepartitionSteps = 2000;

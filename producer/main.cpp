@@ -76,6 +76,9 @@ int main(int argc, char** argv) {
                  "steps, in units of the smallest diameter present (below --skin; 0: none). Speed only: the result "
                  "does not depend on it");
 
+  app.add_flag("!--no-balance", o.balance,
+               "equal thread domains, instead of shares that follow the threads' measured speed (set at each "
+               "neighbour-list build). Speed only: the result does not depend on it");
   app.add_option("--threads", o.threads,
                  "OpenMP threads (results are bit-identical for the same seed and threads); on a machine shared with "
                  "other jobs set OMP_WAIT_POLICY=passive, or waiting threads spin against descheduled ones");

@@ -98,7 +98,7 @@ void NearList::build_domain(const PairForceInput& in, const NeighborList& list, 
   std::uint32_t* owner = dm.owner.data();
   std::uint32_t* partner = dm.partner.data();
   std::size_t m = 0, chunk_begin = 0;
-  // The rows in the domain list's order (own and ghost rows, neighbor_list.hpp), so that
+  // The rows in the domain's order (own and ghost rows, neighbor_list.hpp), so that
   // the pair loop adds in the same order whichever list it runs over.
   for (const NeighborList::Row& row : rows) {
     const std::size_t before = m;

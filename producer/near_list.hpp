@@ -20,7 +20,7 @@ namespace jamlines::producer {
 /// particle's 3-8 listed pairs fill one 8-lane vector at most once: the cost is per
 /// particle, not per pair). The near list is the subset of the Verlet list within a much
 /// thinner shell, |x_ij| < r_i + r_j + shell, stored as two flat arrays (owner, partner)
-/// per domain in the domain list's order, so that the pair loop tests 8 of its pairs per
+/// per domain in the domain rows' order, so that the pair loop tests 8 of its pairs per
 /// vector whatever particle they belong to. It is rebuilt from the Verlet list (never from
 /// the grid) when the Verlet list is, and when its own displacement test fails: the same
 /// test as the Verlet list's, with its own reference positions and box.
@@ -66,9 +66,9 @@ class NearList {
   double shell() const { return shell_; }
   double built_shell() const { return built_shell_; }
   std::int64_t builds() const { return builds_; }
-  /// Domain d's pairs: owner(d)[k] is the particle whose list held partner(d)[k] (a
-  /// particle or a ghost slot n + s, as in the domain lists); both arrays have 8 readable
-  /// entries past pairs(d).
+  /// Domain d's pairs: owner(d)[k] is the owner of the row that held partner(d)[k] (a
+  /// particle, or a ghost slot n + s for a ghost row; partners likewise, as in the domain
+  /// rows); both arrays have 8 readable entries past pairs(d).
   const std::uint32_t* owner(std::size_t d) const { return dom_[d].owner.data(); }
   const std::uint32_t* partner(std::size_t d) const { return dom_[d].partner.data(); }
   std::size_t pairs(std::size_t d) const { return dom_[d].pairs; }

@@ -33,9 +33,9 @@ Observables observe(const Box& box, std::size_t n, Pos pos, Vel vel, const doubl
       s.solid += (4.0 / 3.0) * std::numbers::pi * r * r * r;
       const double vx = vel(i, 0), vy = vel(i, 1), vz = vel(i, 2);
       s.ekin += 0.5 * mass[i] * (vx * vx + vy * vy + vz * vz);
-      // Each pair once: the domain lists hold a pair inside a domain at its larger index
-      // and a pair across domains on both sides (the partner as a ghost slot); one domain
-      // is the half list. In partner order, as in the half list.
+      // Each pair once: an own row holds the half list's row (partners below i, a partner
+      // in another domain as its ghost slot; neighbor_list.hpp); one domain is the half
+      // list. In partner order, as in the half list.
       const std::uint32_t* nb = list.domain_neighbors(i);
       const double xi = pos(i, 0), yi = pos(i, 1), zi = pos(i, 2);
       for (std::uint32_t k = 0; k < list.domain_count(i); ++k) {

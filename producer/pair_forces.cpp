@@ -1,5 +1,5 @@
-// pair_forces: the contact force loop over one thread domain's lists (Newton's third law
-// inside a domain), one force buffer per domain.
+// pair_forces: the contact force loop over one thread domain's rows (own rows and ghost
+// rows, in the half list's order: neighbor_list.hpp), one force buffer per domain.
 #include "producer/pair_forces.hpp"
 
 #include <cmath>
@@ -358,8 +358,8 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
   b.owners = 0;
 }
 
-/// Domain d's particles: its slice of the large ones, then of the small ones, each over
-/// its domain list.
+/// Domain d's rows (NeighborList::rows: own rows and ghost rows, in ascending index of the
+/// particle they belong to).
 template <class Model, bool Observe>
 void pair_loop(const PairForceInput& in, const NeighborList& list, const typename Model::Params& prm, std::size_t d,
                Packed4* __restrict out, ContactSums* __restrict row_sums) {

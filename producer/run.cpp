@@ -53,6 +53,16 @@ class SignalGuard {
 
 double gamma_b_of(const RunOptions& o) { return std::isnan(o.gamma_b) ? o.material.gamma_n : o.gamma_b; }
 
+/// With threads > 1, the domains' shares of the last list build and how often the
+/// balancer changed them (domain_balance.hpp), for the summary line.
+std::string domain_note(const Dynamics& d) {
+  const std::vector<double>& sh = d.list().shares();
+  if (sh.size() < 2) return {};
+  std::string s = "; domain shares";
+  for (std::size_t k = 0; k < sh.size(); ++k) s += fmt::format("{}{:.3f}", k == 0 ? " " : "/", sh[k]);
+  return s + fmt::format(" ({} changes this session)", d.balancer().changes());
+}
+
 /// The smallest diameter present, the unit of --skin and --near-shell (units of 2 r_L).
 double smallest_diameter(const Scene& s) { return s.n_small > 0 ? 2.0 * s.r_small : 2.0 * s.r_large; }
 double skin_of(const RunOptions& o, const Scene& s) { return o.skin * smallest_diameter(s); }
@@ -258,6 +268,7 @@ void run(const RunOptions& o) {
   dp.skin = s.skin;
   dp.near_shell = s.near_shell;
   dp.threads = o.threads;
+  dp.balance_domains = o.balance;
 
   Random rng(o.seed);
   Particles particles = Particles::of_scene(s.scene);
@@ -461,10 +472,10 @@ void run(const RunOptions& o) {
   end_progress_line();
   const double wall = wall_before + std::chrono::duration<double>(clock::now() - t_start).count();
   if (!o.quiet)
-    std::fprintf(stderr, "done: %lld steps, %zu frames, %lld neighbour-list builds, %s, %.3g particle-steps/s\n",
+    std::fprintf(stderr, "done: %lld steps, %zu frames, %lld neighbour-list builds, %s, %.3g particle-steps/s%s\n",
                  static_cast<long long>(total), writer->frames_written(),
                  static_cast<long long>(builds_before + dyn->list().builds()), duration(wall).c_str(),
-                 static_cast<double>(total) * n_particles / std::max(wall, 1e-9));
+                 static_cast<double>(total) * n_particles / std::max(wall, 1e-9), domain_note(*dyn).c_str());
   writer.reset();
   std::error_code ec;
   std::filesystem::remove(ckpt, ec);  // the run is complete

@@ -30,6 +30,9 @@ struct RunOptions {
   double near_shell = 0.05;
   std::uint64_t seed = 1;
   int threads = 1;
+  /// Split the particles between the thread domains by the threads' measured speed
+  /// (domain_balance.hpp); false: equal shares. Changes the speed only, never the result.
+  bool balance = true;
   std::string output;          ///< the H5MD file; its checkpoint is output + ".ckpt"
   bool force = false;          ///< overwrite an existing output
   bool resume = false;         ///< continue from output + ".ckpt"

@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -259,6 +260,36 @@ TEST_P(ResumeThreads, ResumeAfterSigkillGivesTheIdenticalFile) {
 
 INSTANTIATE_TEST_SUITE_P(Cli, ResumeThreads, ::testing::Values(1, 2),
                          [](const ::testing::TestParamInfo<int>& i) { return std::to_string(i.param) + "thread"; });
+
+TEST(Cli, NoBalanceGivesTheSameFileAndTheSummaryNamesTheShares) {
+  // --no-balance keeps the thread domains equal; the balanced split changes the speed
+  // only (domain_balance.hpp): the same frames and trace to the bit. The summary line
+  // (without --quiet) names the domains' shares.
+  ASSERT_TRUE(produce_available()) << kProduce << " is not built";
+  TempDir dir;
+  const std::string a = dir.file("a.h5"), b = dir.file("b.h5");
+  std::vector<std::string> args = scene_args(a);
+  args.insert(args.end(), {"--threads", "2"});
+  args.erase(std::find(args.begin(), args.end(), "--quiet"));
+  const Result ra = produce(args, dir.file("err_a.txt"));
+  ASSERT_EQ(ra.status, 0) << ra.err;
+  EXPECT_NE(ra.err.find("domain shares "), std::string::npos) << ra.err;
+  args = scene_args(b);
+  args.insert(args.end(), {"--threads", "2", "--no-balance"});
+  const Result rb = produce(args, dir.file("err_b.txt"));
+  ASSERT_EQ(rb.status, 0) << rb.err;
+  jamlines::H5mdReader fa(a), fb(b);
+  ASSERT_EQ(fa.frame_count(), fb.frame_count());
+  ASSERT_GT(fa.frame_count(), 10u);
+  for (std::size_t k = 0; k < fa.frame_count(); ++k) {
+    const jamlines::Frame x = fa.read_frame(k), y = fb.read_frame(k);
+    ASSERT_EQ(x.position, y.position) << "frame " << k;
+    ASSERT_EQ(x.velocity, y.velocity) << "frame " << k;
+    ASSERT_EQ(x.observables, y.observables) << "frame " << k;
+  }
+  const auto ta = fa.read_trace(), tb = fb.read_trace();
+  for (const auto& [name, va] : ta) EXPECT_EQ(va, tb.at(name)) << "trace " << name;
+}
 
 TEST(Cli, SigtermWritesACheckpointAndResumeCompletesTheRun) {
   ASSERT_TRUE(produce_available()) << kProduce << " is not built";

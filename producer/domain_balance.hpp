@@ -24,8 +24,12 @@ class DomainBalancer {
   static constexpr double kMinShare = 0.5, kMaxShare = 1.5;  // of 1 / domains
   static constexpr double kGain = 0.5;
   static constexpr int kMinSteps = 16;  // fewer timed steps since the last build: no change
-  /// A share that would move by less than this stays (units of a whole, 1).
-  static constexpr double kDeadband = 0.004;
+  /// Shares that would move by less than this stay (units of a whole, 1): with the gain,
+  /// an imbalance below ~3 % of the step is left alone. The timings of ~100-200 steps
+  /// between builds scatter by a few per cent, and with a dead band of 0.004 the shares
+  /// chased that noise (0.48-0.52 on equal CPUs), which cost 1-3 % of a 2-thread run
+  /// (bench/producer/balance_ab.sh).
+  static constexpr double kDeadband = 0.015;
 
   explicit DomainBalancer(std::size_t domains = 1);
   /// Thread t's busy seconds in one step (every thread of the step calls it once, for its

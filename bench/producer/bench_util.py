@@ -216,8 +216,15 @@ def table(path):
                     found[c] = r
         return [found[c] for c in sorted(found)]
 
+    def pair_sum(r):
+        """The summed speed of the 1-thread runs at once (the note lists each: 'cpu0 X cpu1 Y')."""
+        if r is None or not r["note"]:
+            return None
+        speeds = [float(v) for v in re.findall(r"cpu\d+ ([0-9.]+)", r["note"])]
+        return 1e6 * sum(speeds) if speeds else None
+
     head = ["delta", "X_S", "jamlines 1T", "jamlines 2T", "2T speed-up", "1T per CPU", "1T on each CPU at once",
-            "2T vs that",
+            "2T vs that", "2T vs their sum",
             "LAMMPS 1p (best)", "ratio 1T",
             "LAMMPS 2 ranks", "ratio 2T", "floor 1T", "Dynamics::step 1T", "full/floor 1T", "cost vs 0.73",
             "RSS jamlines MB", "RSS LAMMPS MB", "others (cores)"]
@@ -240,7 +247,7 @@ def table(path):
         once = get(p, "jamlines-at-once", 1)
         cells = [delta, xs, m(ps(j1)), m(ps(j2)), ratio(ps(j2), ps(j1)),
                  " / ".join(m(ps(r)) for r in cpus) if cpus else "NA", m(ps(once)), ratio(ps(j2), ps(once)),
-                 best, ratio(ps(j1), ps(lbest)), m(ps(l2)),
+                 ratio(ps(j2), pair_sum(once)), best, ratio(ps(j1), ps(lbest)), m(ps(l2)),
                  ratio(ps(j2), ps(l2)), m(ps(f1)), m(ps(d1)), ratio(ps(f1), ps(j1)), cost, mb(rss_j), mb(rss_l),
                  "NA" if oth is None else f"{oth['psps']:.2f}"]
         lines.append("| " + " | ".join(cells) + " |")
@@ -255,10 +262,11 @@ def table(path):
           "the library step (neighbour list, rebuild test) without protocol or output; full/floor = floor "
           "speed / jamlines-produce speed. 1T per CPU = jamlines-produce on 1 thread pinned to CPU 0, 1, ... "
           "(taskset), one at a time; 1T on each CPU at once = the slower of such runs started on every CPU at "
-          "the same time (both CPUs busy, as in a 2-thread run); 2T vs that = the 2-thread speed over it: the two "
-          "threads' domains are fixed, so the thread on the slower CPU sets the pace of a 2-thread step, and this "
-          "ratio is the part of the speed-up the code decides on this host (2T speed-up also holds the CPUs' "
-          "difference). "
+          "the same time (both CPUs busy, as in a 2-thread run); 2T vs that = the 2-thread speed over it (with "
+          "equal thread domains the thread on the slower CPU sets the pace of a 2-thread step); 2T vs their sum = "
+          "the 2-thread speed over the sum of those runs' speeds, what the CPUs did at once as two jobs: the "
+          "domains' split follows the threads' speeds (producer/domain_balance.hpp), so 1 would be two threads "
+          "as fast as two independent jobs. "
           "cost vs 0.73 = time per particle-step relative to delta = 0.73, "
           "1 thread. RSS = peak resident memory (/usr/bin/time -v). others = the largest number of cores "
           "other processes used during one of the point's measurements (/proc/stat minus the measured "

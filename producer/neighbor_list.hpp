@@ -79,7 +79,7 @@ class NeighborList {
   /// this list's) of contact at positions taken in a box of edges `ref_edges` (near_list.hpp).
   double allowed_displacement(const Vec3& ref_edges, double skin, const Box& box, double margin) const;
 
-  /// The half list: one thread only (threads > 1 builds the domain lists alone).
+  /// The half list: one thread only (threads > 1 builds the domain rows alone).
   std::uint32_t count(std::size_t i) const { return count_[i]; }
   const std::uint32_t* neighbors(std::size_t i) const { return nb_.data() + i * stride_; }
   std::size_t stride() const { return stride_; }

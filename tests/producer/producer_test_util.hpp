@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <numbers>
 #include <utility>
 #include <vector>
@@ -59,6 +60,11 @@ inline bool listed(const NeighborList& list, std::size_t i, std::size_t j) {
   for (std::uint32_t k = 0; k < list.count(i); ++k)
     if (nb[k] == j) return true;
   return false;
+}
+
+/// The same doubles to the bit (trajectories that must not depend on a speed-only choice).
+inline bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
 }
 
 inline double kinetic_energy(const Particles& p) {

@@ -1,6 +1,5 @@
 // The thread domains' split (domain_balance.hpp): any split, changed at any list build,
 // gives the same trajectory to the bit; the balancer's shares follow the threads' speeds.
-#include <cstring>
 #include <memory>
 #include <random>
 
@@ -14,10 +13,6 @@ using namespace jamlines::producer;
 using namespace jamlines::producer::testing;
 
 namespace {
-
-bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
-}
 
 enum class Split { Equal, Balanced, Random };
 

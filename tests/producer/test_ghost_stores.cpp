@@ -1,6 +1,5 @@
 // The ghost copies' store kinds (ghost_stores.hpp): the same trajectory to the bit with
 // plain, streaming and tuned stores, and the tuner's choice from the step times.
-#include <cstring>
 
 #include <gtest/gtest.h>
 
@@ -12,10 +11,6 @@ using namespace jamlines::producer;
 using namespace jamlines::producer::testing;
 
 namespace {
-
-bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
-  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0;
-}
 
 /// N = 800 at phi = 0.6 on 2 threads (so that the domains read each other's ghosts),
 /// compressed a little every step (list rebuilds, near-list builds), then its state.

@@ -52,7 +52,10 @@ void NeighborList::make_ranges(std::size_t n, std::size_t nl) {
     std::size_t b = base;
     for (std::size_t d = 0; d < nd; ++d) {
       cum += shares_[d];
-      const auto cut = static_cast<std::size_t>(std::llround(cum * static_cast<double>(count)));
+      // Rounded down as domain_range() does (thread_domains.hpp), so that equal shares end
+      // where the slab order's thin slabs do (the slack absorbs the round-off of the
+      // summed shares; a true fraction of count/domains is at least 1/domains from an integer).
+      const auto cut = static_cast<std::size_t>(std::floor(cum * static_cast<double>(count) + 1e-6));
       const std::size_t e = d + 1 == nd ? base + count : std::max(b, base + std::min(count, cut));
       range_[2 * sp][d] = b;
       range_[2 * sp + 1][d] = e;

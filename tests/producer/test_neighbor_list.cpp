@@ -207,6 +207,12 @@ TEST_P(ListVsBruteForce, DomainRowsAreTheHalfListSplitByDomain) {
           EXPECT_EQ(dom[i], domains) << "particle " << i << " in two domains";
           dom[i] = d;
         }
+        if (cs.shares.empty()) {  // equal shares end where the slab order's shares do
+          std::size_t b0, e0;
+          domain_range(d, domains, np, p.n_large, sp, b0, e0);
+          EXPECT_EQ(b, b0);
+          EXPECT_EQ(e, e0);
+        }
         if (!cs.shares.empty() && sp == 1 && np - p.n_large > 100) {
           const double want = cs.shares[d] * static_cast<double>(np - p.n_large);
           EXPECT_NEAR(static_cast<double>(e - b), want, 1.0) << "domain " << d << "'s share";

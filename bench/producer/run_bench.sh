@@ -39,11 +39,12 @@
 #   --no-per-cpu   skip the 1-thread runs pinned to each CPU (taskset -c C; default on
 #                  with taskset and 2 or more CPUs): one CPU at a time (the table's "1T
 #                  per CPU"), and one run on every CPU at once ("1T on each CPU at once":
-#                  the slower of those simultaneous runs). The 2 threads' domains are
-#                  fixed, so the thread on the slower CPU sets the pace of a 2-thread step;
-#                  with every CPU busy at once, as in a 2-thread run, the slower job's
-#                  speed is the reference of "2T vs that", the part of the speed-up that
-#                  the code decides on this host.
+#                  the slower of those simultaneous runs). With equal thread domains
+#                  (--no-balance) the thread on the slower CPU sets the pace of a
+#                  2-thread step, and the slower job's speed is the reference of "2T vs
+#                  that"; the default split follows the threads' speeds
+#                  (producer/domain_balance.hpp), and its reference is the sum of the
+#                  jobs' speeds ("2T vs their sum").
 set -euo pipefail
 
 HERE="$(cd "$(dirname "$0")" && pwd)"

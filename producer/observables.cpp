@@ -39,8 +39,7 @@ Observables observe(const Box& box, std::size_t n, Pos pos, Vel vel, const doubl
       const std::uint32_t* nb = list.domain_neighbors(i);
       const double xi = pos(i, 0), yi = pos(i, 1), zi = pos(i, 2);
       for (std::uint32_t k = 0; k < list.domain_count(i); ++k) {
-        const std::size_t j = list.partner(nb[k]);
-        if (j > i) continue;
+        const std::size_t j = list.partner(nb[k]);  // below i: each pair once
         const double lx = mi.x(xi - pos(j, 0)), ly = mi.y(yi - pos(j, 1)), lz = mi.z(zi - pos(j, 2));
         const double d2 = lx * lx + ly * ly + lz * lz;
         const double rsum = r + radius[j];

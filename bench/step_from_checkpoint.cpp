@@ -5,7 +5,7 @@
 // most repeatable figure. For A/B comparisons of the pair loop and the integrator
 // (producer/README_producer.md, "Performance"); not a test.
 //
-// Usage: step_from_checkpoint CKPT --n N --delta D --xs X [--threads T] [--blocks B] [--ghost-stores K] [--no-balance]
+// Usage: step_from_checkpoint CKPT --n N --delta D --xs X [--threads T] [--blocks B] [--no-balance]
 //          [--steps S] [--skin F] [--near-shell F] [--dt-factor F] [--builds]
 // --builds times the neighbour-list build at that state instead (steps = builds per block).
 // The scene flags must be those of the run that wrote CKPT (the particle count is checked).
@@ -47,11 +47,6 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--builds", builds, "time NeighborList::build at the state (a copy of the dynamics' list) instead of the step");
   app.add_option("--dt-factor", dt_factor, "dt = t_c / dt-factor (as jamlines-produce)")->capture_default_str();
-  std::string stores = "auto";
-  app.add_option("--ghost-stores", stores, "ghost copies' stores with threads > 1: auto (timed), plain or streaming "
-                                           "(producer/ghost_stores.hpp)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"auto", "plain", "streaming"}));
   bool no_balance = false;
   app.add_flag("--no-balance", no_balance, "equal thread domains (no DomainBalancer; producer/domain_balance.hpp)");
   CLI11_PARSE(app, argc, argv);
@@ -67,9 +62,6 @@ int main(int argc, char** argv) {
     dp.skin = skin * unit;
     dp.near_shell = near_shell * unit;
     dp.threads = threads;
-    dp.ghost_stores = stores == "plain"       ? GhostStores::Plain
-                      : stores == "streaming" ? GhostStores::Streaming
-                                              : GhostStores::Auto;
     dp.balance_domains = !no_balance;
     const jamlines::Box box({c.ref_edges[0] * c.scale, c.ref_edges[1] * c.scale, c.ref_edges[2] * c.scale});
     Dynamics d(p, box, dp);
@@ -96,12 +88,10 @@ int main(int argc, char** argv) {
     }
     if (!std::isfinite(d.particles().x[0])) throw std::runtime_error("the dynamics became non-finite");
     std::printf("%s: %d thread(s): %.1f us per step (fastest of %d blocks of %d; mean %.1f us), %.3e particle-steps/s, %lld list "
-                "builds, %lld near-list builds, ghost-store trials %lld (streaming chosen %lld), domain 0's share %.3f "
+                "builds, %lld near-list builds, domain 0's share %.3f "
                 "(%lld changes)\n",
                 path.c_str(), threads, best * 1e6, blocks, steps, total / blocks * 1e6, static_cast<double>(sp.n) / best,
                 static_cast<long long>(d.list().builds()), static_cast<long long>(d.near_builds()),
-                static_cast<long long>(d.ghost_tuner().trials()),
-                static_cast<long long>(d.ghost_tuner().streaming_choices()),
                 d.list().shares().empty() ? 1.0 : d.list().shares()[0], static_cast<long long>(d.balancer().changes()));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "step_from_checkpoint: %s\n", e.what());

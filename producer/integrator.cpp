@@ -72,10 +72,14 @@ void Dynamics::build_list() {
   // range only up to the particles it owned (the kick zeroes those), so the next force
   // evaluation zeroes the new ranges first.
   forces_zeroed_ = false;
-  // Room for the ghost copies after the n particles (filled in every force evaluation).
+  // Room for the ghost slots after the n particles, and their state; the owners copy
+  // their particles into the new slots in the next force evaluation.
   const std::size_t records = p_.size() + list_.ghosts();
   pos4_.resize(records);
   vel4_.resize(records);
+  ghost_vel_.resize(list_.ghosts());
+  ghost_force_.resize(3 * list_.ghosts());
+  ghosts_stale_ = true;
 }
 
 void Dynamics::pack_positions() {
@@ -251,6 +255,47 @@ void drift(const DriftArrays& arr, const DriftConstants& c, std::size_t begin, s
   max_u2 = mu2, max_d2 = md2, max_p2 = mp2, max_n2 = mn2, probe = pr;
 }
 
+/// Domain d's ghost slots (threads > 1), advanced by a thread of another domain: the
+/// owner's last kick and this step's first kick and drift of each particle exported
+/// there, replayed from the slot's own state (position and radius in P, v' and 1/m in gv)
+/// and the total force the owner's kick used (gf, three per slot, which the owner wrote
+/// after that kick). The operations of forces_and_kick's kick and of drift<>, in the same
+/// order (the producer is compiled without contraction into FMA): the slots get the bits of
+/// the owner's records (test GhostSlots.AdvancedInPlaceTheyHoldTheirParticlesRecordsToTheBit).
+/// A step then moves 24 bytes a slot from the owner's cache to the reader's, where copying
+/// the records moved 64 and wrote them into lines the reader held: at N = 6000 a 2-thread
+/// step at a fixed box took 2-9 % less (producer/README_producer.md, "Threads").
+void drift_ghosts(const NeighborList& list, std::size_t d, std::size_t n, const DriftConstants& c,
+                  const double* __restrict gf, Packed4* __restrict gv, Packed4* __restrict P, Packed4* __restrict W) {
+  const std::size_t b = list.ghost_offset(d), e = b + list.exports(d).size();
+  const double hdt = c.hdt, s = c.s, dts2 = c.dts2, lx = c.lx, ly = c.ly, lz = c.lz;
+#pragma omp simd
+  for (std::size_t k = b; k < e; ++k) {
+    const double tx = gf[3 * k], ty = gf[3 * k + 1], tz = gf[3 * k + 2];
+    const double h = hdt * gv[k].v[3];
+    const double vx = gv[k].v[0] + h * tx, vy = gv[k].v[1] + h * ty, vz = gv[k].v[2] + h * tz;  // the kick
+    const double ax = h * tx, ay = h * ty, az = h * tz;  // the drift
+    const double wx = vx + ax, wy = vy + ay, wz = vz + az;
+    gv[k] = Packed4{{wx, wy, wz, gv[k].v[3]}};
+    W[n + k] = Packed4{{wx + ax, wy + ay, wz + az, 0.0}};
+    const Packed4 q = P[n + k];
+    P[n + k] = Packed4{{wrap_once(s * q.v[0] + dts2 * wx, lx), wrap_once(s * q.v[1] + dts2 * wy, ly),
+                        wrap_once(s * q.v[2] + dts2 * wz, lz), q.v[3]}};
+  }
+}
+
+/// Copies domain d's exported particles' v' and 1/m into their ghost slots' state (after
+/// a list build, with copy_ghosts for the records), from which drift_ghosts goes on.
+void copy_ghost_velocities(const NeighborList& list, std::size_t d, const double* vx, const double* vy,
+                           const double* vz, const double* im, Packed4* gv) {
+  const std::vector<std::uint32_t>& ex = list.exports(d);
+  Packed4* __restrict g = gv + list.ghost_offset(d);
+  for (std::size_t k = 0; k < ex.size(); ++k) {
+    const std::uint32_t i = ex[k];
+    g[k] = Packed4{{vx[i], vy[i], vz[i], im[i]}};
+  }
+}
+
 /// The largest |x - s0 x0|^2 (minimum image) over particles [begin, end): drift<false>'s
 /// u2, for steps whose drift loop bounded it instead.
 double max_displacement2(const double* __restrict x, const double* __restrict y, const double* __restrict z,
@@ -269,10 +314,6 @@ double max_displacement2(const double* __restrict x, const double* __restrict y,
 }  // namespace
 
 StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, bool observe) {
-  // The ghost copies' store kind: fixed, or the tuner's (timed over this whole step).
-  const bool tune = list_.domains() > 1 && prm_.ghost_stores == GhostStores::Auto;
-  const auto t_start = tune ? std::chrono::steady_clock::now() : std::chrono::steady_clock::time_point{};
-  const GhostStores stores = tune ? ghost_tuner_.current() : prm_.ghost_stores;
   const bool repartitioned = list_.domains() > 1 && steps_ > 0 && steps_ % kRepartitionSteps == 0;
   if (repartitioned) repartition();
   ++steps_;
@@ -350,19 +391,34 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
         F[i] = Packed4{};  // zero for the next step's sums: the line is at hand here
       }
     }
+    if (nd > 1) {  // the forces of the particles other domains read, for drift_ghosts
+      const std::vector<std::uint32_t>& ex = list_.exports(d);
+      double* __restrict gf = ghost_force_.data() + 3 * list_.ghost_offset(d);
+      for (std::size_t k = 0; k < ex.size(); ++k) {
+        const std::uint32_t i = ex[k];
+        gf[3 * k] = fx[i], gf[3 * k + 1] = fy[i], gf[3 * k + 2] = fz[i];
+      }
+    }
   };
-  auto prefetch_other_ghosts = [&](std::size_t tid, std::size_t nt) {
+  // Domain d's ghost slots are advanced by the thread of the domain after it (drift_ghosts),
+  // or, after a list build, copied by d's own (ghosts_stale_).
+  auto advancer = [nd](std::size_t d) { return (d + 1) % nd; };
+  // Before the pair loop, the slots this thread neither wrote nor advanced: one block
+  // instead of a miss at each partner's first read (two domains: none, but after a build).
+  auto prefetch_other_ghosts = [&](std::size_t tid, std::size_t nt, bool copied) {
     for (std::size_t d = 0; d < nd; ++d)
-      if (d % nt != tid) {  // the other domains' copies, which this thread's pairs read
+      if (d % nt != tid && (copied || advancer(d) % nt != tid)) {
         prefetch_ghosts(list_, d, n, pos4_.data());
         prefetch_ghosts(list_, d, n, vel4_.data());
       }
   };
+  const bool copy_ghost_state = ghosts_stale_;
 
   // One parallel region per step in most steps, with one barrier: each thread drifts the
   // particles of its domains (neighbor_list.hpp), whose forces it computes and whose
-  // records it writes, so they stay in its core's cache, and copies those records that
-  // other domains read into their ghost slots. After the barrier every thread reduces the
+  // records it writes, so they stay in its core's cache, and advances the ghost slots it
+  // reads (after a list build: copies its records that other domains read into their
+  // slots instead). After the barrier every thread reduces the
   // drift's maxima in thread order and makes the same plan (plan_step, a pure function of
   // them); unless it rebuilds the Verlet list or needs the exact Verlet test, each thread
   // goes on to its domains' forces and kick. Those steps finish below, outside the region:
@@ -370,7 +426,7 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
   StepPlan plan;
   StepMaxima* const red = drift_max_.data();
   // Each thread's busy time, for the domains' split (domain_balance.hpp): the drift and
-  // copies, then the forces and kick, without the barriers between them.
+  // ghost slots, then the forces and kick, without the barriers between them.
   const bool balance = nd > 1 && prm_.balance_domains;
   using Clock = std::chrono::steady_clock;
 #pragma omp parallel num_threads(prm_.threads)
@@ -388,11 +444,16 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
         else
           drift<false>(arrays, consts, begin, end, m.u2, m.d2, m.p2, m.n2, m.probe);
       }
-      if (nd > 1) {  // valid unless the list is rebuilt (then copied again below)
-        copy_ghosts(list_, d, n, P, stores);
-        copy_ghosts(list_, d, n, W, stores);
+      if (nd > 1 && copy_ghost_state) {  // after a build (and again below if this step rebuilds)
+        copy_ghosts(list_, d, n, P);
+        copy_ghosts(list_, d, n, W);
+        copy_ghost_velocities(list_, d, vx, vy, vz, im, ghost_vel_.data());
       }
     }
+    if (nd > 1 && !copy_ghost_state)
+      for (std::size_t d = 0; d < nd; ++d)
+        if (advancer(d) % nt == tid)
+          drift_ghosts(list_, d, n, consts, ghost_force_.data(), ghost_vel_.data(), P, W);
     red[tid] = m;
     const Clock::time_point t1 = balance ? Clock::now() : Clock::time_point{};
 #pragma omp barrier
@@ -415,7 +476,7 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
       NearList* const near_list = pl.uses_near ? &*near_ : nullptr;
       PairForceInput in = in0;
       in.touch_margin = pl.margin;
-      if (nd > 1) prefetch_other_ghosts(tid, nt);
+      if (nd > 1) prefetch_other_ghosts(tid, nt, copy_ghost_state);
       for (std::size_t d = tid; d < nd; d += nt) forces_and_kick(d, in, near_list, pl.build_near);
       if (balance && nt == nd)
         balancer_.record(tid, std::chrono::duration<double>((t1 - t0) + (Clock::now() - t2)).count());
@@ -465,17 +526,19 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
       if (nd > 1) {
         if (plan.rebuild) {  // new ghost slots (else the first region's copies stand)
           for (std::size_t d = tid; d < nd; d += nt) {
-            copy_ghosts(list_, d, n, pos_records, stores);
-            copy_ghosts(list_, d, n, vel_records, stores);
+            copy_ghosts(list_, d, n, pos_records);
+            copy_ghosts(list_, d, n, vel_records);
+            copy_ghost_velocities(list_, d, vx, vy, vz, im, ghost_vel_.data());
           }
 #pragma omp barrier
         }
-        prefetch_other_ghosts(tid, nt);
+        prefetch_other_ghosts(tid, nt, copy_ghost_state || plan.rebuild);
       }
       for (std::size_t d = tid; d < nd; d += nt) forces_and_kick(d, in, near_list, plan.build_near);
     }
   }
   rep.rebuilt = plan.rebuild;
+  ghosts_stale_ = false;  // copied in this step, or advanced
   margin_ = plan.margin;
   near_stale_ = plan.near_stale && !plan.build_near;
   forces_zeroed_ = true;
@@ -486,9 +549,6 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
     for (std::size_t i = 0; i < n; ++i) e += 0.5 * p_.mass[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
     ekin_ = e;
   }
-  if (tune)
-    ghost_tuner_.record(std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count(),
-                        plan.rebuild || repartitioned);
   return rep;
 }
 

@@ -23,9 +23,6 @@ struct DynamicsParams {
   /// every pair of the Verlet list in every step). Must be below the skin.
   double near_shell = 0.0;
   int threads = 1;               ///< OpenMP threads; also the number of thread domains (neighbor_list.hpp)
-  /// How the ghost copies are stored (threads > 1; ghost_stores.hpp): Auto picks the faster
-  /// kind from the steps' own timing. Never changes a result.
-  GhostStores ghost_stores = GhostStores::Auto;
   /// Split the particles between the thread domains by the threads' measured speed, at
   /// each list build (threads > 1; domain_balance.hpp); false: equal shares. Never changes
   /// a result.
@@ -70,8 +67,6 @@ class Dynamics {
   /// dashpot part with the predicted velocities v~), and its sum m v^2 / 2.
   const ContactSums& last_sums() const { return sums_; }
   double last_kinetic_energy() const { return ekin_; }
-  /// The tuner of the ghost copies' stores (GhostStores::Auto with threads > 1).
-  const GhostStoreTuner& ghost_tuner() const { return ghost_tuner_; }
   /// The balancer of the domains' shares (balance_domains with threads > 1); the current
   /// shares are list().shares().
   const DomainBalancer& balancer() const { return balancer_; }
@@ -116,6 +111,11 @@ class Dynamics {
   double scale() const { return scale_; }
   double rate() const { return rate_; }
   const NeighborList& list() const { return list_; }
+  /// The pair loop's records of the last force evaluation, in the internal order: the n
+  /// particles' (x, y, z, r) and (v~, 0), then the ghost slots (list().ghosts(); slot s
+  /// holds particle list().ghost_particles()[s]). For tests.
+  const Packed4Array& position_records() const { return pos4_; }
+  const Packed4Array& velocity_records() const { return vel4_; }
   /// The near list of the last force evaluation (null without one, or before the first
   /// step), and its builds (0 without one).
   const NearList* near_list() const { return near_ && !near_stale_ ? &*near_ : nullptr; }
@@ -179,8 +179,14 @@ class Dynamics {
   Packed4Array pos4_;              // (x, y, z, r): the pair loop's copy of the positions, then ghost slots
   Packed4Array vel4_;              // (v~, 0): predicted velocities, then ghost slots
   std::vector<Packed4Array> force_;  // per-domain contact forces (n + ghost slots each)
+  // Ghost slots (threads > 1): the state from which drift_ghosts advances each slot's
+  // records (v' and 1/m of the particle copied there), and the total force of its owner's
+  // last kick (3 per slot, written by the owner); stale after a list build, until the
+  // owners have copied their particles' records and state into the new slots.
+  Packed4Array ghost_vel_;
+  std::vector<double> ghost_force_;
+  bool ghosts_stale_ = true;
   std::vector<StepMaxima> drift_max_;  // one per thread, reduced in thread order
-  GhostStoreTuner ghost_tuner_;        // GhostStores::Auto: the kind of the next step's copies
   DomainBalancer balancer_;            // the domains' shares (balance_domains, threads > 1)
   std::vector<double> next_shares_;    // set_next_shares(): for the next build only
 };

@@ -49,9 +49,11 @@ namespace jamlines::producer {
 /// what lets the split follow the CPUs' measured speed (domain_balance.hpp) without
 /// changing a file. A pair across two domains is computed on both sides (in the own row of
 /// its larger index and in the ghost row of it on the other side), from the same records.
-/// The ghost copies: the list holds n + slot, and the owner of the partner copies its
-/// record there each step (pair_forces: copy_ghosts), one sequential stream instead of
-/// random reads of cache lines the other core has just written. With threads > 1 the
+/// The ghost copies: the list holds n + slot, a contiguous record of the partner that the
+/// integrator keeps equal to the partner's own to the bit (its owner copies it after a
+/// build, pair_forces: copy_ghosts; in the other steps a thread that reads it advances it
+/// in place, integrator.cpp: drift_ghosts), instead of random reads of cache lines the
+/// other core has just written. With threads > 1 the
 /// domain rows are built directly, each domain by its own thread (no half list is made):
 /// like pairs across a boundary are found by both sides' searches (the distance test is
 /// symmetric to the bit), a large-small pair across one by the searching side only, which

@@ -6,9 +6,6 @@
 #include <cstring>
 #include <type_traits>
 #include <omp.h>
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
 
 #include "producer/avx512_lanes.hpp"
 #include "producer/near_list.hpp"
@@ -624,27 +621,13 @@ void contact_forces(const PairForceInput& in, const NeighborList& list, const Co
   if (sums) *sums = sum_rows(row_sums, in.n);
 }
 
-void copy_ghosts(const NeighborList& list, std::size_t d, std::size_t n, Packed4* records, GhostStores stores) {
+void copy_ghosts(const NeighborList& list, std::size_t d, std::size_t n, Packed4* records) {
   if (list.domains() < 2) return;  // one domain: no ghosts
   const std::vector<std::uint32_t>& ex = list.exports(d);
   Packed4* __restrict dst = records + n + list.ghost_offset(d);
   const Packed4* __restrict src = records;
   const std::size_t m = ex.size();
-  if (stores == GhostStores::Plain) {
-    for (std::size_t k = 0; k < m; ++k) dst[k] = src[ex[k]];
-    return;
-  }
-#if defined(__SSE2__)
-  for (std::size_t k = 0; k < m; ++k) {
-    const double* a = src[ex[k]].v;
-    double* b = dst[k].v;
-    _mm_stream_pd(b, _mm_load_pd(a));
-    _mm_stream_pd(b + 2, _mm_load_pd(a + 2));
-  }
-  _mm_sfence();
-#else
   for (std::size_t k = 0; k < m; ++k) dst[k] = src[ex[k]];
-#endif
 }
 
 void prefetch_ghosts(const NeighborList& list, std::size_t d, std::size_t n, const Packed4* records) {

@@ -6,7 +6,6 @@
 
 #include "formats/box.hpp"
 #include "producer/contact_model.hpp"
-#include "producer/ghost_stores.hpp"
 #include "producer/neighbor_list.hpp"
 
 namespace jamlines::producer {
@@ -79,17 +78,13 @@ void contact_forces_domain(const PairForceInput& in, const NeighborList& list, c
 ContactSums sum_rows(const ContactSums* row_sums, std::size_t n);
 
 /// Copies domain d's exported records (list.exports(d)) of `records` (n particles, then
-/// the ghost slots) into their ghost slots. Run by the thread that owns domain d, after it
-/// wrote the records and before a barrier: the other domains read the copies. With
-/// Streaming (and Auto), non-temporal stores where the target has them, then a store
-/// fence; with Plain, ordinary stores. The same bits either way; which is faster depends
-/// on the host's placement of the cores (ghost_stores.hpp).
-void copy_ghosts(const NeighborList& list, std::size_t d, std::size_t n, Packed4* records,
-                 GhostStores stores = GhostStores::Streaming);
+/// the ghost slots) into their ghost slots. The integrator runs it in the thread that owns
+/// domain d after a list build, before a barrier (in the other steps the slots are
+/// advanced in place by a thread that reads them, integrator.cpp: drift_ghosts).
+void copy_ghosts(const NeighborList& list, std::size_t d, std::size_t n, Packed4* records);
 /// Prefetches domain d's ghost slots of `records` into this core's cache: called after the
-/// barrier by each thread for the domains it does not own, so that the streamed copies
-/// arrive as one sequential block instead of a miss at each partner's first read (~5 %
-/// of a 2-thread step at delta = 0.41, step_from_checkpoint).
+/// barrier by each thread for the slots that another thread wrote, so that they arrive as
+/// one sequential block instead of a miss at each partner's first read.
 void prefetch_ghosts(const NeighborList& list, std::size_t d, std::size_t n, const Packed4* records);
 /// Resizes records (n particles) to n + list.ghosts() and copies every domain's ghosts
 /// (set-up and tests; the step loop calls copy_ghosts per thread).

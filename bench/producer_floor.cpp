@@ -182,12 +182,20 @@ double time_floor(Particles p, const Box& box, const NeighborList& list, const D
   return sec;
 }
 
-StepReport checked_step(Dynamics& dyn, const Protocol& pr, std::int64_t k) {
-  const double kk = static_cast<double>(k);
-  const StepReport rep = dyn.step(pr.scale(kk), pr.scale(kk - 0.5), pr.rate(kk));
-  if (!std::isfinite(rep.max_step_displacement))
+/// Steps first .. last of the schedule in one Dynamics::advance call (as the producer's run
+/// loop makes them, in calls of up to 64 steps).
+void checked_steps(Dynamics& dyn, const Protocol& pr, std::int64_t first, std::int64_t last) {
+  std::vector<Dynamics::StepBox> boxes;
+  for (std::int64_t k = first; k <= last; ++k) {
+    const double kk = static_cast<double>(k);
+    boxes.push_back({pr.scale(kk), pr.scale(kk - 0.5), pr.rate(kk)});
+  }
+  StepReport rep;
+  const std::size_t made = dyn.advance(boxes.data(), boxes.size(), false, std::numeric_limits<double>::infinity(), rep);
+  if (made != boxes.size() || !std::isfinite(rep.max_step_displacement)) {
+    const std::int64_t k = first + static_cast<std::int64_t>(made) - 1;
     throw std::runtime_error(fmt::format("non-finite state at step {} (phase {})", k, to_string(pr.phase_of(k))));
-  return rep;
+  }
 }
 
 int run(const FloorOptions& o) {
@@ -211,7 +219,7 @@ int run(const FloorOptions& o) {
   const Box box_ini = place_randomly(start, place, rng);
   Dynamics dyn(std::move(start), box_ini, prm);
   const std::int64_t k_load = pr.begin(Phase::Loading), k_end = pr.end(Phase::Unloading);
-  for (std::int64_t k = 1; k <= k_load; ++k) checked_step(dyn, pr, k);
+  for (std::int64_t k = 1; k <= k_load; k += 64) checked_steps(dyn, pr, k, std::min(k + 63, k_load));
   const double prep_seconds = seconds_since(tp);
 
   // The loading and unloading cycle, timed step by step; floor samples on copies in between.
@@ -222,11 +230,16 @@ int run(const FloorOptions& o) {
   std::int64_t rebuilds = 0;
   std::size_t next = 0;
   const double n_part = static_cast<double>(scene.n());
-  for (std::int64_t k = k_load + 1; k <= k_end; ++k) {
+  for (std::int64_t k0 = k_load + 1; k0 <= k_end;) {
+    // Up to 64 steps, the last of them a sample step if one comes sooner.
+    std::int64_t k = std::min(k0 + 63, k_end);
+    if (next < sample_at.size() && sample_at[next] >= k0) k = std::min(k, sample_at[next]);
+    const std::int64_t builds = dyn.list().builds();
     const auto t0 = Clock::now();
-    const StepReport rep = checked_step(dyn, pr, k);
+    checked_steps(dyn, pr, k0, k);
     t_dyn += seconds_since(t0);
-    rebuilds += rep.rebuilt ? 1 : 0;
+    rebuilds += dyn.list().builds() - builds;
+    k0 = k + 1;
     if (next < sample_at.size() && k == sample_at[next]) {
       ++next;
       const Particles& state = dyn.state();  // internal order: the thread domains are slabs

@@ -1,4 +1,5 @@
-// step_from_checkpoint: Dynamics::step at a fixed box from the state of a jamlines-produce
+// step_from_checkpoint: the integrator's steps (Dynamics::advance, calls of up to 64 steps as
+// the producer's run loop makes them) at a fixed box from the state of a jamlines-produce
 // checkpoint (OUTPUT.ckpt, e.g. left by interrupting a run with SIGINT in the cycle), timed
 // as the minimum over many short blocks: the host's speed drifts by more than the changes
 // being measured, and a slow stretch only makes blocks slower, so the fastest block is the
@@ -15,7 +16,9 @@
 #include <cstdint>
 #include <cstdio>
 #include <exception>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -65,7 +68,21 @@ int main(int argc, char** argv) {
     dp.balance_domains = !no_balance;
     const jamlines::Box box({c.ref_edges[0] * c.scale, c.ref_edges[1] * c.scale, c.ref_edges[2] * c.scale});
     Dynamics d(p, box, dp);
-    for (int s = 0; s < warm; ++s) d.step();
+    // Blocks of steps at the fixed box in one Dynamics::advance call each, as the producer's
+    // run loop makes them (up to 64 steps a call; with threads > 1 one parallel region
+    // between list builds).
+    const Dynamics::StepBox fixed{d.scale(), d.scale(), 0.0};
+    const std::vector<Dynamics::StepBox> boxes(64, fixed);
+    auto run_steps = [&](int count) {
+      for (int done = 0; done < count;) {
+        const int len = std::min(64, count - done);
+        StepReport rep;
+        if (d.advance(boxes.data(), static_cast<std::size_t>(len), false, INFINITY, rep) != static_cast<std::size_t>(len))
+          throw std::runtime_error("the dynamics became non-finite");
+        done += len;
+      }
+    };
+    run_steps(warm);
     double best = INFINITY;
     if (builds) {
       NeighborList list = d.list();
@@ -81,7 +98,7 @@ int main(int argc, char** argv) {
     double total = 0.0;
     for (int b = 0; b < blocks; ++b) {
       const auto t0 = std::chrono::steady_clock::now();
-      for (int s = 0; s < steps; ++s) d.step();
+      run_steps(steps);
       const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / steps;
       best = std::min(best, t);
       total += t;

@@ -22,7 +22,8 @@ Dynamics::Dynamics(Particles particles, const Box& box, const DynamicsParams& pa
       ref_edges_(box.edges()),
       box_(box),
       list_(params.skin, params.threads),
-      drift_max_(static_cast<std::size_t>(std::max(1, params.threads))),
+      drift_max_(2 * static_cast<std::size_t>(std::max(1, params.threads))),
+      force_done_(static_cast<std::size_t>(std::max(1, params.threads))),
       balancer_(static_cast<std::size_t>(std::max(1, params.threads))) {
   if (params.near_shell != 0.0) {
     if (!(params.near_shell > 0.0 && params.near_shell < params.skin))
@@ -80,6 +81,7 @@ void Dynamics::build_list() {
   ghost_vel_.resize(list_.ghosts());
   ghost_force_.resize(3 * list_.ghosts());
   ghosts_stale_ = true;
+  for (ForceDone& f : force_done_) f.step.store(-1);
 }
 
 void Dynamics::pack_positions() {
@@ -178,6 +180,13 @@ inline void Dynamics::sum_forces(std::size_t i, double& fx, double& fy, double& 
 }
 
 namespace {
+
+/// A spinning thread's hint to the core (the other thread of a region is about to write).
+inline void spin_pause() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
 
 /// The arrays of the drift loop (Dynamics::step), and its constants.
 struct DriftArrays {
@@ -314,186 +323,303 @@ double max_displacement2(const double* __restrict x, const double* __restrict y,
 }  // namespace
 
 StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, bool observe) {
-  const bool repartitioned = list_.domains() > 1 && steps_ > 0 && steps_ % kRepartitionSteps == 0;
-  if (repartitioned) repartition();
-  ++steps_;
-  own_order_valid_ = false;
+  const StepBox b{scale_new, scale_mid, rate_new};
   StepReport rep;
-  const std::size_t n = p_.size();
-  const double dt = prm_.contact.dt, hdt = 0.5 * dt;
-  const double s = scale_new / scale_;
-  const double dts2 = dt * (scale_new / scale_mid);
-  const Box box_new({ref_edges_[0] * scale_new, ref_edges_[1] * scale_new, ref_edges_[2] * scale_new});
-  const double lx = box_new.edge(0), ly = box_new.edge(1), lz = box_new.edge(2);
-  // Affine image of the list's reference positions, for the rebuild test.
-  const Vec3& e0 = list_.ref_edges();
-  const double sx0 = lx / e0[0], sy0 = ly / e0[1], sz0 = lz / e0[2];
-  const MinimumImage mi(box_new);
+  advance(&b, 1, observe, std::numeric_limits<double>::infinity(), rep);
+  return rep;
+}
 
-  double* __restrict x = p_.x.data();
-  double* __restrict y = p_.y.data();
-  double* __restrict z = p_.z.data();
-  double* __restrict vx = p_.vx.data();
-  double* __restrict vy = p_.vy.data();
-  double* __restrict vz = p_.vz.data();
-  double* __restrict fx = p_.fx.data();
-  double* __restrict fy = p_.fy.data();
-  double* __restrict fz = p_.fz.data();
-  const double* __restrict im = p_.inv_mass.data();
-  const double* __restrict rad = p_.radius.data();
-  Packed4* __restrict P = pos4_.data();
-  Packed4* __restrict W = vel4_.data();
-  const double* __restrict x0 = list_.ref_x().data();
-  const double* __restrict y0 = list_.ref_y().data();
-  const double* __restrict z0 = list_.ref_z().data();
-  // The same for the near list (near_list.hpp): its own reference, taken more often.
-  const bool near = near_.has_value() && !near_stale_;
-  const double* __restrict x1 = near ? near_->ref_x().data() : x0;
-  const double* __restrict y1 = near ? near_->ref_y().data() : y0;
-  const double* __restrict z1 = near ? near_->ref_z().data() : z0;
-  const Vec3& e1 = near ? near_->ref_edges() : e0;
-  const double sx1 = lx / e1[0], sy1 = ly / e1[1], sz1 = lz / e1[2];
+namespace {
 
-  const std::size_t nd = list_.domains();
-  const DriftArrays arrays{x, y, z, vx, vy, vz, fx, fy, fz, im, rad, P, W, x0, y0, z0, x1, y1, z1};
-  const DriftConstants consts{hdt, s, dts2, lx, ly, lz, sx0, sy0, sz0, sx1, sy1, sz1, mi};
-  const double s1 = std::max({sx1, sy1, sz1});
-  // The new box is set before the drift's maxima are reduced: the rebuild tests and the
-  // pair loop see it.
-  scale_ = scale_new;
-  rate_ = rate_new;
-  box_ = box_new;
-  // Buffers for the forces (grow-only; their size changes only with a list rebuild, which
-  // sizes them again below) and the step's sums.
-  prepare_force_buffers(n + list_.ghosts(), nd, force_);
-  if (observe && row_sums_.size() != n) row_sums_.resize(n);
-  const double gb = prm_.gamma_b;
-  const PairForceInput in0 = force_input();  // every field but the touch margin is final here
-  // The forces and the final kick of domain d's particles (no other thread writes those
-  // forces): background medium on the velocity relative to the affine flow,
-  // v(t+dt) = v' + dt/2 a(t+dt).
-  auto forces_and_kick = [&](std::size_t d, const PairForceInput& in, NearList* near_list, bool build_near) {
-    if (build_near) near_list->build_domain(in, list_, d);
-    contact_forces_domain(in, list_, prm_.contact, d, force_[d], observe ? row_sums_.data() : nullptr, near_list,
-                          forces_zeroed_);
-    Packed4* __restrict F = force_[d].data();
-    const Packed4* __restrict Wk = vel4_.data();
-    for (int sp = 0; sp < 2; ++sp) {
-      std::size_t begin, end;
-      list_.range(d, sp, begin, end);
-#pragma omp simd
-      for (std::size_t i = begin; i < end; ++i) {
-        const double tx = F[i].v[0] - gb * Wk[i].v[0], ty = F[i].v[1] - gb * Wk[i].v[1];
-        const double tz = F[i].v[2] - gb * Wk[i].v[2];
-        fx[i] = tx, fy[i] = ty, fz[i] = tz;
-        const double h = hdt * im[i];
-        vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
-        F[i] = Packed4{};  // zero for the next step's sums: the line is at hand here
-      }
-    }
-    if (nd > 1) {  // the forces of the particles other domains read, for drift_ghosts
-      const std::vector<std::uint32_t>& ex = list_.exports(d);
-      double* __restrict gf = ghost_force_.data() + 3 * list_.ghost_offset(d);
-      for (std::size_t k = 0; k < ex.size(); ++k) {
-        const std::uint32_t i = ex[k];
-        gf[3 * k] = fx[i], gf[3 * k + 1] = fy[i], gf[3 * k + 2] = fz[i];
-      }
-    }
-  };
-  // Domain d's ghost slots are advanced by the thread of the domain after it (drift_ghosts),
-  // or, after a list build, copied by d's own (ghosts_stale_).
-  auto advancer = [nd](std::size_t d) { return (d + 1) % nd; };
-  // Before the pair loop, the slots this thread neither wrote nor advanced: one block
-  // instead of a miss at each partner's first read (two domains: none, but after a build).
-  auto prefetch_other_ghosts = [&](std::size_t tid, std::size_t nt, bool copied) {
-    for (std::size_t d = 0; d < nd; ++d)
-      if (d % nt != tid && (copied || advancer(d) % nt != tid)) {
-        prefetch_ghosts(list_, d, n, pos4_.data());
-        prefetch_ghosts(list_, d, n, vel4_.data());
-      }
-  };
-  const bool copy_ghost_state = ghosts_stale_;
+/// What a step's drift and plan need of its box (Dynamics::advance): the affine scale s and
+/// s2 dt of the drift, the new box, the scales since the Verlet list's and the near list's
+/// builds, and the near list's reference positions (the Verlet list's without one).
+struct StepGeometry {
+  Box box;
+  DriftConstants consts;
+  double s1 = 1.0;  // the largest scale since the near list's build
+  bool near = false;
+  const double *x1 = nullptr, *y1 = nullptr, *z1 = nullptr;
+};
 
-  // One parallel region per step in most steps, with one barrier: each thread drifts the
-  // particles of its domains (neighbor_list.hpp), whose forces it computes and whose
-  // records it writes, so they stay in its core's cache, and advances the ghost slots it
-  // reads (after a list build: copies its records that other domains read into their
-  // slots instead). After the barrier every thread reduces the
-  // drift's maxima in thread order and makes the same plan (plan_step, a pure function of
-  // them); unless it rebuilds the Verlet list or needs the exact Verlet test, each thread
-  // goes on to its domains' forces and kick. Those steps finish below, outside the region:
-  // the list build runs parallel regions of its own.
-  StepPlan plan;
-  StepMaxima* const red = drift_max_.data();
-  // Each thread's busy time, for the domains' split (domain_balance.hpp): the drift and
-  // ghost slots, then the forces and kick, without the barriers between them.
+StepGeometry step_geometry(const Dynamics::StepBox& sb, double scale_prev, const Vec3& ref_edges, double dt,
+                           const NeighborList& list, const NearList* near, const Vec3& near_edges) {
+  const Box box({ref_edges[0] * sb.scale_new, ref_edges[1] * sb.scale_new, ref_edges[2] * sb.scale_new});
+  const double lx = box.edge(0), ly = box.edge(1), lz = box.edge(2);
+  // Affine image of the lists' reference positions, for the rebuild tests.
+  const Vec3& e0 = list.ref_edges();
+  const Vec3& e1 = near ? near_edges : e0;
+  StepGeometry g{box,
+                 DriftConstants{0.5 * dt, sb.scale_new / scale_prev, dt * (sb.scale_new / sb.scale_mid), lx, ly, lz,
+                                lx / e0[0], ly / e0[1], lz / e0[2], lx / e1[0], ly / e1[1], lz / e1[2],
+                                MinimumImage(box)}};
+  g.s1 = std::max({g.consts.sx1, g.consts.sy1, g.consts.sz1});
+  g.near = near != nullptr;
+  g.x1 = near ? near->ref_x().data() : list.ref_x().data();
+  g.y1 = near ? near->ref_y().data() : list.ref_y().data();
+  g.z1 = near ? near->ref_z().data() : list.ref_z().data();
+  return g;
+}
+
+}  // namespace
+
+std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool observe_last, double stop_displacement,
+                              StepReport& last) {
+  const std::size_t n = p_.size(), nd = list_.domains();
+  const double dt = prm_.contact.dt, hdt = 0.5 * dt, gb = prm_.gamma_b;
   const bool balance = nd > 1 && prm_.balance_domains;
   using Clock = std::chrono::steady_clock;
-#pragma omp parallel num_threads(prm_.threads)
-  {
-    const auto nt = static_cast<std::size_t>(omp_get_num_threads());
-    const auto tid = static_cast<std::size_t>(omp_get_thread_num());
-    const Clock::time_point t0 = balance ? Clock::now() : Clock::time_point{};
-    StepMaxima m;
-    for (std::size_t d = tid; d < nd; d += nt) {
+  own_order_valid_ = false;
+  last = StepReport{};
+  std::size_t done = 0;
+  while (done < count) {
+    if (nd > 1 && steps_ > 0 && steps_ % kRepartitionSteps == 0) repartition();
+    // A segment of steps in one parallel region, up to the next repartition.
+    const std::size_t seg = std::min<std::size_t>(
+        count - done, static_cast<std::size_t>(kRepartitionSteps - steps_ % kRepartitionSteps));
+    const std::int64_t first = steps_;
+    // Buffers for the forces (grow-only; their size changes only with a list rebuild, which
+    // sizes them again below) and the observed step's sums.
+    prepare_force_buffers(n + list_.ghosts(), nd, force_);
+    if (observe_last && row_sums_.size() != n) row_sums_.resize(n);
+
+    double* __restrict vx = p_.vx.data();
+    double* __restrict vy = p_.vy.data();
+    double* __restrict vz = p_.vz.data();
+    double* __restrict fx = p_.fx.data();
+    double* __restrict fy = p_.fy.data();
+    double* __restrict fz = p_.fz.data();
+    const double* __restrict im = p_.inv_mass.data();
+    // The forces and the final kick of domain d's particles (no other thread writes those
+    // forces): background medium on the velocity relative to the affine flow,
+    // v(t+dt) = v' + dt/2 a(t+dt). Then the forces of its particles that other domains
+    // read, for drift_ghosts, and the step number of those forces (force_done_).
+    auto forces_and_kick = [&](std::size_t d, const PairForceInput& in, NearList* near_list, bool build_near,
+                               ContactSums* row_sums, bool own_zeroed, std::int64_t k) {
+      if (build_near) near_list->build_domain(in, list_, d);
+      contact_forces_domain(in, list_, prm_.contact, d, force_[d], row_sums, near_list, own_zeroed);
+      Packed4* __restrict F = force_[d].data();
+      const Packed4* __restrict Wk = vel4_.data();
       for (int sp = 0; sp < 2; ++sp) {
         std::size_t begin, end;
         list_.range(d, sp, begin, end);
-        if (near)
-          drift<true>(arrays, consts, begin, end, m.u2, m.d2, m.p2, m.n2, m.probe);
-        else
-          drift<false>(arrays, consts, begin, end, m.u2, m.d2, m.p2, m.n2, m.probe);
+#pragma omp simd
+        for (std::size_t i = begin; i < end; ++i) {
+          const double tx = F[i].v[0] - gb * Wk[i].v[0], ty = F[i].v[1] - gb * Wk[i].v[1];
+          const double tz = F[i].v[2] - gb * Wk[i].v[2];
+          fx[i] = tx, fy[i] = ty, fz[i] = tz;
+          const double h = hdt * im[i];
+          vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
+          F[i] = Packed4{};  // zero for the next step's sums: the line is at hand here
+        }
       }
-      if (nd > 1 && copy_ghost_state) {  // after a build (and again below if this step rebuilds)
-        copy_ghosts(list_, d, n, P);
-        copy_ghosts(list_, d, n, W);
-        copy_ghost_velocities(list_, d, vx, vy, vz, im, ghost_vel_.data());
+      if (nd > 1) {
+        const std::vector<std::uint32_t>& ex = list_.exports(d);
+        double* __restrict gf = ghost_force_.data() + 3 * list_.ghost_offset(d);
+        for (std::size_t k2 = 0; k2 < ex.size(); ++k2) {
+          const std::uint32_t i = ex[k2];
+          gf[3 * k2] = fx[i], gf[3 * k2 + 1] = fy[i], gf[3 * k2 + 2] = fz[i];
+        }
+        force_done_[d].step.store(k, std::memory_order_release);
       }
-    }
-    if (nd > 1 && !copy_ghost_state)
+    };
+    // Domain d's ghost slots are advanced by the thread of the domain after it
+    // (drift_ghosts), or, after a list build, copied by d's own (ghosts_stale_).
+    auto advancer = [nd](std::size_t d) { return (d + 1) % nd; };
+    // Before the pair loop, the slots this thread neither wrote nor advanced: one block
+    // instead of a miss at each partner's first read (two domains: none, but after a build).
+    auto prefetch_other_ghosts = [&](std::size_t tid, std::size_t nt, bool copied) {
       for (std::size_t d = 0; d < nd; ++d)
-        if (advancer(d) % nt == tid)
-          drift_ghosts(list_, d, n, consts, ghost_force_.data(), ghost_vel_.data(), P, W);
-    red[tid] = m;
-    const Clock::time_point t1 = balance ? Clock::now() : Clock::time_point{};
+        if (d % nt != tid && (copied || advancer(d) % nt != tid)) {
+          prefetch_ghosts(list_, d, n, pos4_.data());
+          prefetch_ghosts(list_, d, n, vel4_.data());
+        }
+    };
+
+    // The segment's steps in one parallel region: each thread drifts the particles of its
+    // domains (neighbor_list.hpp), whose forces it computes and whose records it writes, so
+    // they stay in its core's cache, and advances the ghost slots it reads (after a list
+    // build: copies its records that other domains read into their slots instead). After
+    // the step's one barrier every thread reduces the drift's maxima in thread order and
+    // makes the same plan (plan_step, a pure function of them and of state that every
+    // thread keeps alike); unless it rebuilds the Verlet list or needs the exact Verlet
+    // test, each thread goes on to its domains' forces and kick, and to the next step. With
+    // two threads nothing else waits between the steps: a thread advances the other's
+    // ghost slots once that thread's kick has written the forces (force_done_), after its
+    // own drift. A step that rebuilds the Verlet list or needs the exact test ends the
+    // region after its plan and finishes below (the list build runs parallel regions of its
+    // own); the next step starts a new region. The members that change from step to step
+    // are kept per thread in the region and set after it.
+    struct Out {
+      std::size_t steps = 0;     // steps completed in the region
+      bool open = false;         // one more step drifted and planned, to finish outside
+      StepPlan plan;             // the plan of the last step drifted
+      double scale = 1.0;        // the box scale before that step
+      bool near_stale = true, zeroed = false, copied = false;
+      Vec3 near_edges{0.0, 0.0, 0.0};
+      std::int64_t near_builds = 0;
+      double margin = 0.0;
+      std::size_t timed = 0;     // steps whose busy time the balancer got
+    } out;
+    StepMaxima* const red = drift_max_.data();
+    const bool observe_in_segment = observe_last && done + seg == count;
+#pragma omp parallel num_threads(prm_.threads)
+    {
+      const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+      const auto tid = static_cast<std::size_t>(omp_get_thread_num());
+      const bool flags = nd == 2 && nt == 2;  // else a barrier ends each step
+      double scale = scale_;
+      bool near_stale = near_stale_, zeroed = forces_zeroed_, copy_state = ghosts_stale_;
+      Vec3 near_edges = near_ ? near_->ref_edges() : Vec3{0.0, 0.0, 0.0};
+      std::int64_t near_builds = 0;
+      double margin = margin_;
+      std::size_t timed = 0;
+      StepPlan pl;
+      std::size_t j = 0;
+      bool open = false;
+      Packed4* __restrict P = pos4_.data();
+      Packed4* __restrict W = vel4_.data();
+      for (; j < seg; ++j) {
+        const StepBox& sb = boxes[done + j];
+        const std::int64_t k = first + static_cast<std::int64_t>(j) + 1;  // this step's number
+        const bool near = near_.has_value() && !near_stale;
+        const StepGeometry g = step_geometry(sb, scale, ref_edges_, dt, list_, near ? &*near_ : nullptr, near_edges);
+        const DriftArrays arrays{p_.x.data(), p_.y.data(), p_.z.data(), vx, vy, vz, fx, fy, fz, im,
+                                 p_.radius.data(), P, W, list_.ref_x().data(), list_.ref_y().data(),
+                                 list_.ref_z().data(), g.x1, g.y1, g.z1};
+        const Clock::time_point t0 = balance ? Clock::now() : Clock::time_point{};
+        StepMaxima m;
+        for (std::size_t d = tid; d < nd; d += nt) {
+          for (int sp = 0; sp < 2; ++sp) {
+            std::size_t begin, end;
+            list_.range(d, sp, begin, end);
+            if (near)
+              drift<true>(arrays, g.consts, begin, end, m.u2, m.d2, m.p2, m.n2, m.probe);
+            else
+              drift<false>(arrays, g.consts, begin, end, m.u2, m.d2, m.p2, m.n2, m.probe);
+          }
+          if (nd > 1 && copy_state) {  // after a build (and again below if this step rebuilds)
+            copy_ghosts(list_, d, n, P);
+            copy_ghosts(list_, d, n, W);
+            copy_ghost_velocities(list_, d, vx, vy, vz, im, ghost_vel_.data());
+          }
+        }
+        Clock::duration waited{};
+        if (nd > 1 && !copy_state)
+          for (std::size_t d = 0; d < nd; ++d)
+            if (advancer(d) % nt == tid) {
+              if (flags && force_done_[d].step.load(std::memory_order_acquire) < k - 1) {
+                const Clock::time_point w0 = balance ? Clock::now() : Clock::time_point{};
+                while (force_done_[d].step.load(std::memory_order_acquire) < k - 1) spin_pause();
+                if (balance) waited = Clock::now() - w0;
+              }
+              drift_ghosts(list_, d, n, g.consts, ghost_force_.data(), ghost_vel_.data(), P, W);
+            }
+        StepMaxima* const r = red + (static_cast<std::size_t>(k) & 1u) * nt;  // two sets: see the flags
+        r[tid] = m;
+        const Clock::time_point t1 = balance ? Clock::now() : Clock::time_point{};
 #pragma omp barrier
-    StepMaxima all;
-    for (std::size_t t = 0; t < nt; ++t) {  // thread order: every thread gets the same sums
-      all.u2 = std::max(all.u2, red[t].u2), all.d2 = std::max(all.d2, red[t].d2);
-      all.p2 = std::max(all.p2, red[t].p2), all.n2 = std::max(all.n2, red[t].n2);
-      all.probe += red[t].probe;
-    }
-    const StepPlan pl = plan_step(all, near, s1, !near);
-    if (pl.forces_in_region()) {
-      if (pl.build_near) {
-        // Every thread has planned (plan_step reads the near list's shell), and the
-        // single's barrier is before any build_domain.
+        StepMaxima all;
+        for (std::size_t t = 0; t < nt; ++t) {  // thread order: every thread gets the same sums
+          all.u2 = std::max(all.u2, r[t].u2), all.d2 = std::max(all.d2, r[t].d2);
+          all.p2 = std::max(all.p2, r[t].p2), all.n2 = std::max(all.n2, r[t].n2);
+          all.probe += r[t].probe;
+        }
+        const NearState ns{near_stale, near_edges, near ? near_->domain_offset() : 0.0};
+        pl = plan_step(all, near, g.s1, !near, sb.rate_new, g.box, ns);
+        if (!pl.forces_in_region()) {  // the same step on every thread
+          open = true;
+          break;
+        }
+        if (pl.build_near) {
+          // Every thread has planned (plan_step reads the near list's shell), and the
+          // single's barrier is before any build_domain.
 #pragma omp barrier
 #pragma omp single
-        near_->prepare(n, nd, pl.near_shell);
+          near_->prepare(n, nd, pl.near_shell);
+        }
+        const Clock::time_point t2 = balance ? Clock::now() : Clock::time_point{};
+        NearList* const near_list = pl.uses_near ? &*near_ : nullptr;
+        PairForceInput in = force_input();
+        in.box = g.box;
+        in.strain_rate = sb.rate_new;
+        in.touch_margin = pl.margin;
+        const bool observe = observe_in_segment && j + 1 == seg;
+        if (nd > 1) prefetch_other_ghosts(tid, nt, copy_state);
+        for (std::size_t d = tid; d < nd; d += nt)
+          forces_and_kick(d, in, near_list, pl.build_near, observe ? row_sums_.data() : nullptr, zeroed, k);
+        if (balance && nt == nd) {
+          balancer_.record(tid, std::chrono::duration<double>((t1 - t0 - waited) + (Clock::now() - t2)).count());
+          ++timed;
+        }
+        // The state the next step starts from, alike on every thread.
+        scale = sb.scale_new;
+        margin = pl.margin;
+        near_stale = pl.near_stale && !pl.build_near;
+        if (pl.build_near) near_edges = g.box.edges(), ++near_builds;
+        zeroed = true;
+        copy_state = false;
+        if (!(std::sqrt(pl.maxima.d2) <= stop_displacement)) {  // the caller stops after this step
+          ++j;
+          break;
+        }
+        if (!flags && j + 1 < seg) {
+#pragma omp barrier
+        }
       }
-      const Clock::time_point t2 = balance ? Clock::now() : Clock::time_point{};
-      NearList* const near_list = pl.uses_near ? &*near_ : nullptr;
-      PairForceInput in = in0;
-      in.touch_margin = pl.margin;
-      if (nd > 1) prefetch_other_ghosts(tid, nt, copy_ghost_state);
-      for (std::size_t d = tid; d < nd; d += nt) forces_and_kick(d, in, near_list, pl.build_near);
-      if (balance && nt == nd)
-        balancer_.record(tid, std::chrono::duration<double>((t1 - t0) + (Clock::now() - t2)).count());
+      if (tid == 0) {
+        out.steps = j, out.open = open, out.plan = pl, out.scale = scale;
+        out.near_stale = near_stale, out.zeroed = zeroed, out.copied = copy_state;
+        out.near_edges = near_edges, out.near_builds = near_builds, out.margin = margin, out.timed = timed;
+      }
     }
-    if (tid == 0) plan = pl;
-  }
-  if (balance && plan.forces_in_region()) balancer_.count_step();
-  const StepMaxima& mx = plan.maxima;
-  const bool bad = plan.bad;
-  rep.max_step_displacement = bad ? std::numeric_limits<double>::quiet_NaN() : std::sqrt(mx.d2);
-  if (bad) return rep;  // the caller stops: nothing below is meaningful
-  if (!plan.forces_in_region()) {
-    // The steps that rebuild the Verlet list or need its exact test.
+    for (std::size_t t = 0; t < out.timed; ++t) balancer_.count_step();
+    // The members, as after the region's last completed step.
+    steps_ = first + static_cast<std::int64_t>(out.steps);
+    done += out.steps;
+    if (out.steps > 0) {
+      const StepBox& sb = boxes[done - 1];
+      scale_ = sb.scale_new;
+      rate_ = sb.rate_new;
+      box_ = Box({ref_edges_[0] * scale_, ref_edges_[1] * scale_, ref_edges_[2] * scale_});
+      margin_ = out.margin;
+      forces_zeroed_ = out.zeroed;
+      ghosts_stale_ = out.copied;
+      last.max_step_displacement = std::sqrt(out.plan.maxima.d2);
+      last.rebuilt = false;
+    }
+    near_stale_ = out.near_stale;
+    if (out.near_builds > 0) near_->set_reference_box(Box(out.near_edges), out.near_builds);
+    if (!out.open) {
+      if (out.steps > 0 && !(last.max_step_displacement <= stop_displacement)) break;  // the caller stops
+      continue;
+    }
+    // The open step: drifted and planned in the region; it rebuilds the Verlet list, needs
+    // the exact Verlet test, or is not finite.
+    const StepBox& sb = boxes[done];
+    const bool near = near_.has_value() && !near_stale_;
+    const StepGeometry g =
+        step_geometry(sb, out.scale, ref_edges_, dt, list_, near ? &*near_ : nullptr, near ? near_->ref_edges() : Vec3{});
+    StepPlan plan = out.plan;
+    ++steps_;
+    ++done;
+    scale_ = sb.scale_new;
+    rate_ = sb.rate_new;
+    box_ = g.box;
+    last.rebuilt = false;
+    last.max_step_displacement = plan.bad ? std::numeric_limits<double>::quiet_NaN() : std::sqrt(plan.maxima.d2);
+    if (plan.bad) break;  // the caller stops: nothing below is meaningful
     if (plan.exact_needed) {
       // The drift loop computed the displacement since the near list's build only; its
       // bound on the displacement since the Verlet list's build (plan_step) did not pass:
       // the exact maximum, in a pass of its own (the last steps of a Verlet list).
+      const double* x = p_.x.data();
+      const double* y = p_.y.data();
+      const double* z = p_.z.data();
+      const double* x0 = list_.ref_x().data();
+      const double* y0 = list_.ref_y().data();
+      const double* z0 = list_.ref_z().data();
+      const DriftConstants& c = g.consts;
       double max_u2 = 0.0;
 #pragma omp parallel num_threads(prm_.threads) reduction(max : max_u2)
       {
@@ -502,12 +628,14 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
           for (int sp = 0; sp < 2; ++sp) {
             std::size_t begin, end;
             list_.range(d, sp, begin, end);
-            max_u2 = std::max(max_u2, max_displacement2(x, y, z, x0, y0, z0, sx0, sy0, sz0, mi, begin, end));
+            max_u2 = std::max(max_u2,
+                              max_displacement2(x, y, z, x0, y0, z0, c.sx0, c.sy0, c.sz0, c.mi, begin, end));
           }
       }
-      StepMaxima exact = mx;
+      StepMaxima exact = plan.maxima;
       exact.u2 = max_u2;
-      plan = plan_step(exact, near, s1, true);
+      const NearState ns{near_stale_, near ? near_->ref_edges() : Vec3{}, near ? near_->domain_offset() : 0.0};
+      plan = plan_step(exact, near, g.s1, true, rate_, box_, ns);
     }
     if (plan.rebuild) {
       build_list();
@@ -517,50 +645,56 @@ StepReport Dynamics::step(double scale_new, double scale_mid, double rate_new, b
     NearList* const near_list = plan.uses_near ? &*near_ : nullptr;
     PairForceInput in = force_input();  // the records may have moved (build_list)
     in.touch_margin = plan.margin;
-    Packed4* pos_records = pos4_.data();
-    Packed4* vel_records = vel4_.data();
+    const bool copied = out.copied || plan.rebuild;
+    const bool observe = observe_last && done == count;
+    const bool zeroed = forces_zeroed_;
+    const std::int64_t k = steps_;
 #pragma omp parallel num_threads(prm_.threads)
     {
       const auto nt = static_cast<std::size_t>(omp_get_num_threads());
       const auto tid = static_cast<std::size_t>(omp_get_thread_num());
       if (nd > 1) {
-        if (plan.rebuild) {  // new ghost slots (else the first region's copies stand)
+        if (plan.rebuild) {  // new ghost slots (else the region's copies or advances stand)
           for (std::size_t d = tid; d < nd; d += nt) {
-            copy_ghosts(list_, d, n, pos_records);
-            copy_ghosts(list_, d, n, vel_records);
+            copy_ghosts(list_, d, n, pos4_.data());
+            copy_ghosts(list_, d, n, vel4_.data());
             copy_ghost_velocities(list_, d, vx, vy, vz, im, ghost_vel_.data());
           }
 #pragma omp barrier
         }
-        prefetch_other_ghosts(tid, nt, copy_ghost_state || plan.rebuild);
+        prefetch_other_ghosts(tid, nt, copied);
       }
-      for (std::size_t d = tid; d < nd; d += nt) forces_and_kick(d, in, near_list, plan.build_near);
+      for (std::size_t d = tid; d < nd; d += nt)
+        forces_and_kick(d, in, near_list, plan.build_near, observe ? row_sums_.data() : nullptr, zeroed, k);
     }
+    last.rebuilt = plan.rebuild;
+    ghosts_stale_ = false;  // copied in this step, or advanced
+    margin_ = plan.margin;
+    near_stale_ = plan.near_stale && !plan.build_near;
+    forces_zeroed_ = true;
+    if (plan.build_near) near_->set_reference_box(box_);
+    if (!(last.max_step_displacement <= stop_displacement)) break;  // the caller stops
   }
-  rep.rebuilt = plan.rebuild;
-  ghosts_stale_ = false;  // copied in this step, or advanced
-  margin_ = plan.margin;
-  near_stale_ = plan.near_stale && !plan.build_near;
-  forces_zeroed_ = true;
-  if (plan.build_near) near_->set_reference_box(box_);
-  if (observe) sums_ = sum_rows(row_sums_.data(), n);
-  if (observe) {
+  if (observe_last && done == count) {
+    sums_ = sum_rows(row_sums_.data(), n);
     double e = 0.0;
-    for (std::size_t i = 0; i < n; ++i) e += 0.5 * p_.mass[i] * (vx[i] * vx[i] + vy[i] * vy[i] + vz[i] * vz[i]);
+    for (std::size_t i = 0; i < n; ++i)
+      e += 0.5 * p_.mass[i] * (p_.vx[i] * p_.vx[i] + p_.vy[i] * p_.vy[i] + p_.vz[i] * p_.vz[i]);
     ekin_ = e;
   }
-  return rep;
+  return done;
 }
 
-Dynamics::StepPlan Dynamics::plan_step(const StepMaxima& m, bool near, double s1, bool u2_exact) const {
+Dynamics::StepPlan Dynamics::plan_step(const StepMaxima& m, bool near, double s1, bool u2_exact, double rate,
+                                       const Box& box, const NearState& ns) const {
   StepPlan pl;
   pl.maxima = m;
   pl.bad = !std::isfinite(m.probe);
   if (pl.bad) return pl;
   const double dt = prm_.contact.dt;
   // |alpha_dot| dt/2 <= (2 max|v~| + |rate| 2 r_max) dt/2, with a little headroom.
-  pl.margin = 1.01 * (std::sqrt(m.p2) + std::abs(rate_) * r_max_) * dt;
-  const double verlet_allowed = list_.allowed_displacement(box_, pl.margin);
+  pl.margin = 1.01 * (std::sqrt(m.p2) + std::abs(rate) * r_max_) * dt;
+  const double verlet_allowed = list_.allowed_displacement(box, pl.margin);
   double u2 = m.u2;
   if (near && !u2_exact) {
     // The drift loop computed the displacement since the near list's build only. Since the
@@ -568,7 +702,7 @@ Dynamics::StepPlan Dynamics::plan_step(const StepMaxima& m, bool near, double s1
     // by the box since): where that bound passes with room for round-off, so does the
     // exact test; elsewhere the caller computes the exact maximum and plans again. Either
     // way the decision is the exact test's.
-    const double bound = std::sqrt(m.n2) + s1 * near_->verlet_offset();
+    const double bound = std::sqrt(m.n2) + s1 * ns.offset;
     if (!(bound < verlet_allowed * (1.0 - 1e-9))) {
       pl.exact_needed = true;
       return pl;
@@ -578,8 +712,9 @@ Dynamics::StepPlan Dynamics::plan_step(const StepMaxima& m, bool near, double s1
   pl.rebuild = !(std::sqrt(u2) < verlet_allowed);
   // A rebuilt Verlet list makes the near list stale (it is a subset of the list it was
   // filtered from); so does the near list's own displacement test.
-  pl.near_stale = near_stale_ || pl.rebuild ||
-                  (near && !(std::sqrt(m.n2) < near_->allowed_displacement(list_, box_, pl.margin)));
+  pl.near_stale =
+      ns.stale || pl.rebuild ||
+      (near && !(std::sqrt(m.n2) < list_.allowed_displacement(ns.edges, near_->built_shell(), box, pl.margin)));
   // A stale near list is rebuilt only where it pays: when it would last a few steps at this
   // step's drift (and so holds this step's pairs within the touch margin). Where the
   // nominal shell would not, the build's shell widens to what would, up to a fraction of

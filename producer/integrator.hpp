@@ -2,6 +2,7 @@
 // forces, background damping relative to the affine flow, and affine box motion.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <optional>
 
@@ -63,6 +64,19 @@ class Dynamics {
   StepReport step(double scale_new, double scale_mid, double rate_new, bool observe = false);
   /// A step at a fixed box.
   StepReport step() { return step(scale_, scale_, 0.0); }
+  /// The box of one step: edges scale_new * ref_edges() at t + dt and scale_mid * ref_edges()
+  /// at t + dt/2; rate_new = L'/L at t + dt (units of 1 / t_u).
+  struct StepBox {
+    double scale_new, scale_mid, rate_new;
+  };
+  /// The steps of boxes[0 .. count), as many calls of step() would make them (the same
+  /// bits), with the trace sums of the last one when observe_last. With threads > 1 the
+  /// steps between two list builds run in one parallel region (integrator.cpp). Stops early
+  /// after a step whose state is not finite (last.max_step_displacement NaN) or in which
+  /// a particle moved by more than stop_displacement (units of 2 r_L); returns the steps
+  /// made, `last` reporting the last of them.
+  std::size_t advance(const StepBox* boxes, std::size_t count, bool observe_last, double stop_displacement,
+                      StepReport& last);
   /// Sums over the touching pairs of the last observed step's force evaluation (the
   /// dashpot part with the predicted velocities v~), and its sum m v^2 / 2.
   const ContactSums& last_sums() const { return sums_; }
@@ -152,11 +166,19 @@ class Dynamics {
     /// rebuild or the exact Verlet test).
     bool forces_in_region() const { return !bad && !exact_needed && !rebuild; }
   };
-  /// A pure function of the maxima and the state before the step (the box already the
-  /// new one), so that every thread of the step's region makes the same plan. near: the
+  /// The near list's state that a plan reads, as every thread of a region keeps it: stale
+  /// before the step, the box edges of its last build, its verlet_offset().
+  struct NearState {
+    bool stale;
+    Vec3 edges;
+    double offset;
+  };
+  /// A pure function of the maxima and the state before the step (box: the new one, rate:
+  /// its L'/L), so that every thread of the step's region makes the same plan. near: the
   /// drift tested the near list's displacement; s1: the largest box scale since its build;
   /// u2_exact: m.u2 is the exact Verlet displacement (else it is bounded from m.n2).
-  StepPlan plan_step(const StepMaxima& m, bool near, double s1, bool u2_exact) const;
+  StepPlan plan_step(const StepMaxima& m, bool near, double s1, bool u2_exact, double rate, const Box& box,
+                     const NearState& ns) const;
 
   Particles p_;  // internal order
   std::vector<std::uint32_t> order_, inverse_;  // internal -> own index and back (empty: identity)
@@ -186,7 +208,19 @@ class Dynamics {
   Packed4Array ghost_vel_;
   std::vector<double> ghost_force_;
   bool ghosts_stale_ = true;
-  std::vector<StepMaxima> drift_max_;  // one per thread, reduced in thread order
+  std::vector<StepMaxima> drift_max_;  // two sets (by step parity) of one per thread, reduced in thread order
+  /// Per domain: the last step whose forces its kick wrote for drift_ghosts (-1 after a
+  /// list build). A cache line each; copyable as a value.
+  struct alignas(64) ForceDone {
+    std::atomic<std::int64_t> step{-1};
+    ForceDone() = default;
+    ForceDone(const ForceDone& o) : step(o.step.load()) {}
+    ForceDone& operator=(const ForceDone& o) {
+      step.store(o.step.load());
+      return *this;
+    }
+  };
+  std::vector<ForceDone> force_done_;
   DomainBalancer balancer_;            // the domains' shares (balance_domains, threads > 1)
   std::vector<double> next_shares_;    // set_next_shares(): for the next build only
 };

@@ -41,13 +41,19 @@ class NearList {
   /// filled), and d's particles' positions as the reference of the displacement test.
   /// Domains may be built by different threads at once; then set_reference_box().
   void build_domain(const PairForceInput& in, const NeighborList& list, std::size_t d);
-  /// The box of the last build_domain() calls (one call after all of them).
-  void set_reference_box(const Box& box) {
+  /// The box of the last build_domain() calls (one call after all of them), and how many
+  /// builds that was since the last call (a caller may build several times in one
+  /// parallel region and call this once after it, with the last build's box).
+  void set_reference_box(const Box& box, std::int64_t builds = 1) {
     edges1_ = box.edges();
+    offset_ = domain_offset();
+    builds_ += builds;
+  }
+  /// verlet_offset() of the last build_domain() calls, before set_reference_box().
+  double domain_offset() const {
     double o2 = 0.0;
     for (const Domain& dm : dom_) o2 = dm.offset2 > o2 ? dm.offset2 : o2;
-    offset_ = std::sqrt(o2);
-    ++builds_;
+    return std::sqrt(o2);
   }
   /// Sizes the per-domain arrays for n particles and `domains` domains, and sets the shell
   /// of the builds that follow: `shell` (units of 2 r_L; at least shell(), below the Verlet

@@ -422,10 +422,21 @@ void run(const RunOptions& o) {
 
   if (!o.resume) record(0, false);
   const std::int64_t total = pr.total_steps();
+  std::vector<Dynamics::StepBox> boxes;
   while (step < total) {
-    const std::int64_t k = step + 1;
-    const double kd = static_cast<double>(k);
-    const StepReport rep = dyn->step(pr.scale(kd), pr.scale(kd - 0.5), pr.rate(kd), k % pr.trace_every() == 0);
+    // The steps up to the next one that records (a trace sample or a frame) or looks at
+    // the signals, the checkpoint clock and the progress line (every 64th), in one call:
+    // with threads > 1 they run in one parallel region between list builds.
+    std::int64_t next = step + 1;
+    while (next < total && (next & 63) != 0 && next % pr.trace_every() != 0 && !pr.writes_frame(next)) ++next;
+    boxes.clear();
+    for (std::int64_t j = step + 1; j <= next; ++j) {
+      const double jd = static_cast<double>(j);
+      boxes.push_back({pr.scale(jd), pr.scale(jd - 0.5), pr.rate(jd)});
+    }
+    StepReport rep;
+    const std::int64_t k =
+        step + static_cast<std::int64_t>(dyn->advance(boxes.data(), boxes.size(), next % pr.trace_every() == 0, s.skin, rep));
     if (std::isnan(rep.max_step_displacement))
       throw unstable(k, "a position or velocity is not finite", fmt::format("increase --dt-factor (now {})", o.dt_factor));
     if (rep.max_step_displacement > s.skin)
@@ -433,7 +444,8 @@ void run(const RunOptions& o) {
                      fmt::format("a particle moved {:.3g} in one step, more than the skin {:.3g}",
                                  rep.max_step_displacement, s.skin),
                      fmt::format("increase --dt-factor (now {}) or --skin (now {})", o.dt_factor, o.skin));
-    step = k;
+    step = k;  // = next: the steps before it neither record nor look at the clock
+    const double kd = static_cast<double>(k);
     record(k, true);
 
     if ((k & 63) == 0 || g_signal != 0 || k == total) {

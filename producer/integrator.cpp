@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 #include <utility>
@@ -181,11 +183,39 @@ inline void Dynamics::sum_forces(std::size_t i, double& fx, double& fy, double& 
 
 namespace {
 
-/// A spinning thread's hint to the core (the other thread of a region is about to write).
-inline void spin_pause() {
+/// Whether OMP_WAIT_POLICY asks waiting threads to sleep (passive) rather than spin.
+bool passive_waits() {
+  static const bool passive = [] {
+    const char* w = std::getenv("OMP_WAIT_POLICY");
+    return w != nullptr && (std::strcmp(w, "passive") == 0 || std::strcmp(w, "PASSIVE") == 0);
+  }();
+  return passive;
+}
+
+/// Waits until `step` has reached `target`, written by the other thread of the region
+/// (which is about to): spinning, as the OpenMP barriers do by default; with
+/// OMP_WAIT_POLICY=passive, as there, after a short spin it sleeps until the writer's
+/// notify (publish_step). Yielding the core instead made 2-thread runs on a machine with
+/// both cores taken by other work 1.3-4x slower still (the waiting thread lost its core for
+/// a scheduler tick at a time).
+inline void wait_for_step(std::atomic<std::int64_t>& step, std::int64_t target) {
+  for (int spins = 0;; ++spins) {
+    const std::int64_t seen = step.load(std::memory_order_acquire);
+    if (seen >= target) return;
+    if (spins > 2000 && passive_waits()) {
+      step.wait(seen, std::memory_order_acquire);
+    } else {
 #if defined(__x86_64__) || defined(__i386__)
-  __builtin_ia32_pause();
+      __builtin_ia32_pause();
 #endif
+    }
+  }
+}
+
+/// Sets `step` for wait_for_step (and wakes a sleeping waiter under a passive wait policy).
+inline void publish_step(std::atomic<std::int64_t>& step, std::int64_t value) {
+  step.store(value, std::memory_order_release);
+  if (passive_waits()) step.notify_all();
 }
 
 /// The arrays of the drift loop (Dynamics::step), and its constants.
@@ -420,7 +450,7 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
           const std::uint32_t i = ex[k2];
           gf[3 * k2] = fx[i], gf[3 * k2 + 1] = fy[i], gf[3 * k2 + 2] = fz[i];
         }
-        force_done_[d].step.store(k, std::memory_order_release);
+        publish_step(force_done_[d].step, k);
       }
     };
     // Domain d's ghost slots are advanced by the thread of the domain after it
@@ -510,7 +540,7 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
             if (advancer(d) % nt == tid) {
               if (flags && force_done_[d].step.load(std::memory_order_acquire) < k - 1) {
                 const Clock::time_point w0 = balance ? Clock::now() : Clock::time_point{};
-                while (force_done_[d].step.load(std::memory_order_acquire) < k - 1) spin_pause();
+                wait_for_step(force_done_[d].step, k - 1);
                 if (balance) waited = Clock::now() - w0;
               }
               drift_ghosts(list_, d, n, g.consts, ghost_force_.data(), ghost_vel_.data(), P, W);
@@ -608,7 +638,10 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
     box_ = g.box;
     last.rebuilt = false;
     last.max_step_displacement = plan.bad ? std::numeric_limits<double>::quiet_NaN() : std::sqrt(plan.maxima.d2);
-    if (plan.bad) break;  // the caller stops: nothing below is meaningful
+    if (plan.bad) {  // the caller stops: nothing below is meaningful
+      ghosts_stale_ = true;  // no forces were written for drift_ghosts: a further step copies
+      break;
+    }
     if (plan.exact_needed) {
       // The drift loop computed the displacement since the near list's build only; its
       // bound on the displacement since the Verlet list's build (plan_step) did not pass:

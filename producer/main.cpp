@@ -81,7 +81,7 @@ int main(int argc, char** argv) {
                "neighbour-list build). Speed only: the result does not depend on it");
   app.add_option("--threads", o.threads,
                  "OpenMP threads (results are bit-identical for the same seed and threads); on a machine shared with "
-                 "other jobs set OMP_WAIT_POLICY=passive, or waiting threads spin against descheduled ones");
+                 "other jobs use 1 thread or set OMP_WAIT_POLICY=passive, or waiting threads spin against descheduled ones");
   app.add_option("--checkpoint-interval", o.checkpoint_interval, "wall-clock seconds between checkpoints");
   app.add_flag("--resume", o.resume, "continue the run of OUTPUT from OUTPUT.ckpt (same options required)");
   app.add_flag("--force", o.force, "overwrite an existing OUTPUT");

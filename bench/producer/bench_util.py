@@ -224,7 +224,7 @@ def table(path):
         return 1e6 * sum(speeds) if speeds else None
 
     head = ["delta", "X_S", "jamlines 1T", "jamlines 2T", "2T speed-up", "1T per CPU", "1T on each CPU at once",
-            "2T vs that", "2T vs their sum",
+            "2T vs that", "2T vs their sum", "fastest 1T", "2T vs fastest 1T",
             "LAMMPS 1p (best)", "ratio 1T",
             "LAMMPS 2 ranks", "ratio 2T", "floor 1T", "Dynamics::step 1T", "full/floor 1T", "cost vs 0.73",
             "RSS jamlines MB", "RSS LAMMPS MB", "others (cores)"]
@@ -245,9 +245,11 @@ def table(path):
         oth = get(p, "others", 0)
         cpus = per_cpu(p)
         once = get(p, "jamlines-at-once", 1)
+        ones = [x for x in [ps(j1)] + [ps(r) for r in cpus] if x is not None]
+        fastest1 = max(ones) if ones else None
         cells = [delta, xs, m(ps(j1)), m(ps(j2)), ratio(ps(j2), ps(j1)),
                  " / ".join(m(ps(r)) for r in cpus) if cpus else "NA", m(ps(once)), ratio(ps(j2), ps(once)),
-                 ratio(ps(j2), pair_sum(once)), best, ratio(ps(j1), ps(lbest)), m(ps(l2)),
+                 ratio(ps(j2), pair_sum(once)), m(fastest1), ratio(ps(j2), fastest1), best, ratio(ps(j1), ps(lbest)), m(ps(l2)),
                  ratio(ps(j2), ps(l2)), m(ps(f1)), m(ps(d1)), ratio(ps(f1), ps(j1)), cost, mb(rss_j), mb(rss_l),
                  "NA" if oth is None else f"{oth['psps']:.2f}"]
         lines.append("| " + " | ".join(cells) + " |")
@@ -266,7 +268,9 @@ def table(path):
           "equal thread domains the thread on the slower CPU sets the pace of a 2-thread step); 2T vs their sum = "
           "the 2-thread speed over the sum of those runs' speeds, what the CPUs did at once as two jobs: the "
           "domains' split follows the threads' speeds (producer/domain_balance.hpp), so 1 would be two threads "
-          "as fast as two independent jobs. "
+          "as fast as two independent jobs. fastest 1T = the fastest 1-thread run of the point, unpinned or "
+          "pinned to a CPU (on a host that slows one vCPU, the unpinned run may have met the slower one: "
+          "2T vs fastest 1T is the speed-up that no slow CPU inflates). "
           "cost vs 0.73 = time per particle-step relative to delta = 0.73, "
           "1 thread. RSS = peak resident memory (/usr/bin/time -v). others = the largest number of cores "
           "other processes used during one of the point's measurements (/proc/stat minus the measured "

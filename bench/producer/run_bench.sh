@@ -44,7 +44,9 @@
 #                  2-thread step, and the slower job's speed is the reference of "2T vs
 #                  that"; the default split follows the threads' speeds
 #                  (producer/domain_balance.hpp), and its reference is the sum of the
-#                  jobs' speeds ("2T vs their sum").
+#                  jobs' speeds ("2T vs their sum"). The fastest of a point's 1-thread
+#                  runs, pinned or not, is the table's "fastest 1T" ("2T vs fastest 1T":
+#                  the speed-up that an unpinned run on a slowed vCPU does not inflate).
 set -euo pipefail
 
 HERE="$(cd "$(dirname "$0")" && pwd)"

@@ -222,7 +222,8 @@ int run(const FloorOptions& o) {
   for (std::int64_t k = 1; k <= k_load; k += 64) checked_steps(dyn, pr, k, std::min(k + 63, k_load));
   const double prep_seconds = seconds_since(tp);
 
-  // The loading and unloading cycle, timed step by step; floor samples on copies in between.
+  // The loading and unloading cycle, timed in calls of up to 64 steps; floor samples on
+  // copies in between.
   const std::int64_t n_load = k_end - k_load;
   std::vector<std::int64_t> sample_at;
   for (int m = 0; m < o.samples; ++m) sample_at.push_back(k_load + (n_load * (2 * m + 1)) / (2 * o.samples));

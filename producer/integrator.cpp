@@ -218,7 +218,7 @@ inline void publish_step(std::atomic<std::int64_t>& step, std::int64_t value) {
   if (passive_waits()) step.notify_all();
 }
 
-/// The arrays of the drift loop (Dynamics::step), and its constants.
+/// The arrays of the drift loop (Dynamics::advance), and its constants.
 struct DriftArrays {
   double *x, *y, *z, *vx, *vy, *vz;
   const double *fx, *fy, *fz, *im, *rad;
@@ -368,7 +368,6 @@ struct StepGeometry {
   Box box;
   DriftConstants consts;
   double s1 = 1.0;  // the largest scale since the near list's build
-  bool near = false;
   const double *x1 = nullptr, *y1 = nullptr, *z1 = nullptr;
 };
 
@@ -384,7 +383,6 @@ StepGeometry step_geometry(const Dynamics::StepBox& sb, double scale_prev, const
                                 lx / e0[0], ly / e0[1], lz / e0[2], lx / e1[0], ly / e1[1], lz / e1[2],
                                 MinimumImage(box)}};
   g.s1 = std::max({g.consts.sx1, g.consts.sy1, g.consts.sz1});
-  g.near = near != nullptr;
   g.x1 = near ? near->ref_x().data() : list.ref_x().data();
   g.y1 = near ? near->ref_y().data() : list.ref_y().data();
   g.z1 = near ? near->ref_z().data() : list.ref_z().data();
@@ -555,7 +553,7 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
           all.p2 = std::max(all.p2, r[t].p2), all.n2 = std::max(all.n2, r[t].n2);
           all.probe += r[t].probe;
         }
-        const NearState ns{near_stale, near_edges, near ? near_->domain_offset() : 0.0};
+        const NearState ns{near_stale, near_edges, near ? near_->verlet_offset() : 0.0};
         pl = plan_step(all, near, g.s1, !near, sb.rate_new, g.box, ns);
         if (!pl.forces_in_region()) {  // the same step on every thread
           open = true;
@@ -667,7 +665,7 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
       }
       StepMaxima exact = plan.maxima;
       exact.u2 = max_u2;
-      const NearState ns{near_stale_, near ? near_->ref_edges() : Vec3{}, near ? near_->domain_offset() : 0.0};
+      const NearState ns{near_stale_, near ? near_->ref_edges() : Vec3{}, near ? near_->verlet_offset() : 0.0};
       plan = plan_step(exact, near, g.s1, true, rate_, box_, ns);
     }
     if (plan.rebuild) {

@@ -27,7 +27,8 @@ namespace jamlines::producer {
 ///
 /// The forces do not change: the pair loop evaluates exactly the pairs within the touch
 /// margin, in the same order, whichever list holds them (pair_forces.hpp), and the near
-/// list holds all of them while allowed_displacement() is not exceeded.
+/// list holds all of them while the displacement since its build stays below
+/// NeighborList::allowed_displacement with this list's reference box and built_shell().
 class NearList {
  public:
   /// Pairs per chunk, at least (a chunk ends at the first particle boundary past this):
@@ -46,27 +47,13 @@ class NearList {
   /// parallel region and call this once after it, with the last build's box).
   void set_reference_box(const Box& box, std::int64_t builds = 1) {
     edges1_ = box.edges();
-    offset_ = domain_offset();
     builds_ += builds;
-  }
-  /// verlet_offset() of the last build_domain() calls, before set_reference_box().
-  double domain_offset() const {
-    double o2 = 0.0;
-    for (const Domain& dm : dom_) o2 = dm.offset2 > o2 ? dm.offset2 : o2;
-    return std::sqrt(o2);
   }
   /// Sizes the per-domain arrays for n particles and `domains` domains, and sets the shell
   /// of the builds that follow: `shell` (units of 2 r_L; at least shell(), below the Verlet
   /// list's skin), or shell() when 0 (outside a parallel region, before build_domain()).
   void prepare(std::size_t n, std::size_t domains, double shell = 0.0);
 
-  /// The largest displacement (relative to the affine flow) since the last build that
-  /// keeps the near list complete in `box` for pairs within the touch margin (as
-  /// NeighborList::allowed_displacement with the shell of that build and this list's
-  /// reference box).
-  double allowed_displacement(const NeighborList& list, const Box& box, double touch_margin) const {
-    return list.allowed_displacement(edges1_, built_shell_, box, touch_margin);
-  }
 
   /// The nominal shell (the constructor's), and the shell of the current build.
   double shell() const { return shell_; }
@@ -95,8 +82,14 @@ class NearList {
   /// that build and the affine image of its position at the Verlet list's build (minimum
   /// image): a particle's displacement since the Verlet list's build is at most its
   /// displacement since this build plus this distance (scaled by the box since), which
-  /// bounds the Verlet list's rebuild test (integrator.cpp) without computing it.
-  double verlet_offset() const { return offset_; }
+  /// bounds the Verlet list's rebuild test (integrator.cpp) without computing it. Valid
+  /// once every domain's build_domain() of the build has returned (before
+  /// set_reference_box() too).
+  double verlet_offset() const {
+    double o2 = 0.0;
+    for (const Domain& dm : dom_) o2 = dm.offset2 > o2 ? dm.offset2 : o2;
+    return std::sqrt(o2);
+  }
 
  private:
   struct Domain {
@@ -111,7 +104,6 @@ class NearList {
   std::vector<Domain> dom_;
   std::vector<double> x1_, y1_, z1_;
   Vec3 edges1_{0.0, 0.0, 0.0};
-  double offset_ = 0.0;
 };
 
 }  // namespace jamlines::producer

@@ -218,10 +218,10 @@ inline void publish_step(std::atomic<std::int64_t>& step, std::int64_t value) {
   if (passive_waits()) step.notify_all();
 }
 
-/// The arrays of the drift loop (Dynamics::advance), and its constants.
+/// The arrays of the kick and drift loop (Dynamics::advance), and its constants.
 struct DriftArrays {
-  double *x, *y, *z, *vx, *vy, *vz;
-  const double *fx, *fy, *fz, *im, *rad;
+  double *x, *y, *z, *vx, *vy, *vz, *fx, *fy, *fz;
+  const double *im, *rad;
   Packed4 *P, *W;
   const double *x0, *y0, *z0;  // the Verlet list's reference positions
   const double *x1, *y1, *z1;  // the near list's
@@ -230,65 +230,94 @@ struct DriftConstants {
   double hdt, s, dts2, lx, ly, lz, sx0, sy0, sz0, sx1, sy1, sz1;
   MinimumImage mi;
 };
+/// The kick's own inputs: a domain's contact forces (zeroed as they are read) and gamma_b.
+struct KickInput {
+  Packed4* F = nullptr;
+  double gamma_b = 0.0;
+};
 
-/// The first kick and the drift of particles [begin, end) (Dynamics::step, integrator.hpp),
-/// with the maxima of one step's drift (d2), of the predicted velocity (p2) and of the
-/// displacement since the Verlet list's build (u2) or, with Near, since the near list's
-/// (n2; the caller bounds u2 from it, NearList::verlet_offset()). A function of its own
-/// with its arrays as restrict locals: as a lambda (captures by reference) GCC vectorised
-/// it with gathers, 3x slower.
-template <bool Near>
-void drift(const DriftArrays& arr, const DriftConstants& c, std::size_t begin, std::size_t end, double& max_u2,
-           double& max_d2, double& max_p2, double& max_n2, double& probe) {
+/// Particles [begin, end) through the end of one step and (Drift) the start of the next
+/// (Dynamics::step, integrator.hpp). With Kick, the last kick of a step: the total force
+/// F_contact - gamma_b v~ into (fx, fy, fz), from the domain's contact forces F (which it
+/// zeroes for the next step's sums: the line is at hand), and v(t+dt) = v' + dt/2 a(t+dt).
+/// With Drift, the first kick and the drift of a step: v' = v(t) + dt/2 a(t), v~ and the
+/// new position (records W and P too), with the maxima of one step's drift (d2), of the
+/// predicted velocity (p2) and of the displacement since the Verlet list's build (u2) or,
+/// with Near, since the near list's (n2; the caller bounds u2 from it,
+/// NearList::verlet_offset()). Kick and Drift together are one step's end and the next
+/// one's start in one pass over the particles: the same operations as the two passes,
+/// so the same bits (-ffp-contract=off), with one read of the arrays instead of two (the
+/// step's data, ~1.6 MB at N = 6000, is past the L2 cache: at a fixed box, delta = 0.15,
+/// one thread took 124 against 130-132 us a step, two threads 1-2 % less). A function of
+/// its own with its arrays as restrict locals: as a lambda (captures by reference) GCC
+/// vectorised the drift with gathers, 3x slower.
+template <bool Kick, bool Drift, bool Near>
+void kick_drift(const DriftArrays& arr, const DriftConstants& c, const KickInput& kin, std::size_t begin,
+                std::size_t end, double& max_u2, double& max_d2, double& max_p2, double& max_n2, double& probe) {
   double* __restrict x = arr.x;
   double* __restrict y = arr.y;
   double* __restrict z = arr.z;
   double* __restrict vx = arr.vx;
   double* __restrict vy = arr.vy;
   double* __restrict vz = arr.vz;
-  const double* __restrict fx = arr.fx;
-  const double* __restrict fy = arr.fy;
-  const double* __restrict fz = arr.fz;
+  double* __restrict fx = arr.fx;
+  double* __restrict fy = arr.fy;
+  double* __restrict fz = arr.fz;
   const double* __restrict im = arr.im;
   const double* __restrict rad = arr.rad;
   Packed4* __restrict P = arr.P;
   Packed4* __restrict W = arr.W;
+  Packed4* __restrict F = kin.F;
   const double* __restrict x0 = arr.x0;
   const double* __restrict y0 = arr.y0;
   const double* __restrict z0 = arr.z0;
   const double* __restrict x1 = arr.x1;
   const double* __restrict y1 = arr.y1;
   const double* __restrict z1 = arr.z1;
-  const double hdt = c.hdt, s = c.s, dts2 = c.dts2, lx = c.lx, ly = c.ly, lz = c.lz;
+  const double hdt = c.hdt, s = c.s, dts2 = c.dts2, lx = c.lx, ly = c.ly, lz = c.lz, gb = kin.gamma_b;
   const double sx0 = c.sx0, sy0 = c.sy0, sz0 = c.sz0, sx1 = c.sx1, sy1 = c.sy1, sz1 = c.sz1;
   const MinimumImage mi = c.mi;
   double mu2 = max_u2, md2 = max_d2, mp2 = max_p2, mn2 = max_n2, pr = probe;
 #pragma omp simd reduction(max : mu2, md2, mp2, mn2) reduction(+ : pr)
   for (std::size_t i = begin; i < end; ++i) {
     const double h = hdt * im[i];
-    const double ax = h * fx[i], ay = h * fy[i], az = h * fz[i];
-    const double wx = vx[i] + ax, wy = vy[i] + ay, wz = vz[i] + az;  // v' = v(t) + dt/2 a(t)
-    vx[i] = wx, vy[i] = wy, vz[i] = wz;
-    const double px = wx + ax, py = wy + ay, pz = wz + az;  // v~ = v' + dt/2 a(t)
-    W[i] = Packed4{{px, py, pz, 0.0}};
-    const double nx = wrap_once(s * x[i] + dts2 * wx, lx);
-    const double ny = wrap_once(s * y[i] + dts2 * wy, ly);
-    const double nz = wrap_once(s * z[i] + dts2 * wz, lz);
-    x[i] = nx, y[i] = ny, z[i] = nz;
-    P[i] = Packed4{{nx, ny, nz, rad[i]}};
-    const double d2 = (wx * wx + wy * wy + wz * wz) * (dts2 * dts2);
-    md2 = std::max(md2, d2);
-    mp2 = std::max(mp2, px * px + py * py + pz * pz);
-    if constexpr (Near) {
-      const double qx = mi.x(nx - sx1 * x1[i]), qy = mi.y(ny - sy1 * y1[i]), qz = mi.z(nz - sz1 * z1[i]);
-      const double q2 = qx * qx + qy * qy + qz * qz;
-      pr += d2 + q2;  // only to catch NaN or inf (any order gives a finite sum of finite terms)
-      mn2 = std::max(mn2, q2);
+    double tx, ty, tz, ux, uy, uz;
+    if constexpr (Kick) {
+      tx = F[i].v[0] - gb * W[i].v[0], ty = F[i].v[1] - gb * W[i].v[1], tz = F[i].v[2] - gb * W[i].v[2];
+      fx[i] = tx, fy[i] = ty, fz[i] = tz;
+      F[i].v[0] = 0.0, F[i].v[1] = 0.0, F[i].v[2] = 0.0, F[i].v[3] = 0.0;  // (an aggregate store kept GCC from vectorising)
+      ux = vx[i] + h * tx, uy = vy[i] + h * ty, uz = vz[i] + h * tz;  // v(t+dt) = v' + dt/2 a(t+dt)
     } else {
-      const double ux = mi.x(nx - sx0 * x0[i]), uy = mi.y(ny - sy0 * y0[i]), uz = mi.z(nz - sz0 * z0[i]);
-      const double u2 = ux * ux + uy * uy + uz * uz;
-      pr += d2 + u2;
-      mu2 = std::max(mu2, u2);
+      tx = fx[i], ty = fy[i], tz = fz[i];
+      ux = vx[i], uy = vy[i], uz = vz[i];
+    }
+    if constexpr (!Drift) {
+      vx[i] = ux, vy[i] = uy, vz[i] = uz;
+    } else {
+      const double ax = h * tx, ay = h * ty, az = h * tz;
+      const double wx = ux + ax, wy = uy + ay, wz = uz + az;  // v' = v(t) + dt/2 a(t)
+      vx[i] = wx, vy[i] = wy, vz[i] = wz;
+      const double px = wx + ax, py = wy + ay, pz = wz + az;  // v~ = v' + dt/2 a(t)
+      W[i] = Packed4{{px, py, pz, 0.0}};
+      const double nx = wrap_once(s * x[i] + dts2 * wx, lx);
+      const double ny = wrap_once(s * y[i] + dts2 * wy, ly);
+      const double nz = wrap_once(s * z[i] + dts2 * wz, lz);
+      x[i] = nx, y[i] = ny, z[i] = nz;
+      P[i] = Packed4{{nx, ny, nz, rad[i]}};
+      const double d2 = (wx * wx + wy * wy + wz * wz) * (dts2 * dts2);
+      md2 = std::max(md2, d2);
+      mp2 = std::max(mp2, px * px + py * py + pz * pz);
+      if constexpr (Near) {
+        const double qx = mi.x(nx - sx1 * x1[i]), qy = mi.y(ny - sy1 * y1[i]), qz = mi.z(nz - sz1 * z1[i]);
+        const double q2 = qx * qx + qy * qy + qz * qz;
+        pr += d2 + q2;  // only to catch NaN or inf (any order gives a finite sum of finite terms)
+        mn2 = std::max(mn2, q2);
+      } else {
+        const double qx = mi.x(nx - sx0 * x0[i]), qy = mi.y(ny - sy0 * y0[i]), qz = mi.z(nz - sz0 * z0[i]);
+        const double u2 = qx * qx + qy * qy + qz * qz;
+        pr += d2 + u2;
+        mu2 = std::max(mu2, u2);
+      }
     }
   }
   max_u2 = mu2, max_d2 = md2, max_p2 = mp2, max_n2 = mn2, probe = pr;
@@ -298,7 +327,7 @@ void drift(const DriftArrays& arr, const DriftConstants& c, std::size_t begin, s
 /// owner's last kick and this step's first kick and drift of each particle exported
 /// there, replayed from the slot's own state (position and radius in P, v' and 1/m in gv)
 /// and the total force the owner's kick used (gf, three per slot, which the owner wrote
-/// after that kick). The operations of forces_and_kick's kick and of drift<>, in the same
+/// after that kick). The operations of kick_drift's kick and drift, in the same
 /// order (the producer is compiled without contraction into FMA): the slots get the bits of
 /// the owner's records (test GhostSlots.AdvancedInPlaceTheyHoldTheirParticlesRecordsToTheBit).
 /// A step then moves 24 bytes a slot from the owner's cache to the reader's, where copying
@@ -335,7 +364,7 @@ void copy_ghost_velocities(const NeighborList& list, std::size_t d, const double
   }
 }
 
-/// The largest |x - s0 x0|^2 (minimum image) over particles [begin, end): drift<false>'s
+/// The largest |x - s0 x0|^2 (minimum image) over particles [begin, end): kick_drift's
 /// u2, for steps whose drift loop bounded it instead.
 double max_displacement2(const double* __restrict x, const double* __restrict y, const double* __restrict z,
                          const double* __restrict x0, const double* __restrict y0, const double* __restrict z0,
@@ -418,27 +447,45 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
     double* __restrict fy = p_.fy.data();
     double* __restrict fz = p_.fz.data();
     const double* __restrict im = p_.inv_mass.data();
+    // The next step's first kick and drift, in the same pass as this step's last kick
+    // (kick_drift): its arrays and constants, whether it tests the near list's
+    // displacement, and the maxima it accumulates into.
+    struct NextDrift {
+      const DriftArrays* arrays;
+      const DriftConstants* consts;
+      bool near;
+      StepMaxima* maxima;
+    };
+    const DriftConstants kick_consts{hdt, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, MinimumImage(box_)};
     // The forces and the final kick of domain d's particles (no other thread writes those
     // forces): background medium on the velocity relative to the affine flow,
-    // v(t+dt) = v' + dt/2 a(t+dt). Then the forces of its particles that other domains
-    // read, for drift_ghosts, and the step number of those forces (force_done_).
+    // v(t+dt) = v' + dt/2 a(t+dt); with `next`, the next step's drift of them too. Then the
+    // forces of its particles that other domains read, for drift_ghosts, and the step
+    // number of those forces (force_done_).
     auto forces_and_kick = [&](std::size_t d, const PairForceInput& in, NearList* near_list, bool build_near,
-                               ContactSums* row_sums, bool own_zeroed, std::int64_t k) {
+                               ContactSums* row_sums, bool own_zeroed, std::int64_t k, const NextDrift* next) {
       if (build_near) near_list->build_domain(in, list_, d);
       contact_forces_domain(in, list_, prm_.contact, d, force_[d], row_sums, near_list, own_zeroed);
-      Packed4* __restrict F = force_[d].data();
-      const Packed4* __restrict Wk = vel4_.data();
+      const KickInput kin{force_[d].data(), gb};
       for (int sp = 0; sp < 2; ++sp) {
         std::size_t begin, end;
         list_.range(d, sp, begin, end);
-#pragma omp simd
-        for (std::size_t i = begin; i < end; ++i) {
-          const double tx = F[i].v[0] - gb * Wk[i].v[0], ty = F[i].v[1] - gb * Wk[i].v[1];
-          const double tz = F[i].v[2] - gb * Wk[i].v[2];
-          fx[i] = tx, fy[i] = ty, fz[i] = tz;
-          const double h = hdt * im[i];
-          vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
-          F[i] = Packed4{};  // zero for the next step's sums: the line is at hand here
+        if (next == nullptr) {
+          // The records as they are now (a list build in this step may have moved them).
+          const DriftArrays kick_arrays{p_.x.data(), p_.y.data(), p_.z.data(), vx, vy, vz, fx, fy, fz, im,
+                                        p_.radius.data(), pos4_.data(), vel4_.data(), nullptr, nullptr, nullptr,
+                                        nullptr, nullptr, nullptr};
+          StepMaxima none;
+          kick_drift<true, false, false>(kick_arrays, kick_consts, kin, begin, end, none.u2, none.d2, none.p2,
+                                         none.n2, none.probe);
+        } else {
+          StepMaxima& m = *next->maxima;
+          if (next->near)
+            kick_drift<true, true, true>(*next->arrays, *next->consts, kin, begin, end, m.u2, m.d2, m.p2, m.n2,
+                                         m.probe);
+          else
+            kick_drift<true, true, false>(*next->arrays, *next->consts, kin, begin, end, m.u2, m.d2, m.p2, m.n2,
+                                          m.probe);
         }
       }
       if (nd > 1) {
@@ -471,10 +518,11 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
     // the step's one barrier every thread reduces the drift's maxima in thread order and
     // makes the same plan (plan_step, a pure function of them and of state that every
     // thread keeps alike); unless it rebuilds the Verlet list or needs the exact Verlet
-    // test, each thread goes on to its domains' forces and kick, and to the next step. With
-    // two threads nothing else waits between the steps: a thread advances the other's
-    // ghost slots once that thread's kick has written the forces (force_done_), after its
-    // own drift. A step that rebuilds the Verlet list or needs the exact test ends the
+    // test, each thread goes on to its domains' forces and kick, and to the next step,
+    // whose first kick and drift of its particles run in the same pass as this kick
+    // (kick_drift) when the region makes that step. With two threads nothing else waits
+    // between the steps: a thread advances the other's ghost slots once that thread's kick
+    // has written the forces (force_done_), after its own drift. A step that rebuilds the Verlet list or needs the exact test ends the
     // region after its plan and finishes below (the list build runs parallel regions of its
     // own); the next step starts a new region. The members that change from step to step
     // are kept per thread in the region and set after it.
@@ -507,29 +555,37 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
       bool open = false;
       Packed4* __restrict P = pos4_.data();
       Packed4* __restrict W = vel4_.data();
+      // Whether this step's first kick and drift of the thread's own particles ran in the
+      // last step's kick pass (kick_drift), and the maxima they gave.
+      bool drifted = false;
+      StepMaxima drifted_max;
       for (; j < seg; ++j) {
         const StepBox& sb = boxes[done + j];
         const std::int64_t k = first + static_cast<std::int64_t>(j) + 1;  // this step's number
         const bool near = near_.has_value() && !near_stale;
         const StepGeometry g = step_geometry(sb, scale, ref_edges_, dt, list_, near ? &*near_ : nullptr, near_edges);
-        const DriftArrays arrays{p_.x.data(), p_.y.data(), p_.z.data(), vx, vy, vz, fx, fy, fz, im,
-                                 p_.radius.data(), P, W, list_.ref_x().data(), list_.ref_y().data(),
-                                 list_.ref_z().data(), g.x1, g.y1, g.z1};
         const Clock::time_point t0 = balance ? Clock::now() : Clock::time_point{};
-        StepMaxima m;
-        for (std::size_t d = tid; d < nd; d += nt) {
-          for (int sp = 0; sp < 2; ++sp) {
-            std::size_t begin, end;
-            list_.range(d, sp, begin, end);
-            if (near)
-              drift<true>(arrays, g.consts, begin, end, m.u2, m.d2, m.p2, m.n2, m.probe);
-            else
-              drift<false>(arrays, g.consts, begin, end, m.u2, m.d2, m.p2, m.n2, m.probe);
-          }
-          if (nd > 1 && copy_state) {  // after a build (and again below if this step rebuilds)
-            copy_ghosts(list_, d, n, P);
-            copy_ghosts(list_, d, n, W);
-            copy_ghost_velocities(list_, d, vx, vy, vz, im, ghost_vel_.data());
+        StepMaxima m = drifted_max;
+        if (!drifted) {
+          const DriftArrays arrays{p_.x.data(), p_.y.data(), p_.z.data(), vx, vy, vz, fx, fy, fz, im,
+                                   p_.radius.data(), P, W, list_.ref_x().data(), list_.ref_y().data(),
+                                   list_.ref_z().data(), g.x1, g.y1, g.z1};
+          for (std::size_t d = tid; d < nd; d += nt) {
+            for (int sp = 0; sp < 2; ++sp) {
+              std::size_t begin, end;
+              list_.range(d, sp, begin, end);
+              if (near)
+                kick_drift<false, true, true>(arrays, g.consts, KickInput{}, begin, end, m.u2, m.d2, m.p2, m.n2,
+                                              m.probe);
+              else
+                kick_drift<false, true, false>(arrays, g.consts, KickInput{}, begin, end, m.u2, m.d2, m.p2, m.n2,
+                                               m.probe);
+            }
+            if (nd > 1 && copy_state) {  // after a build (and again below if this step rebuilds)
+              copy_ghosts(list_, d, n, P);
+              copy_ghosts(list_, d, n, W);
+              copy_ghost_velocities(list_, d, vx, vy, vz, im, ghost_vel_.data());
+            }
           }
         }
         Clock::duration waited{};
@@ -573,21 +629,36 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
         in.strain_rate = sb.rate_new;
         in.touch_margin = pl.margin;
         const bool observe = observe_in_segment && j + 1 == seg;
-        if (nd > 1) prefetch_other_ghosts(tid, nt, copy_state);
-        for (std::size_t d = tid; d < nd; d += nt)
-          forces_and_kick(d, in, near_list, pl.build_near, observe ? row_sums_.data() : nullptr, zeroed, k);
-        if (balance && nt == nd) {
-          balancer_.record(tid, std::chrono::duration<double>((t1 - t0 - waited) + (Clock::now() - t2)).count());
-          ++timed;
-        }
         // The state the next step starts from, alike on every thread.
+        const bool copied = copy_state, zeroed_before = zeroed;
         scale = sb.scale_new;
         margin = pl.margin;
         near_stale = pl.near_stale && !pl.build_near;
         if (pl.build_near) near_edges = g.box.edges(), ++near_builds;
         zeroed = true;
         copy_state = false;
-        if (!(std::sqrt(pl.maxima.d2) <= stop_displacement)) {  // the caller stops after this step
+        const bool stop = !(std::sqrt(pl.maxima.d2) <= stop_displacement);  // the caller stops after this step
+        // The next step's drift in this step's kick pass, if the region makes that step.
+        drifted = !stop && j + 1 < seg;
+        drifted_max = StepMaxima{};
+        const bool near_next = near_.has_value() && !near_stale;
+        const StepGeometry g_next =
+            drifted ? step_geometry(boxes[done + j + 1], scale, ref_edges_, dt, list_, near_next ? &*near_ : nullptr,
+                                    near_edges)
+                    : g;
+        const DriftArrays arrays_next{p_.x.data(), p_.y.data(), p_.z.data(), vx, vy, vz, fx, fy, fz, im,
+                                      p_.radius.data(), P, W, list_.ref_x().data(), list_.ref_y().data(),
+                                      list_.ref_z().data(), g_next.x1, g_next.y1, g_next.z1};
+        const NextDrift next{&arrays_next, &g_next.consts, near_next, &drifted_max};
+        if (nd > 1) prefetch_other_ghosts(tid, nt, copied);
+        for (std::size_t d = tid; d < nd; d += nt)
+          forces_and_kick(d, in, near_list, pl.build_near, observe ? row_sums_.data() : nullptr, zeroed_before, k,
+                          drifted ? &next : nullptr);
+        if (balance && nt == nd) {
+          balancer_.record(tid, std::chrono::duration<double>((t1 - t0 - waited) + (Clock::now() - t2)).count());
+          ++timed;
+        }
+        if (stop) {
           ++j;
           break;
         }
@@ -696,7 +767,7 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
         prefetch_other_ghosts(tid, nt, copied);
       }
       for (std::size_t d = tid; d < nd; d += nt)
-        forces_and_kick(d, in, near_list, plan.build_near, observe ? row_sums_.data() : nullptr, zeroed, k);
+        forces_and_kick(d, in, near_list, plan.build_near, observe ? row_sums_.data() : nullptr, zeroed, k, nullptr);
     }
     last.rebuilt = plan.rebuild;
     ghosts_stale_ = false;  // copied in this step, or advanced

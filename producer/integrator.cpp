@@ -12,6 +12,9 @@
 
 #include <fmt/core.h>
 #include <omp.h>
+#if defined(__AVX__)
+#include <immintrin.h>
+#endif
 
 #include "producer/periodic.hpp"
 #include "producer/thread_domains.hpp"
@@ -81,7 +84,15 @@ void Dynamics::build_list() {
   pos4_.resize(records);
   vel4_.resize(records);
   ghost_vel_.resize(list_.ghosts());
-  ghost_force_.resize(3 * list_.ghosts());
+  // Each domain's block of ghost forces starts on a cache line (write_ghost_forces), in
+  // one buffer with a line of slack for the alignment.
+  gf_base_.assign(list_.domains(), 0);
+  std::size_t gf_size = 0;
+  for (std::size_t d = 0; list_.domains() > 1 && d < list_.domains(); ++d) {  // (one domain: no exports)
+    gf_base_[d] = gf_size;
+    gf_size += (3 * list_.exports(d).size() + 7) / 8 * 8;
+  }
+  ghost_force_.assign(gf_size + 8, 0.0);
   ghosts_stale_ = true;
   for (ForceDone& f : force_done_) f.step.store(-1);
 }
@@ -323,6 +334,38 @@ void kick_drift(const DriftArrays& arr, const DriftConstants& c, const KickInput
   max_u2 = mu2, max_d2 = md2, max_p2 = mp2, max_n2 = mn2, probe = pr;
 }
 
+/// The total forces of a domain's exported particles `ex` into its block of ghost forces
+/// gf (three per slot; 64-byte aligned, its length rounded up to whole lines), for the
+/// other domain's drift_ghosts. Streaming stores where the machine has them: the block's
+/// lines are in the reader's cache from the step before, and a plain store waits for each
+/// of them to come back (~300 ns a line between this VM's cores); a streaming store
+/// writes the line whole and goes on (bench/core_transfer.cpp: 24 KB written by one core
+/// and read by the other in 2.8 against 7.1 us). Ends with a store fence, so that the
+/// release store that publishes the block (publish_step) comes after it.
+void write_ghost_forces(const std::vector<std::uint32_t>& ex, const double* __restrict fx,
+                        const double* __restrict fy, const double* __restrict fz, double* __restrict gf) {
+  const std::size_t m = ex.size();
+#if defined(__AVX__)
+  alignas(64) double buf[24];
+  for (std::size_t k0 = 0; k0 < m; k0 += 8) {
+    const std::size_t q = std::min<std::size_t>(8, m - k0);
+    for (std::size_t u = 0; u < q; ++u) {
+      const std::uint32_t i = ex[k0 + u];
+      buf[3 * u] = fx[i], buf[3 * u + 1] = fy[i], buf[3 * u + 2] = fz[i];
+    }
+    for (std::size_t u = 3 * q; u < 24; ++u) buf[u] = 0.0;  // the last block's padding
+    const std::size_t quads = (3 * q + 3) / 4;
+    for (std::size_t l = 0; l < quads; ++l) _mm256_stream_pd(gf + 3 * k0 + 4 * l, _mm256_load_pd(buf + 4 * l));
+  }
+  _mm_sfence();
+#else
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::uint32_t i = ex[k];
+    gf[3 * k] = fx[i], gf[3 * k + 1] = fy[i], gf[3 * k + 2] = fz[i];
+  }
+#endif
+}
+
 /// Domain d's ghost slots (threads > 1), advanced by a thread of another domain: the
 /// owner's last kick and this step's first kick and drift of each particle exported
 /// there, replayed from the slot's own state (position and radius in P, v' and 1/m in gv)
@@ -339,7 +382,7 @@ void drift_ghosts(const NeighborList& list, std::size_t d, std::size_t n, const 
   const double hdt = c.hdt, s = c.s, dts2 = c.dts2, lx = c.lx, ly = c.ly, lz = c.lz;
 #pragma omp simd
   for (std::size_t k = b; k < e; ++k) {
-    const double tx = gf[3 * k], ty = gf[3 * k + 1], tz = gf[3 * k + 2];
+    const double tx = gf[3 * (k - b)], ty = gf[3 * (k - b) + 1], tz = gf[3 * (k - b) + 2];
     const double h = hdt * gv[k].v[3];
     const double vx = gv[k].v[0] + h * tx, vy = gv[k].v[1] + h * ty, vz = gv[k].v[2] + h * tz;  // the kick
     const double ax = h * tx, ay = h * ty, az = h * tz;  // the drift
@@ -489,12 +532,7 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
         }
       }
       if (nd > 1) {
-        const std::vector<std::uint32_t>& ex = list_.exports(d);
-        double* __restrict gf = ghost_force_.data() + 3 * list_.ghost_offset(d);
-        for (std::size_t k2 = 0; k2 < ex.size(); ++k2) {
-          const std::uint32_t i = ex[k2];
-          gf[3 * k2] = fx[i], gf[3 * k2 + 1] = fy[i], gf[3 * k2 + 2] = fz[i];
-        }
+        write_ghost_forces(list_.exports(d), fx, fy, fz, ghost_forces(d));
         publish_step(force_done_[d].step, k);
       }
     };
@@ -597,7 +635,7 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
                 wait_for_step(force_done_[d].step, k - 1);
                 if (balance) waited = Clock::now() - w0;
               }
-              drift_ghosts(list_, d, n, g.consts, ghost_force_.data(), ghost_vel_.data(), P, W);
+              drift_ghosts(list_, d, n, g.consts, ghost_forces(d), ghost_vel_.data(), P, W);
             }
         StepMaxima* const r = red + (static_cast<std::size_t>(k) & 1u) * nt;  // two sets: see the flags
         r[tid] = m;

@@ -206,7 +206,12 @@ class Dynamics {
   // last kick (3 per slot, written by the owner); stale after a list build, until the
   // owners have copied their particles' records and state into the new slots.
   Packed4Array ghost_vel_;
-  std::vector<double> ghost_force_;
+  std::vector<double> ghost_force_;  // domain d's block at ghost_forces(d)
+  std::vector<std::size_t> gf_base_;  // per domain: its block's offset from the aligned start (doubles, whole lines)
+  double* ghost_forces(std::size_t d) {
+    const auto a = (reinterpret_cast<std::uintptr_t>(ghost_force_.data()) + 63) & ~static_cast<std::uintptr_t>(63);
+    return reinterpret_cast<double*>(a) + gf_base_[d];
+  }
   bool ghosts_stale_ = true;
   std::vector<StepMaxima> drift_max_;  // two sets (by step parity) of one per thread, reduced in thread order
   /// Per domain: the last step whose forces its kick wrote for drift_ghosts (-1 after a

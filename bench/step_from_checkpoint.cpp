@@ -86,13 +86,17 @@ int main(int argc, char** argv) {
     double best = INFINITY;
     if (builds) {
       NeighborList list = d.list();
+      double sum = 0.0;
       for (int b = 0; b < blocks; ++b) {
         const auto t0 = std::chrono::steady_clock::now();
         for (int s = 0; s < steps; ++s) list.build(d.state(), d.box());
-        best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / steps);
+        const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / steps;
+        best = std::min(best, t);
+        sum += t;
       }
-      std::printf("%s: %d thread(s): %.1f us per list build (fastest of %d blocks of %d), %zu pairs, %zu ghosts\n",
-                  path.c_str(), threads, best * 1e6, blocks, steps, list.pairs(), list.ghosts());
+      std::printf("%s: %d thread(s): %.1f us per list build (fastest of %d blocks of %d; mean %.1f us), %zu pairs, "
+                  "%zu ghosts\n",
+                  path.c_str(), threads, best * 1e6, blocks, steps, sum / blocks * 1e6, list.pairs(), list.ghosts());
       return 0;
     }
     double total = 0.0;

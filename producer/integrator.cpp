@@ -249,8 +249,11 @@ struct KickInput {
 
 /// Particles [begin, end) through the end of one step and (Drift) the start of the next
 /// (Dynamics::step, integrator.hpp). With Kick, the last kick of a step: the total force
-/// F_contact - gamma_b v~ into (fx, fy, fz), from the domain's contact forces F (which it
-/// zeroes for the next step's sums: the line is at hand), and v(t+dt) = v' + dt/2 a(t+dt).
+/// F_contact - gamma_b v~ from the domain's contact forces F (which it zeroes for the next
+/// step's sums: the line is at hand), and v(t+dt) = v' + dt/2 a(t+dt); the force goes
+/// into (fx, fy, fz) without Drift, and with it only into the drift: the state between
+/// two steps of one region needs no stored force (the next kick writes it; the region's
+/// last step has no Drift), and not writing it saved 2-4 % of a 1-thread step.
 /// With Drift, the first kick and the drift of a step: v' = v(t) + dt/2 a(t), v~ and the
 /// new position (records W and P too), with the maxima of one step's drift (d2), of the
 /// predicted velocity (p2) and of the displacement since the Verlet list's build (u2) or,
@@ -295,7 +298,7 @@ void kick_drift(const DriftArrays& arr, const DriftConstants& c, const KickInput
     double tx, ty, tz, ux, uy, uz;
     if constexpr (Kick) {
       tx = F[i].v[0] - gb * W[i].v[0], ty = F[i].v[1] - gb * W[i].v[1], tz = F[i].v[2] - gb * W[i].v[2];
-      fx[i] = tx, fy[i] = ty, fz[i] = tz;
+      if constexpr (!Drift) fx[i] = tx, fy[i] = ty, fz[i] = tz;  // (with Drift the next kick writes them)
       F[i].v[0] = 0.0, F[i].v[1] = 0.0, F[i].v[2] = 0.0, F[i].v[3] = 0.0;  // (an aggregate store kept GCC from vectorising)
       ux = vx[i] + h * tx, uy = vy[i] + h * ty, uz = vz[i] + h * tz;  // v(t+dt) = v' + dt/2 a(t+dt)
     } else {
@@ -334,24 +337,29 @@ void kick_drift(const DriftArrays& arr, const DriftConstants& c, const KickInput
   max_u2 = mu2, max_d2 = md2, max_p2 = mp2, max_n2 = mn2, probe = pr;
 }
 
-/// The total forces of a domain's exported particles `ex` into its block of ghost forces
-/// gf (three per slot; 64-byte aligned, its length rounded up to whole lines), for the
-/// other domain's drift_ghosts. Streaming stores where the machine has them: the block's
+/// The total forces of a domain's exported particles `ex`, F - gamma_b v~ from their
+/// contact forces F and records W (kick_drift's expression, so its bits), into its block
+/// of ghost forces gf (three per slot; 64-byte aligned, its length rounded up to whole
+/// lines), for the other domain's drift_ghosts; before the kick, which zeroes F and, with
+/// the next step's drift, writes no total forces of its own (the next kick does). Streaming stores where the machine has them: the block's
 /// lines are in the reader's cache from the step before, and a plain store waits for each
 /// of them to come back (~300 ns a line between this VM's cores); a streaming store
 /// writes the line whole and goes on (bench/core_transfer.cpp: 24 KB written by one core
 /// and read by the other in 2.8 against 7.1 us). Ends with a store fence, so that the
 /// release store that publishes the block (publish_step) comes after it.
-void write_ghost_forces(const std::vector<std::uint32_t>& ex, const double* __restrict fx,
-                        const double* __restrict fy, const double* __restrict fz, double* __restrict gf) {
+void write_ghost_forces(const std::vector<std::uint32_t>& ex, const KickInput& kin, const Packed4* __restrict W,
+                        double* __restrict gf) {
   const std::size_t m = ex.size();
+  const Packed4* __restrict F = kin.F;
+  const double gb = kin.gamma_b;
 #if defined(__AVX__)
   alignas(64) double buf[24];
   for (std::size_t k0 = 0; k0 < m; k0 += 8) {
     const std::size_t q = std::min<std::size_t>(8, m - k0);
     for (std::size_t u = 0; u < q; ++u) {
       const std::uint32_t i = ex[k0 + u];
-      buf[3 * u] = fx[i], buf[3 * u + 1] = fy[i], buf[3 * u + 2] = fz[i];
+      buf[3 * u] = F[i].v[0] - gb * W[i].v[0], buf[3 * u + 1] = F[i].v[1] - gb * W[i].v[1];
+      buf[3 * u + 2] = F[i].v[2] - gb * W[i].v[2];
     }
     for (std::size_t u = 3 * q; u < 24; ++u) buf[u] = 0.0;  // the last block's padding
     const std::size_t quads = (3 * q + 3) / 4;
@@ -361,7 +369,8 @@ void write_ghost_forces(const std::vector<std::uint32_t>& ex, const double* __re
 #else
   for (std::size_t k = 0; k < m; ++k) {
     const std::uint32_t i = ex[k];
-    gf[3 * k] = fx[i], gf[3 * k + 1] = fy[i], gf[3 * k + 2] = fz[i];
+    gf[3 * k] = F[i].v[0] - gb * W[i].v[0], gf[3 * k + 1] = F[i].v[1] - gb * W[i].v[1];
+    gf[3 * k + 2] = F[i].v[2] - gb * W[i].v[2];
   }
 #endif
 }
@@ -510,6 +519,9 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
       if (build_near) near_list->build_domain(in, list_, d);
       contact_forces_domain(in, list_, prm_.contact, d, force_[d], row_sums, near_list, own_zeroed);
       const KickInput kin{force_[d].data(), gb};
+      // The exported particles' total forces first (kick_drift's expression, so the same
+      // bits), while the contact forces and v~ are still there.
+      if (nd > 1) write_ghost_forces(list_.exports(d), kin, vel4_.data(), ghost_forces(d));
       for (int sp = 0; sp < 2; ++sp) {
         std::size_t begin, end;
         list_.range(d, sp, begin, end);
@@ -531,10 +543,7 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
                                           m.probe);
         }
       }
-      if (nd > 1) {
-        write_ghost_forces(list_.exports(d), fx, fy, fz, ghost_forces(d));
-        publish_step(force_done_[d].step, k);
-      }
+      if (nd > 1) publish_step(force_done_[d].step, k);
     };
     // Domain d's ghost slots are advanced by the thread of the domain after it
     // (drift_ghosts), or, after a list build, copied by d's own (ghosts_stale_).

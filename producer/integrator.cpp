@@ -110,6 +110,7 @@ void Dynamics::repartition() {
   for (std::size_t k = 0; k < from.size(); ++k) order[k] = order_[from[k]];
   order_ = std::move(order);
   for (std::size_t k = 0; k < order_.size(); ++k) inverse_[order_[k]] = static_cast<std::uint32_t>(k);
+  pack_positions();  // the drift reads the records (kick_drift)
   build_list();
 }
 
@@ -231,8 +232,8 @@ inline void publish_step(std::atomic<std::int64_t>& step, std::int64_t value) {
 
 /// The arrays of the kick and drift loop (Dynamics::advance), and its constants.
 struct DriftArrays {
-  double *x, *y, *z, *vx, *vy, *vz, *fx, *fy, *fz;
-  const double *im, *rad;
+  double *vx, *vy, *vz, *fx, *fy, *fz;
+  const double* im;
   Packed4 *P, *W;
   const double *x0, *y0, *z0;  // the Verlet list's reference positions
   const double *x1, *y1, *z1;  // the near list's
@@ -268,9 +269,6 @@ struct KickInput {
 template <bool Kick, bool Drift, bool Near>
 void kick_drift(const DriftArrays& arr, const DriftConstants& c, const KickInput& kin, std::size_t begin,
                 std::size_t end, double& max_u2, double& max_d2, double& max_p2, double& max_n2, double& probe) {
-  double* __restrict x = arr.x;
-  double* __restrict y = arr.y;
-  double* __restrict z = arr.z;
   double* __restrict vx = arr.vx;
   double* __restrict vy = arr.vy;
   double* __restrict vz = arr.vz;
@@ -278,7 +276,6 @@ void kick_drift(const DriftArrays& arr, const DriftConstants& c, const KickInput
   double* __restrict fy = arr.fy;
   double* __restrict fz = arr.fz;
   const double* __restrict im = arr.im;
-  const double* __restrict rad = arr.rad;
   Packed4* __restrict P = arr.P;
   Packed4* __restrict W = arr.W;
   Packed4* __restrict F = kin.F;
@@ -313,11 +310,13 @@ void kick_drift(const DriftArrays& arr, const DriftConstants& c, const KickInput
       vx[i] = wx, vy[i] = wy, vz[i] = wz;
       const double px = wx + ax, py = wy + ay, pz = wz + az;  // v~ = v' + dt/2 a(t)
       W[i] = Packed4{{px, py, pz, 0.0}};
-      const double nx = wrap_once(s * x[i] + dts2 * wx, lx);
-      const double ny = wrap_once(s * y[i] + dts2 * wy, ly);
-      const double nz = wrap_once(s * z[i] + dts2 * wz, lz);
-      x[i] = nx, y[i] = ny, z[i] = nz;
-      P[i] = Packed4{{nx, ny, nz, rad[i]}};
+      // The positions from the records (the state's x, y, z follow at the region's end,
+      // sync_positions): a pass reads one 32-byte record instead of four arrays and
+      // writes it alone.
+      const double nx = wrap_once(s * P[i].v[0] + dts2 * wx, lx);
+      const double ny = wrap_once(s * P[i].v[1] + dts2 * wy, ly);
+      const double nz = wrap_once(s * P[i].v[2] + dts2 * wz, lz);
+      P[i].v[0] = nx, P[i].v[1] = ny, P[i].v[2] = nz;
       const double d2 = (wx * wx + wy * wy + wz * wz) * (dts2 * dts2);
       md2 = std::max(md2, d2);
       mp2 = std::max(mp2, px * px + py * py + pz * pz);
@@ -335,6 +334,13 @@ void kick_drift(const DriftArrays& arr, const DriftConstants& c, const KickInput
     }
   }
   max_u2 = mu2, max_d2 = md2, max_p2 = mp2, max_n2 = mn2, probe = pr;
+}
+
+/// x, y, z of particles [begin, end) from their records P (kick_drift writes only those).
+void sync_positions(const Packed4* __restrict P, double* __restrict x, double* __restrict y, double* __restrict z,
+                    std::size_t begin, std::size_t end) {
+#pragma omp simd
+  for (std::size_t i = begin; i < end; ++i) x[i] = P[i].v[0], y[i] = P[i].v[1], z[i] = P[i].v[2];
 }
 
 /// The total forces of a domain's exported particles `ex`, F - gamma_b v~ from their
@@ -527,8 +533,7 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
         list_.range(d, sp, begin, end);
         if (next == nullptr) {
           // The records as they are now (a list build in this step may have moved them).
-          const DriftArrays kick_arrays{p_.x.data(), p_.y.data(), p_.z.data(), vx, vy, vz, fx, fy, fz, im,
-                                        p_.radius.data(), pos4_.data(), vel4_.data(), nullptr, nullptr, nullptr,
+          const DriftArrays kick_arrays{vx, vy, vz, fx, fy, fz, im, pos4_.data(), vel4_.data(), nullptr, nullptr, nullptr,
                                         nullptr, nullptr, nullptr};
           StepMaxima none;
           kick_drift<true, false, false>(kick_arrays, kick_consts, kin, begin, end, none.u2, none.d2, none.p2,
@@ -614,8 +619,7 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
         const Clock::time_point t0 = balance ? Clock::now() : Clock::time_point{};
         StepMaxima m = drifted_max;
         if (!drifted) {
-          const DriftArrays arrays{p_.x.data(), p_.y.data(), p_.z.data(), vx, vy, vz, fx, fy, fz, im,
-                                   p_.radius.data(), P, W, list_.ref_x().data(), list_.ref_y().data(),
+          const DriftArrays arrays{vx, vy, vz, fx, fy, fz, im, P, W, list_.ref_x().data(), list_.ref_y().data(),
                                    list_.ref_z().data(), g.x1, g.y1, g.z1};
           for (std::size_t d = tid; d < nd; d += nt) {
             for (int sp = 0; sp < 2; ++sp) {
@@ -693,8 +697,7 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
             drifted ? step_geometry(boxes[done + j + 1], scale, ref_edges_, dt, list_, near_next ? &*near_ : nullptr,
                                     near_edges)
                     : g;
-        const DriftArrays arrays_next{p_.x.data(), p_.y.data(), p_.z.data(), vx, vy, vz, fx, fy, fz, im,
-                                      p_.radius.data(), P, W, list_.ref_x().data(), list_.ref_y().data(),
+        const DriftArrays arrays_next{vx, vy, vz, fx, fy, fz, im, P, W, list_.ref_x().data(), list_.ref_y().data(),
                                       list_.ref_z().data(), g_next.x1, g_next.y1, g_next.z1};
         const NextDrift next{&arrays_next, &g_next.consts, near_next, &drifted_max};
         if (nd > 1) prefetch_other_ghosts(tid, nt, copied);
@@ -713,6 +716,13 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
 #pragma omp barrier
         }
       }
+      // The state's positions from the records the drifts wrote (kick_drift).
+      for (std::size_t d = tid; d < nd; d += nt)
+        for (int sp = 0; sp < 2; ++sp) {
+          std::size_t begin, end;
+          list_.range(d, sp, begin, end);
+          sync_positions(P, p_.x.data(), p_.y.data(), p_.z.data(), begin, end);
+        }
       if (tid == 0) {
         out.steps = j, out.open = open, out.plan = pl, out.scale = scale;
         out.near_stale = near_stale, out.zeroed = zeroed, out.copied = copy_state;

@@ -93,3 +93,57 @@ TEST(Advance, StopsAfterTheStepThatMovesAParticleTooFar) {
     EXPECT_TRUE(same_bits(b.particles().x, c.particles().x) && same_bits(b.particles().vx, c.particles().vx));
   }
 }
+
+TEST(Advance, ParticlesFlyFreelyAcrossRebuildsAndTheRepartition) {
+  // No contacts and no background damping: every particle moves on x0 + v t (minimum
+  // image, to round-off), keeping its velocity, through the list rebuilds and the slab
+  // repartition at step 2000 that reorders the particles internally. It fails if a drift
+  // moves one particle's record with another's velocity (the records not repacked in the
+  // new order), or if the state's positions fall behind the records.
+  for (int threads : {1, 2, 3}) {
+    SCOPED_TRACE(::testing::Message() << threads << " threads");
+    DynamicsParams dp = params(threads);
+    dp.gamma_b = 0.0;
+    auto [p, box] = random_start(800, 0.41, 0.3, 0.004, 7, 0.1);
+    // A lattice of 10^3 sites, far apart against the cutoff, and velocities so small that
+    // no two particles come within it over the run.
+    const int m = 10, steps = 2300;
+    const double a = box.edge(0) / m;
+    ASSERT_GT(0.5 * a, 2.0 * p.radius[0] + dp.skin);  // two particles close in by at most a / 2
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      p.x[i] = a * (0.5 + static_cast<double>(i % m));
+      p.y[i] = a * (0.5 + static_cast<double>((i / m) % m));
+      p.z[i] = a * (0.5 + static_cast<double>(i / (m * m)));
+      // Moves of up to ~a/4 over the run (the lists are rebuilt several times).
+      const double v = 0.25 * a / (steps * dp.contact.dt);
+      p.vx[i] = v * std::sin(1.0 + 0.7 * static_cast<double>(i));
+      p.vy[i] = v * std::cos(2.0 + 1.3 * static_cast<double>(i));
+      p.vz[i] = v * std::sin(3.0 + 0.9 * static_cast<double>(i));
+    }
+    Dynamics dyn(p, box, dp);
+    const Dynamics::StepBox fixed{1.0, 1.0, 0.0};
+    const std::vector<Dynamics::StepBox> boxes(64, fixed);
+    for (int done = 0; done < steps;) {
+      const int len = std::min(64, steps - done);
+      StepReport rep;
+      ASSERT_EQ(dyn.advance(boxes.data(), static_cast<std::size_t>(len), true, 1.0, rep),
+                static_cast<std::size_t>(len));
+      ASSERT_EQ(dyn.last_sums().contacts, 0u);
+      done += len;
+    }
+    EXPECT_GE(dyn.list().builds(), 3);
+    const double t = steps * dp.contact.dt;
+    const Particles& q = dyn.particles();
+    double worst = 0.0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      ASSERT_EQ(q.vx[i], p.vx[i]);
+      ASSERT_EQ(q.vz[i], p.vz[i]);
+      const Vec3 d = box.minimum_image(
+          {q.x[i] - (p.x[i] + p.vx[i] * t), q.y[i] - (p.y[i] + p.vy[i] * t), q.z[i] - (p.z[i] + p.vz[i] * t)});
+      worst = std::max({worst, std::abs(d[0]), std::abs(d[1]), std::abs(d[2])});
+    }
+    EXPECT_LT(worst, 1e-9 * box.edge(0));
+    // The internal state's positions are the pair loop's records.
+    for (std::size_t k = 0; k < p.size(); ++k) ASSERT_EQ(dyn.state().x[k], dyn.position_records()[k].v[0]);
+  }
+}

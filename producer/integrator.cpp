@@ -296,7 +296,9 @@ void kick_drift(const DriftArrays& arr, const DriftConstants& c, const KickInput
     if constexpr (Kick) {
       tx = F[i].v[0] - gb * W[i].v[0], ty = F[i].v[1] - gb * W[i].v[1], tz = F[i].v[2] - gb * W[i].v[2];
       if constexpr (!Drift) fx[i] = tx, fy[i] = ty, fz[i] = tz;  // (with Drift the next kick writes them)
-      F[i].v[0] = 0.0, F[i].v[1] = 0.0, F[i].v[2] = 0.0, F[i].v[3] = 0.0;  // (an aggregate store kept GCC from vectorising)
+      // Zeroed for the next step's sums, one element at a time (an aggregate store kept
+      // GCC from vectorising the loop).
+      F[i].v[0] = 0.0, F[i].v[1] = 0.0, F[i].v[2] = 0.0, F[i].v[3] = 0.0;
       ux = vx[i] + h * tx, uy = vy[i] + h * ty, uz = vz[i] + h * tz;  // v(t+dt) = v' + dt/2 a(t+dt)
     } else {
       tx = fx[i], ty = fy[i], tz = fz[i];
@@ -347,12 +349,13 @@ void sync_positions(const Packed4* __restrict P, double* __restrict x, double* _
 /// contact forces F and records W (kick_drift's expression, so its bits), into its block
 /// of ghost forces gf (three per slot; 64-byte aligned, its length rounded up to whole
 /// lines), for the other domain's drift_ghosts; before the kick, which zeroes F and, with
-/// the next step's drift, writes no total forces of its own (the next kick does). Streaming stores where the machine has them: the block's
-/// lines are in the reader's cache from the step before, and a plain store waits for each
-/// of them to come back (~300 ns a line between this VM's cores); a streaming store
-/// writes the line whole and goes on (bench/core_transfer.cpp: 24 KB written by one core
-/// and read by the other in 2.8 against 7.1 us). Ends with a store fence, so that the
-/// release store that publishes the block (publish_step) comes after it.
+/// the next step's drift, writes no total forces of its own (the next kick does).
+/// Streaming stores where the machine has them: the block's lines are in the reader's
+/// cache from the step before, and a plain store waits for each of them to come back
+/// (~300 ns a line between this VM's cores); a streaming store writes the line whole and
+/// goes on (bench/core_transfer.cpp: 24 KB written by one core and read by the other in
+/// 2.8 against 7.1 us). Ends with a store fence, so that the release store that publishes
+/// the block (publish_step) comes after it.
 void write_ghost_forces(const std::vector<std::uint32_t>& ex, const KickInput& kin, const Packed4* __restrict W,
                         double* __restrict gf) {
   const std::size_t m = ex.size();
@@ -533,8 +536,8 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
         list_.range(d, sp, begin, end);
         if (next == nullptr) {
           // The records as they are now (a list build in this step may have moved them).
-          const DriftArrays kick_arrays{vx, vy, vz, fx, fy, fz, im, pos4_.data(), vel4_.data(), nullptr, nullptr, nullptr,
-                                        nullptr, nullptr, nullptr};
+          const DriftArrays kick_arrays{vx, vy, vz, fx, fy, fz, im, pos4_.data(), vel4_.data(),
+                                        nullptr, nullptr, nullptr, nullptr, nullptr, nullptr};
           StepMaxima none;
           kick_drift<true, false, false>(kick_arrays, kick_consts, kin, begin, end, none.u2, none.d2, none.p2,
                                          none.n2, none.probe);
@@ -574,9 +577,10 @@ std::size_t Dynamics::advance(const StepBox* boxes, std::size_t count, bool obse
     // whose first kick and drift of its particles run in the same pass as this kick
     // (kick_drift) when the region makes that step. With two threads nothing else waits
     // between the steps: a thread advances the other's ghost slots once that thread's kick
-    // has written the forces (force_done_), after its own drift. A step that rebuilds the Verlet list or needs the exact test ends the
-    // region after its plan and finishes below (the list build runs parallel regions of its
-    // own); the next step starts a new region. The members that change from step to step
+    // has written the forces (force_done_), after its own drift. A step that rebuilds the
+    // Verlet list or needs the exact test ends the region after its plan and finishes
+    // below (the list build runs parallel regions of its own); the next step starts a new
+    // region. The members that change from step to step
     // are kept per thread in the region and set after it.
     struct Out {
       std::size_t steps = 0;     // steps completed in the region

@@ -255,15 +255,17 @@ struct KickInput {
 /// into (fx, fy, fz) without Drift, and with it only into the drift: the state between
 /// two steps of one region needs no stored force (the next kick writes it; the region's
 /// last step has no Drift), and not writing it saved 2-4 % of a 1-thread step.
-/// With Drift, the first kick and the drift of a step: v' = v(t) + dt/2 a(t), v~ and the
-/// new position (records W and P too), with the maxima of one step's drift (d2), of the
-/// predicted velocity (p2) and of the displacement since the Verlet list's build (u2) or,
-/// with Near, since the near list's (n2; the caller bounds u2 from it,
-/// NearList::verlet_offset()). Kick and Drift together are one step's end and the next
-/// one's start in one pass over the particles: the same operations as the two passes,
-/// so the same bits (-ffp-contract=off), with one read of the arrays instead of two (the
-/// step's data, ~1.6 MB at N = 6000, is past the L2 cache: at a fixed box, delta = 0.15,
-/// one thread took 124 against 130-132 us a step, two threads 1-2 % less). A function of
+/// With Drift, the first kick and the drift of a step: v' = v(t) + dt/2 a(t) into (vx, vy,
+/// vz), v~ into the records W, the new position into the records P only (the caller
+/// copies them to the state at the region's end, sync_positions), with the maxima of one
+/// step's drift (d2), of the predicted velocity (p2) and of the displacement since the
+/// Verlet list's build (u2) or, with Near, since the near list's (n2; the caller bounds u2
+/// from it, NearList::verlet_offset()). Kick and Drift together are one step's end and
+/// the next one's start in one pass over the particles: the same operations as the two
+/// passes, so the same bits (-ffp-contract=off), with one read of the arrays instead of
+/// two (the step's arrays, ~1.6 MB at N = 6000 by their sizes, exceed a Zen 5 core's 1 MB
+/// L2: at a fixed box, delta = 0.15, one thread took 124 against 130-132 us a step, two
+/// threads 1-2 % less). A function of
 /// its own with its arrays as restrict locals: as a lambda (captures by reference) GCC
 /// vectorised the drift with gathers, 3x slower.
 template <bool Kick, bool Drift, bool Near>

@@ -54,7 +54,6 @@ class NearList {
   /// list's skin), or shell() when 0 (outside a parallel region, before build_domain()).
   void prepare(std::size_t n, std::size_t domains, double shell = 0.0);
 
-
   /// The nominal shell (the constructor's), and the shell of the current build.
   double shell() const { return shell_; }
   double built_shell() const { return built_shell_; }

@@ -12,8 +12,8 @@
 #   --points  (delta, X_S) as D:X, one table each (default "0.15:0.2"; the benchmark's:
 #             "0.73:0.3 0.41:0.3 0.15:0.2 0.15:0.1")
 #   --repeat  runs per thread count (default 3)
-#   --work    scratch directory (default: a new one under /tmp, removed at the end)
-#   --keep    keep the scratch directory (the copy, its build and the raw profiles)
+#   --work    scratch directory, kept (default: a new one under /tmp, removed at the end)
+#   --keep    keep the default scratch directory (the copy, its build, the raw profiles)
 # If the patch no longer applies to the commit, refresh it: apply it by hand where it
 # fails, then `git diff producer/integrator.cpp > bench/producer/step_profile.patch`.
 set -euo pipefail
@@ -39,10 +39,13 @@ for point in $POINTS; do
   [[ "$point" =~ ^[0-9.]+:[0-9.]+$ ]] || { echo "step_profile.sh: --points: '$point' is not D:X (e.g. 0.15:0.2)" >&2; exit 2; }
 done
 [ -x "$PY" ] || { echo "step_profile.sh: $PY not found (scripts/setup.sh installs python3-numpy)" >&2; exit 1; }
-[ -n "$WORK" ] || WORK="$(mktemp -d /tmp/jamlines-step-profile.XXXXXX)"
+# A directory given with --work is never removed (it may hold other files): only its copy
+# of the source (WORK/src, a git worktree) is removed at the end.
+if [ -n "$WORK" ]; then KEEP=1; else WORK="$(mktemp -d /tmp/jamlines-step-profile.XXXXXX)"; fi
 mkdir -p "$WORK"
 cleanup() {
   git -C "$SRC" worktree remove --force "$WORK/src" >/dev/null 2>&1 || true
+  git -C "$SRC" worktree prune >/dev/null 2>&1 || true
   [ "$KEEP" = 1 ] || rm -rf "$WORK"
 }
 trap cleanup EXIT
@@ -56,9 +59,9 @@ git -C "$SRC" worktree add --detach "$WORK/src" HEAD >/dev/null 2>&1 ||
 git -C "$WORK/src" apply "$HERE/step_profile.patch" ||
   { echo "step_profile.sh: step_profile.patch does not apply to $commit: refresh it (see --help)" >&2; exit 1; }
 cmake -S "$WORK/src" -B "$WORK/build" -DCMAKE_BUILD_TYPE=Release -DJAMLINES_BUILD_TESTS=OFF -DJAMLINES_BUILD_BENCH=OFF \
-  > "$WORK/configure.log" 2>&1 || { echo "step_profile.sh: cmake failed (see $WORK/configure.log; --keep keeps it)" >&2; exit 1; }
+  > "$WORK/configure.log" 2>&1 || { echo "step_profile.sh: cmake failed (see $WORK/configure.log; --work or --keep keeps it)" >&2; exit 1; }
 cmake --build "$WORK/build" --target jamlines-produce -j "$(nproc)" > "$WORK/build.log" 2>&1 ||
-  { echo "step_profile.sh: build failed (see $WORK/build.log; --keep keeps it)" >&2; exit 1; }
+  { echo "step_profile.sh: build failed (see $WORK/build.log; --work or --keep keeps it)" >&2; exit 1; }
 PRODUCE="$WORK/build/bin/jamlines-produce"
 
 for point in $POINTS; do
@@ -75,7 +78,7 @@ for point in $POINTS; do
       JAMLINES_STEP_PROFILE="$dir/profile_t${t}_r$r.txt" /usr/bin/time -f "%e" -o "$dir/wall_t${t}_r$r.txt" \
         "$PRODUCE" --n 6000 --delta "$delta" --xs "$xs" --seed 1 --time-scale "$ts" --trace-interval "$trace" \
         --dphi 0.02 --threads "$t" --force -o "$WORK/run.h5" 2> "$dir/err_t${t}_r$r.txt" > /dev/null ||
-        { echo "step_profile.sh: jamlines-produce failed (see $dir/err_t${t}_r$r.txt; --keep keeps it)" >&2; exit 1; }
+        { echo "step_profile.sh: jamlines-produce failed (see $dir/err_t${t}_r$r.txt; --work or --keep keeps it)" >&2; exit 1; }
       echo "step_profile.sh: ($delta, $xs) round $r, $t thread(s): $(grep '^done:' "$dir/err_t${t}_r$r.txt")" >&2
     done
   done

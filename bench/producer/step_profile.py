@@ -7,7 +7,7 @@ WORKDIR holds profile_t{1,2}_r{1..REPEAT}.txt (written by the patched jamlines-p
 step_profile.patch: one line per step and thread of Dynamics::advance's parallel region,
 then a #summary line) and wall_t*_r*.txt (/usr/bin/time's elapsed seconds). For each thread
 count the fastest run is shown: seconds per part, per thread, and the 1-thread time over
-the 2-thread thread's mean (2 where a part's work halves at the same speed).
+the mean of the 2-thread run's two threads (2 where a part's work halves at the same speed).
 """
 import os
 import sys

@@ -69,7 +69,7 @@ def main():
         for tid in range(t):
             p, steps, nbuilds = parts(d, tid)
             p["list builds (serial part and search)"] = s["build_list_s"]
-            p["forces of the steps after a build"] = s["open_forces_s"] + s["exact_s"]
+            p["steps ending a region (build or exact test)"] = s["open_forces_s"] + s["exact_s"]
             per_thread.append(p)
         # The rest of the wall time: start-up, output, trace, region set-up (thread 0).
         inside = sum(per_thread[0].values())
@@ -90,7 +90,7 @@ def main():
     for name, v in rows.items():
         one = v[1][0]
         a, b = v[2]
-        shared = name.startswith("list builds") or name.startswith("forces of") or name.startswith("the rest")
+        shared = name.startswith("list builds") or name.startswith("steps ending") or name.startswith("the rest")
         mean2 = a if shared else (a + b) / 2.0
         cells = [f"{one:.3f}", f"{a:.3f}", "(one timer)" if shared else f"{b:.3f}",
                  f"{one / mean2:.2f}" if mean2 > 0 else "-"]

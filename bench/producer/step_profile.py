@@ -7,7 +7,9 @@ WORKDIR holds profile_t{1,2}_r{1..REPEAT}.txt (written by the patched jamlines-p
 step_profile.patch: one line per step and thread of Dynamics::advance's parallel region,
 then a #summary line) and wall_t*_r*.txt (/usr/bin/time's elapsed seconds). For each thread
 count the fastest run is shown: seconds per part, per thread, and the 1-thread time over
-the mean of the 2-thread run's two threads (2 where a part's work halves at the same speed).
+the mean of the 2-thread run's two threads (2 where a part's work halves at the same speed);
+then how the 2-thread run's waits for the other's forces are spread over its steps, and the
+cap (below).
 """
 import os
 import sys
@@ -103,6 +105,21 @@ def main():
     rest1 = rows["the rest (start, output, trace)"][1][0]
     halved = sum(v[1][0] for name, v in rows.items() if name not in ("pair loop", "the rest (start, output, trace)"))
     bound = pair2 + halved / 2.0 + rest1
+    # How the 2-thread run's waits for the other thread's forces are spread over its steps:
+    # many short waits (the threads' steps differing by a few us) could be absorbed by a
+    # thread running ahead of the other by part of a step; a few long ones (a vCPU stalled
+    # by the host) could not.
+    d2 = best[2][2]
+    print()
+    for tid in range(2):
+        w = d2[d2[:, T] == tid][:, WAIT] * 1e6
+        if len(w) == 0 or w.sum() <= 0:
+            continue
+        top = np.sort(w)[::-1]
+        k = max(1, len(w) // 100)
+        print(f"Waits of 2T thread {tid}: {w.mean():.2f} us a step (median {np.median(w):.2f}, 90 % {np.percentile(w, 90):.2f}, "
+              f"99 % {np.percentile(w, 99):.1f}, longest {top[0]:.0f}); the 1 % longest hold {100 * top[:k].sum() / w.sum():.0f} % "
+              f"of the wait, the 10 % longest {100 * top[:max(1, len(w) // 10)].sum() / w.sum():.0f} %.")
     print()
     print(f"Cap: with every other part halved exactly and nothing spent on the 2-thread parts, "
           f"2 threads would take {bound:.3f} s, {total1 / bound:.2f}x the 1-thread run; "

@@ -6,7 +6,8 @@
 # of Dynamics::advance; the patch is not part of the build, so the timers cost nothing
 # elsewhere), runs each thread count REPEAT times alternately, and prints, for the fastest
 # run of each, the seconds spent in each part and the 1-thread time over the 2-thread time
-# part by part (step_profile.py). Speed only: the patch changes no result.
+# part by part, how the 2-thread run's waits are spread over its steps, and a cap
+# (step_profile.py). Speed only: the patch changes no result.
 #
 # Usage: bench/producer/step_profile.sh [--points "D:X ..."] [--repeat R] [--work DIR] [--keep]
 #   --points  (delta, X_S) as D:X, one table each (default "0.15:0.2"; the benchmark's:

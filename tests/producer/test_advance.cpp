@@ -137,6 +137,7 @@ TEST(Advance, ParticlesFlyFreelyAcrossRebuildsAndTheRepartition) {
     double worst = 0.0;
     for (std::size_t i = 0; i < p.size(); ++i) {
       ASSERT_EQ(q.vx[i], p.vx[i]);
+      ASSERT_EQ(q.vy[i], p.vy[i]);
       ASSERT_EQ(q.vz[i], p.vz[i]);
       const Vec3 d = box.minimum_image(
           {q.x[i] - (p.x[i] + p.vx[i] * t), q.y[i] - (p.y[i] + p.vy[i] * t), q.z[i] - (p.z[i] + p.vz[i] * t)});

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <map>
 #include <string>
 
 #include "formats/error.hpp"
@@ -43,6 +44,23 @@ int main(int argc, char** argv) {
   app.add_option("--seed", o.seed, "random seed of the initial placement and velocities");
   app.add_option("-o,--output", o.output, "output H5MD file (its checkpoint is OUTPUT.ckpt)")->required();
 
+  const std::map<std::string, jamlines::producer::ProtocolKind> kinds{
+      {"dem", jamlines::producer::ProtocolKind::Dem}, {"quasistatic", jamlines::producer::ProtocolKind::Quasistatic}};
+  app.add_option("--protocol", o.protocol_kind,
+                 "dem: the paper's dynamics at the cosine cycle's rate; quasistatic: the zero-rate reference, each "
+                 "state on the phi grid reached by an affine box step and FIRE 2.0 energy minimisation (durations, "
+                 "dt and damping do not apply; one thread)")
+      ->transform(CLI::CheckedTransformer(kinds, CLI::ignore_case))
+      ->default_str("dem");
+  app.add_option("--force-tolerance", o.quasistatic.fire.force_tolerance,
+                 "quasistatic: a state is relaxed when every particle's net force is below this fraction of the RMS "
+                 "contact force (or no pair overlaps)");
+  app.add_option("--max-iterations", o.quasistatic.fire.max_iterations,
+                 "quasistatic: minimiser iterations per state before the state is reported as not converged (and "
+                 "flagged in its frame)");
+  app.add_option("--refine-phi-j", o.quasistatic.refine_phi_j,
+                 "quasistatic: bisect between the unloading branch's last jammed and first unjammed states down to "
+                 "this width in phi, writing each jammed state found (0: off)");
   app.add_option("--phi-ini", o.protocol.phi_ini, "volume fraction of the random start, in (0, 1)");
   app.add_option("--phi0", o.protocol.phi0,
                  "phi_0: end of compression, start and end of the cosine cycle, in (phi_ini, 1) "

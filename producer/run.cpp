@@ -6,7 +6,6 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fmt/core.h>
@@ -20,38 +19,12 @@
 #include "producer/integrator.hpp"
 #include "producer/observables.hpp"
 #include "producer/particles.hpp"
+#include "producer/run_setup.hpp"
+#include "producer/signal_guard.hpp"
 
 namespace jamlines::producer {
 
 namespace {
-
-volatile std::sig_atomic_t g_signal = 0;
-extern "C" void on_signal(int sig) { g_signal = sig; }
-
-/// Installs the SIGINT/SIGTERM handlers for the lifetime of a run, restoring the old ones.
-class SignalGuard {
- public:
-  SignalGuard() {
-    g_signal = 0;
-    struct sigaction sa {};
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, &old_int_);
-    sigaction(SIGTERM, &sa, &old_term_);
-  }
-  ~SignalGuard() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  SignalGuard(const SignalGuard&) = delete;
-  SignalGuard& operator=(const SignalGuard&) = delete;
-
- private:
-  struct sigaction old_int_ {};
-  struct sigaction old_term_ {};
-};
-
-double gamma_b_of(const RunOptions& o) { return std::isnan(o.gamma_b) ? o.material.gamma_n : o.gamma_b; }
 
 /// With threads > 1, the domains' shares of the last list build and how often the
 /// balancer changed them (domain_balance.hpp), for the summary line.
@@ -61,150 +34,6 @@ std::string domain_note(const Dynamics& d) {
   std::string s = "; domain shares";
   for (std::size_t k = 0; k < sh.size(); ++k) s += fmt::format("{}{:.3f}", k == 0 ? " " : "/", sh[k]);
   return s + fmt::format(" ({} changes this session)", d.balancer().changes());
-}
-
-/// The smallest diameter present, the unit of --skin and --near-shell (units of 2 r_L).
-double smallest_diameter(const Scene& s) { return s.n_small > 0 ? 2.0 * s.r_small : 2.0 * s.r_large; }
-double skin_of(const RunOptions& o, const Scene& s) { return o.skin * smallest_diameter(s); }
-
-/// Everything derived from the options once: scene, contact constants, protocol.
-struct Setup {
-  Scene scene;
-  ContactModel::Params contact;
-  Protocol protocol;
-  double gamma_b;
-  double skin;
-  double near_shell;  // units of 2 r_L
-};
-
-Setup make_setup(const RunOptions& o) {
-  Scene scene = make_scene(o.scene);
-  const ContactModel::Params contact = make_contact_params(scene, o.material, o.dt_factor);
-  const double gb = gamma_b_of(o);
-  if (!(gb >= 0.0 && std::isfinite(gb))) throw std::invalid_argument(fmt::format("--gamma-b must be >= 0, got {}", gb));
-  if (!(o.skin > 0.0 && o.skin <= 2.0 && std::isfinite(o.skin)))
-    throw std::invalid_argument(fmt::format("--skin must be in (0, 2] (units of the smallest diameter), got {}", o.skin));
-  if (!(o.near_shell == 0.0 || (o.near_shell > 0.0 && o.near_shell < o.skin)))
-    throw std::invalid_argument(
-        fmt::format("--near-shell must be 0 (none) or in (0, --skin = {}), got {}", o.skin, o.near_shell));
-  if (!(o.v_ini >= 0.0 && std::isfinite(o.v_ini)))
-    throw std::invalid_argument(fmt::format("--v-ini must be >= 0, got {}", o.v_ini));
-  if (o.threads < 1 || o.threads > 1024)
-    throw std::invalid_argument(fmt::format("--threads must be in [1, 1024], got {}", o.threads));
-  if (!(o.checkpoint_interval > 0.0)) throw std::invalid_argument("--checkpoint-interval must be > 0");
-  Protocol protocol(o.protocol, scene, contact.dt);
-  // The minimum image needs every box edge above twice the largest cutoff, at phimax.
-  const double skin = skin_of(o, scene);
-  double solid = static_cast<double>(scene.n_large) * std::pow(scene.r_large, 3) +
-                 static_cast<double>(scene.n_small) * std::pow(scene.r_small, 3);
-  solid *= 4.0 / 3.0 * std::numbers::pi;
-  const double edge_min = std::cbrt(solid / protocol.params().phimax);
-  const double r_max = scene.n_large > 0 ? scene.r_large : scene.r_small;
-  if (edge_min < 2.0 * (2.0 * r_max + skin))
-    throw std::invalid_argument(fmt::format(
-        "--n {} is too small: at phimax the box edge {:.3g} is below twice the contact cutoff {:.3g}, which the "
-        "minimum-image convention needs (use more particles)",
-        o.scene.n, edge_min, 2.0 * r_max + skin));
-  const double near_shell = o.near_shell * smallest_diameter(scene);
-  return Setup{std::move(scene), contact, std::move(protocol), gb, skin, near_shell};
-}
-
-RunInfo make_info(const RunOptions& o, const Setup& s) {
-  RunInfo info;
-  const auto n = static_cast<std::size_t>(s.scene.n());
-  const auto nl = static_cast<std::size_t>(s.scene.n_large);
-  info.species.resize(n);
-  info.radius.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    info.species[i] = i < nl ? Species::Large : Species::Small;
-    info.radius[i] = i < nl ? s.scene.r_large : s.scene.r_small;
-  }
-  info.format = "h5md";
-  info.path = o.output;
-  Parameters& p = info.parameters;
-  const ProtocolParams& pp = s.protocol.params();
-  p.set("n", s.scene.n());
-  p.set("n_large", s.scene.n_large);
-  p.set("n_small", s.scene.n_small);
-  p.set("delta", s.scene.delta);
-  p.set("x_s", s.scene.x_s);
-  p.set("x_s_requested", o.scene.x_s);
-  p.set("r_large", s.scene.r_large);
-  p.set("r_small", s.scene.r_small);
-  p.set("m_large", s.scene.m_large);
-  p.set("m_small", s.scene.m_small);
-  p.set("kappa_n", s.contact.kappa_n);
-  p.set("gamma_n", s.contact.gamma_n);
-  p.set("gamma_b", s.gamma_b);
-  p.set("clip_tensile", std::int64_t{s.contact.clip_tensile ? 1 : 0});
-  p.set("dt", s.contact.dt);
-  p.set("dt_factor", s.contact.dt_factor);
-  p.set("fastest_pair_type", std::string(to_string(s.contact.fastest)));
-  const char* names[3] = {"ll", "ls", "ss"};
-  for (int t = 0; t < 3; ++t) {
-    const auto ti = static_cast<std::size_t>(t);
-    if (!s.contact.present[ti]) continue;
-    p.set(fmt::format("t_c_{}", names[t]), s.contact.t_c[ti]);
-    p.set(fmt::format("e_{}", names[t]), s.contact.restitution[ti]);
-  }
-  p.set("seed", static_cast<std::int64_t>(o.seed));
-  p.set("threads", std::int64_t{o.threads});
-  p.set("phi_ini", pp.phi_ini);
-  p.set("phi0", pp.phi0);
-  p.set("phimax", pp.phimax);
-  p.set("period", pp.period);
-  p.set("t_initial", pp.t_initial);
-  p.set("t_compression", pp.t_compression);
-  p.set("t_relaxation", pp.t_relaxation);
-  p.set("time_scale", pp.time_scale);
-  p.set("dphi", pp.dphi);
-  p.set("trace_interval", pp.trace_interval);
-  p.set("v_ini", o.v_ini);
-  p.set("skin", s.skin);
-  p.set("near_shell", s.near_shell);
-  p.set("total_steps", s.protocol.total_steps());
-  p.set("version", std::string(JAMLINES_VERSION));
-  p.set("command_line", o.command_line);
-  return info;
-}
-
-/// Canonical text of the parameters that determine the trajectory (resume must match).
-std::string fingerprint(const Parameters& p) {
-  std::string s;
-  for (const auto& [k, v] : p.all()) {
-    // The near list changes the speed only (near_list.hpp): a run may resume with another.
-    if (k == "command_line" || k == "version" || k == "near_shell") continue;
-    s += k + "=";
-    if (const auto* i = std::get_if<std::int64_t>(&v)) s += std::to_string(*i);
-    if (const auto* d = std::get_if<double>(&v)) s += fmt::format("{}", *d);  // shortest exact form
-    if (const auto* t = std::get_if<std::string>(&v)) s += *t;
-    s += "\n";
-  }
-  return s;
-}
-
-/// The first differing key of two fingerprints with both values, for the resume error.
-std::string first_difference(const std::string& a, const std::string& b) {
-  std::size_t i = 0, j = 0;
-  while (i < a.size() && j < b.size()) {
-    const std::size_t ie = a.find('\n', i), je = b.find('\n', j);
-    const std::string la = a.substr(i, ie - i), lb = b.substr(j, je - j);
-    if (la != lb) {
-      const std::size_t ea = la.find('='), eb = lb.find('=');
-      if (la.substr(0, ea) != lb.substr(0, eb)) return la.substr(0, ea);
-      return fmt::format("{} (checkpoint: {}, now: {})", la.substr(0, ea), la.substr(ea + 1), lb.substr(eb + 1));
-    }
-    i = ie + 1, j = je + 1;
-  }
-  return "?";
-}
-
-std::string duration(double s) {
-  if (!std::isfinite(s) || s < 0) return "?";
-  const auto t = static_cast<long long>(s + 0.5);
-  if (t >= 3600) return fmt::format("{}h{:02}m", t / 3600, (t / 60) % 60);
-  if (t >= 60) return fmt::format("{}m{:02}s", t / 60, t % 60);
-  return fmt::format("{}s", t);
 }
 
 /// The written state: positions wrapped with Box::wrap, as the analysis will read them.
@@ -254,6 +83,7 @@ void validate(const RunOptions& o) {
 }
 
 void run(const RunOptions& o) {
+  if (o.protocol_kind == ProtocolKind::Quasistatic) return run_quasistatic(o);
   validate(o);
   const Setup s = make_setup(o);
   const Protocol& pr = s.protocol;
@@ -281,18 +111,13 @@ void run(const RunOptions& o) {
 
   if (o.resume) {
     Checkpoint c = load_checkpoint(ckpt);
-    if (c.fingerprint != fp)
-      throw std::invalid_argument(fmt::format(
-          "--resume: the checkpoint was written with other parameters (first difference: {}); give the same options",
-          first_difference(c.fingerprint, fp)));
-    rng.set_state(c.rng_state);
+    require_same_parameters(c, fp);
+      rng.set_state(c.rng_state);
     load_particles(c, particles);
     Particles state = particles;
     dyn = std::make_unique<Dynamics>(std::move(particles), Box(c.ref_edges), dp);
     dyn->restore(state, c.scale, c.rate, c.order, c.dynamics_steps);
-    writer = H5mdWriter::reopen(o.output, c.frames_written);
-    for (const auto& t : c.trace_since_frame) writer->append_trace(t.step, t.time, t.values);
-    writer->flush();
+    writer = reopen_output(o.output, c);
     step = c.step;
     last_frame_step = c.last_frame_step;
     trace_since_frame = std::move(c.trace_since_frame);
@@ -448,13 +273,13 @@ void run(const RunOptions& o) {
     const double kd = static_cast<double>(k);
     record(k, true);
 
-    if ((k & 63) == 0 || g_signal != 0 || k == total) {
+    if ((k & 63) == 0 || SignalGuard::caught() != 0 || k == total) {
       const auto now = clock::now();
-      if (g_signal != 0) {
+      if (SignalGuard::caught() != 0) {
         write_checkpoint(k);
         end_progress_line();
         throw Interrupted(fmt::format("interrupted by signal {} at step {}: checkpoint written to {}; continue with --resume",
-                                      static_cast<int>(g_signal), k, ckpt));
+                                      SignalGuard::caught(), k, ckpt));
       }
       if (std::chrono::duration<double>(now - t_ckpt).count() >= o.checkpoint_interval) {
         write_checkpoint(k);

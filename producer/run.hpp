@@ -10,12 +10,20 @@
 #include "producer/contact_model.hpp"
 #include "producer/placement.hpp"
 #include "producer/protocol.hpp"
+#include "producer/quasistatic.hpp"
 #include "producer/scene.hpp"
 
 namespace jamlines::producer {
 
+/// How the states between phi_0 and phi_max are reached: DEM dynamics at the protocol's
+/// rate (the paper's), or the quasi-static limit (quasistatic.hpp).
+enum class ProtocolKind { Dem, Quasistatic };
+const char* to_string(ProtocolKind k);  ///< "dem", "quasistatic"
+
 /// Every option of jamlines-produce, with the defaults of the paper (SPEC.md 1-3).
 struct RunOptions {
+  ProtocolKind protocol_kind = ProtocolKind::Dem;  ///< --protocol
+  QuasistaticOptions quasistatic;                  ///< with ProtocolKind::Quasistatic
   SceneParams scene;                 ///< --n, --delta, --xs
   ContactMaterial material;          ///< --kappa-n, --gamma-n, --clip-tensile
   /// Background damping, absolute, units of m_u / t_u; NaN = equal to gamma_n (paper).
@@ -58,11 +66,15 @@ class Interrupted : public std::runtime_error {
 /// exists only with --force or --resume, before any work.
 void validate(const RunOptions& options);
 
-/// Runs the protocol (or resumes it), after validate(). Throws std::invalid_argument for bad options,
+/// Runs the protocol (or resumes it), after validate(); the quasi-static one in
+/// run_quasistatic() (quasistatic_run.cpp). Throws std::invalid_argument for bad options,
 /// InstabilityError, Interrupted, jamlines::FormatError or std::runtime_error for I/O.
 void run(const RunOptions& options);
 
 /// output + ".ckpt"
 std::string checkpoint_path(const std::string& output);
+
+/// run() for ProtocolKind::Quasistatic.
+void run_quasistatic(const RunOptions& options);
 
 }  // namespace jamlines::producer

@@ -30,6 +30,7 @@ from jamlines_py.tables import write_table  # noqa: E402
 from jamlines_py.tools import RUNNING, ToolError, Tools, default_bin_dir, read_json, write_json  # noqa: E402
 
 PROG = "sweep.py"
+TIME = "/usr/bin/time"  # Debian's GNU time (scripts/setup.sh installs it)
 
 
 class UsageError(Exception):
@@ -102,6 +103,14 @@ def produce_command(tools, args, p, h5):
     return cmd + list(p["produce_args"])
 
 
+def timed(cmd, path):
+    """cmd under GNU time, which appends 'elapsed user system' seconds to path (summed
+    over a resumed producer's sessions by sweeprow.cpu_seconds); cmd itself without it."""
+    if not os.path.exists(TIME):
+        return cmd
+    return [TIME, "-a", "-o", path, "-f", "%e %U %S"] + cmd
+
+
 def run_point(tools, args, out_dir, delta, xs, seed):
     """Runs every missing stage of one point. Returns (name, status, error, stages_run, seconds)."""
     name = point_name(delta, xs, seed)
@@ -137,7 +146,7 @@ def run_point(tools, args, out_dir, delta, xs, seed):
             if os.path.exists(files.h5):
                 cmd.append("--resume" if os.path.exists(files.h5 + ".ckpt") else "--force")
             try:
-                tools.run(cmd)
+                tools.run(timed(cmd, os.path.join(d, "produce.time")))
             except ToolError as e:
                 raise pipeline.StageError(f"produce: {e}") from None
             with open(stamp, "w") as f:

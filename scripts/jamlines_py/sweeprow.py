@@ -46,6 +46,7 @@ def columns():
         ("N_S", "-", "number of small particles"),
         ("time_scale", "-", "factor on every protocol duration (1 = the paper's T ~ 12000)"),
         ("wall_s", "s", "wall-clock time of the point's stages that ran in the sweep that made it"),
+        ("cpu_s", "s", "CPU time (user + system) of the producer, over all its sessions (NA: not measured)"),
     ]
     for t, name in ((1, "first"), (2, "second")):
         c += [
@@ -102,12 +103,33 @@ def x_s_of(n_l, n_s, delta):
     return n_s * d3 / den if den > 0 else None
 
 
+def cpu_seconds(point_dir):
+    """User + system seconds of the producer from point_dir/produce.time (GNU time lines
+    'elapsed user system', one per session); None when absent or unreadable."""
+    path = os.path.join(point_dir, "produce.time")
+    total, seen = 0.0, False
+    try:
+        with open(path) as f:
+            for line in f:
+                parts = line.split()
+                if len(parts) == 3:
+                    try:
+                        total += float(parts[1]) + float(parts[2])
+                        seen = True
+                    except ValueError:
+                        pass  # GNU time's "Command exited with non-zero status" lines
+    except OSError:
+        return None
+    return total if seen else None
+
+
 def row(point_dir, files, info):
     """One sweep.tsv row; `info` is point.json plus status/error/wall_s."""
     v = {c[0]: None for c in columns()}
     v["point"] = os.path.basename(os.path.normpath(point_dir))
     for k in ("status", "error", "delta", "x_s_requested", "seed", "n", "time_scale", "wall_s"):
         v[k] = info.get(k)
+    v["cpu_s"] = cpu_seconds(point_dir)
     if os.path.exists(files.series):
         n_l, n_s = realised_counts(files.series)
         v["N_L"], v["N_S"] = n_l, n_s

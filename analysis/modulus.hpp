@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "analysis/powerlaw_fit.hpp"
+#include "analysis/fit_range_scan.hpp"
 
 namespace jamlines::analysis {
 

@@ -10,7 +10,7 @@
 #include "analysis/cli/json_out.hpp"
 #include "analysis/cli/series_input.hpp"
 #include "analysis/cli/subcommand.hpp"
-#include "analysis/powerlaw_fit.hpp"
+#include "analysis/fit_range_scan.hpp"
 #include "analysis/transitions.hpp"
 
 namespace jamlines::cli {

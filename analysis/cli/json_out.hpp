@@ -12,7 +12,7 @@
 #include <string_view>
 #include <vector>
 
-#include "analysis/powerlaw_fit.hpp"
+#include "analysis/fit_range_scan.hpp"
 
 namespace jamlines::cli {
 

@@ -29,6 +29,11 @@ struct RangeScanOptions {
   /// settling of long fits does not masquerade as a plateau.
   double plateau_ratio = 1.5;
   std::size_t plateau_min_fits = 3;
+  /// Only fits whose points span this phi (phi_min <= it <= phi_max) may be chosen, so that
+  /// a quantity read there (K at phi_J + 0.01) is never an extrapolation of the fit.
+  std::optional<double> must_cover;
+  /// Only points with phi <= this enter the fits (a narrow range near jamming).
+  std::optional<double> phi_max_limit;
   std::optional<std::size_t> forced_n;   ///< force the fit with this many points
   std::optional<double> forced_phi_max;  ///< force the fit of all points up to this phi
   /// Lower-edge cleaning (phi_J free only): the first point is skipped while a fit of the
@@ -46,6 +51,30 @@ struct RangeScanRow {
   std::optional<double> sensitivity;  ///< S of the window starting here (when defined)
 };
 
+/// The fit-range systematic of a chosen fit: half the range, (max - min)/2, of each
+/// parameter over the usable fits (converged, dof >= 1) of its window. The window is the
+/// plateau window for a plateau choice; otherwise (forced or fallback choices) the fits
+/// whose number of points lies within a factor sqrt(plateau_ratio) of the chosen one's.
+/// Half the range rather than a standard deviation: the fits of a window share most of
+/// their points, so their scatter is not that of independent samples.
+struct RangeSystematic {
+  std::size_t first = 0, last = 0;  ///< rows of the window (indices into RangeScan::rows)
+  std::size_t n_fits = 0;           ///< usable fits in it (the spread is 0 when only one)
+  PowerLawParams half_range;        ///< of phi_J, a, P0 (units of each)
+};
+
+/// Statistical (covariance) and systematic (fit range) parts of an error, and their
+/// combination in quadrature, sqrt(stat^2 + sys^2): the two come from independent causes
+/// (the noise of the data, the choice of the range).
+struct ErrorParts {
+  std::optional<double> stat;  ///< absent when the fit has no covariance (dof = 0)
+  double sys = 0.0;
+  std::optional<double> total() const;
+};
+struct ParameterErrors {
+  ErrorParts phi_j, a, p0;
+};
+
 struct RangeScan {
   std::vector<RangeScanRow> rows;
   std::optional<std::size_t> chosen;  ///< index into rows
@@ -53,11 +82,20 @@ struct RangeScan {
   double phi_first = 0.0;             ///< smallest phi that may enter a fit
   std::size_t n_available = 0;        ///< points available to the scan
   std::vector<double> skipped;        ///< phi of the points skipped as below jamming
+  /// The last candidate point (above the lower edge) with P <= p_floor max P: the data are
+  /// unjammed there, and the jammed side starts after it. Absent when P > floor throughout.
+  std::optional<double> last_unjammed_phi;
+  std::optional<RangeSystematic> systematic;  ///< with the chosen fit
+  /// Errors of the chosen fit's parameters: covariance and fit range (absent without a choice).
+  std::optional<ParameterErrors> errors() const;
+  /// Indices of the usable fits of the systematic window (the chosen fit's neighbours).
+  std::vector<std::size_t> window_fits() const;
 };
 
 /// Fits the first n points above the lower edge for n = n_min, n_min + 1, ..., each warm
 /// started from the previous fit and seeded afresh, then applies the plateau criterion
-/// (or the forced range). Throws std::invalid_argument for bad input.
+/// (or the forced range) among the fits that cover `must_cover`, and measures the
+/// fit-range systematic around the chosen fit. Throws std::invalid_argument for bad input.
 RangeScan scan_fit_range(std::span<const double> phi, std::span<const double> p,
                          const RangeScanOptions& options = {});
 

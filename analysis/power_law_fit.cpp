@@ -20,6 +20,9 @@ void PowerLawFitOptions::validate() const {
   if (!std::isfinite(phi_j_lower)) throw std::invalid_argument("phi_j_lower must be finite");
   if (seed_scan && seed_scan_points < 2) throw std::invalid_argument("seed_scan_points must be >= 2");
   if (solver.max_iterations == 0) throw std::invalid_argument("max_iterations must be >= 1");
+  if (a_prior && (!std::isfinite(a_prior->mean) || !(a_prior->sigma > 0.0) || !std::isfinite(a_prior->sigma)))
+    throw std::invalid_argument("a_prior needs a finite mean and a finite sigma > 0");
+  if (a_prior && phi_j_fixed) throw std::invalid_argument("a_prior is for a free phi_J only");
 }
 
 double power_law(const PowerLawParams& q, double phi) {
@@ -34,6 +37,9 @@ struct Points {
   std::vector<double> x, y, sw;
   double y_scale = 1.0;
   double x_min = 0.0, span = 0.0;
+  // The prior on a as the residual prior_w (a - prior_mean), after the data's residuals.
+  std::optional<double> prior_w;
+  double prior_mean = 0.0;
 };
 
 // Internal parameters. Free phi_J: q = (u, a, v) with phi_J = x_min - exp(u) (always
@@ -51,11 +57,14 @@ struct Model {
   double a(const double* q) const { return fixed ? q[0] : q[1]; }
   double v(const double* q) const { return fixed ? q[1] : q[2]; }
 
+  std::size_t n_residuals() const { return pts->x.size() + (pts->prior_w ? 1 : 0); }
+
   void residuals(std::span<const double> q, std::span<double> r) const {
     for (std::size_t i = 0; i < pts->x.size(); ++i) {
       const double m = std::exp(v(q.data()) + a(q.data()) * log_d(i, q.data()));
       r[i] = pts->sw[i] * (m - pts->y[i]);
     }
+    if (pts->prior_w) r[pts->x.size()] = *pts->prior_w * (a(q.data()) - pts->prior_mean);
   }
   void jacobian(std::span<const double> q, std::span<double> J) const {
     const std::size_t np = fixed ? 2 : 3;
@@ -74,6 +83,12 @@ struct Model {
         row[1] = m * L;
         row[2] = m;
       }
+    }
+    if (pts->prior_w) {  // prior row: d/da only (a is q[1], phi_J is free)
+      double* row = &J[pts->x.size() * np];
+      row[0] = 0.0;
+      row[1] = *pts->prior_w;
+      row[2] = 0.0;
     }
   }
 };
@@ -99,7 +114,7 @@ std::optional<std::pair<double, double>> loglog_seed(const Points& pts, const st
 }
 
 double cost_of(const Model& m, const std::vector<double>& q) {
-  std::vector<double> r(m.pts->x.size());
+  std::vector<double> r(m.n_residuals());
   m.residuals(q, r);
   double c = 0;
   for (double v : r) c += v * v;
@@ -156,6 +171,24 @@ PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p
   for (double y : pts.y) pts.sw.push_back(options.relative_weights ? 1.0 / y : 1.0);
   pts.x_min = pts.x.front();
   pts.span = pts.x.back() - pts.x.front();
+  // The prior's weight: the residual scale of the same points fitted without it.
+  double noise2 = 0.0;  // s^2 in scaled residual units, set for a prior fit
+  if (options.a_prior) {
+    PowerLawFitOptions plain = options;
+    plain.a_prior.reset();
+    const auto f0 = fit_power_law(phi, p, plain, guess);
+    const double to_scaled = options.relative_weights ? 1.0 : 1.0 / (pts.y_scale * pts.y_scale);
+    noise2 = f0.dof > 0 ? f0.chi2 * to_scaled / static_cast<double>(f0.dof) : 0.0;
+    if (!(noise2 > 0.0) || !std::isfinite(noise2)) {
+      out.status = FitStatus::insufficient_data;
+      out.message = fmt::format("the prior on a needs the residual scale of a fit without it ({}: {})",
+                                to_string(f0.status), f0.message);
+      return out;
+    }
+    pts.prior_w = std::sqrt(noise2) / options.a_prior->sigma;
+    pts.prior_mean = options.a_prior->mean;
+    out.a_prior_used = true;
+  }
   const Model model{&pts, options.phi_j_fixed};
 
   // Starting points in internal coordinates.
@@ -200,7 +233,7 @@ PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p
   }
 
   LeastSquaresProblem prob;
-  prob.n_residuals = pts.x.size();
+  prob.n_residuals = model.n_residuals();
   prob.n_params = np;
   prob.residuals = [&](std::span<const double> q, std::span<double> r) { model.residuals(q, r); };
   prob.jacobian = [&](std::span<const double> q, std::span<double> J) { model.jacobian(q, J); };
@@ -234,7 +267,7 @@ PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p
   }
   const LeastSquaresResult& ls = *best;
   out.iterations = ls.iterations;
-  out.chi2 = ls.chi2 * (options.relative_weights ? 1.0 : pts.y_scale * pts.y_scale);
+  out.chi2 = ls.chi2 * (options.relative_weights ? 1.0 : pts.y_scale * pts.y_scale);  // prior term included
   out.status = ls.status;
   out.message = ls.message;
 
@@ -291,7 +324,7 @@ PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p
     G(1, 1) = 1.0;
     G(2, 2) = par.p0;
     if (out.dof > 0) {
-      const double s2 = ls.chi2 / static_cast<double>(out.dof);
+      const double s2 = options.a_prior ? noise2 : ls.chi2 / static_cast<double>(out.dof);
       const Eigen::Matrix3d cov = s2 * (G * Cint * G.transpose());
       if (cov.allFinite() && cov.diagonal().minCoeff() >= 0.0) {
         out.covariance = cov;

@@ -18,8 +18,19 @@ struct PowerLawParams {
   double phi_j = 0.0, a = 0.0, p0 = 0.0;
 };
 
+/// A Gaussian prior on a parameter: value ~ N(mean, sigma); dimensionless (an exponent).
+struct GaussianPrior {
+  double mean = 0.0, sigma = 0.0;
+};
+
 struct PowerLawFitOptions {
   std::optional<double> phi_j_fixed;  ///< fix phi_J (fit a and P0 only); free when absent
+  /// A prior on the exponent: one more residual s (a - mean)/sigma, where s^2 = chi^2/dof of
+  /// the same points fitted without it (the data's residual scale), so that the prior weighs
+  /// as one measurement of a with error sigma. It settles the phi_J-a degeneracy of a
+  /// narrow range (Appendix C keeps a_S close to a_L); the errors are then scaled by that
+  /// s^2. Needs dof >= 1 without the prior.
+  std::optional<GaussianPrior> a_prior;
   double a_min = 0.1, a_max = 10.0;   ///< sane exponent range, else did-not-converge
   double phi_j_lower = 0.0;           ///< a free phi_J below this has run away: did-not-converge
   bool relative_weights = false;      ///< residuals (model - P)/P instead of model - P
@@ -43,6 +54,11 @@ struct PowerLawFit {
   std::size_t dof = 0;
   std::size_t iterations = 0;
   double phi_min = 0.0, phi_max = 0.0;  ///< range of the points used
+  bool a_prior_used = false;            ///< fitted with PowerLawFitOptions::a_prior
+  /// Four points or fewer for three parameters: the curve interpolates the points rather
+  /// than averaging over their noise, so its parameters follow every wiggle.
+  static constexpr std::size_t kInterpolationPoints = 4;
+  bool interpolation() const { return n_points <= kInterpolationPoints; }
 };
 
 /// Fits the points (phi_i, P_i) (any order). Robust by construction: with phi_J free,

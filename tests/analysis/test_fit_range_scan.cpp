@@ -129,3 +129,102 @@ TEST(RangeScan, ExtremeOverlapsAtSmallDelta) {
   EXPECT_GT(amax - amin, 0.2) << "a should be sensitive to the range here";
   ASSERT_TRUE(scan.chosen) << scan.choice;
 }
+
+// ------------------------------------------------------------------------------------
+// Honest errors: the fit-range systematic next to the covariance.
+
+namespace {
+// A power law that stiffens away from phi_J (as in the plateau test), with noise.
+std::vector<double> stiffening(const std::vector<double>& x, unsigned seed, double sigma) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, sigma);
+  std::vector<double> p;
+  for (double t : x) {
+    const double d = t - kTrue.phi_j;
+    p.push_back(kTrue.p0 * std::pow(d, kTrue.a) * std::pow(1 + std::pow(d / 0.03, 2), 0.5) + noise(rng));
+  }
+  return p;
+}
+}  // namespace
+
+TEST(RangeScan, SystematicIsHalfTheSpreadOverThePlateauWindow) {
+  const auto x = grid(0.6460, 0.7450, 1e-3);
+  const auto scan = scan_fit_range(x, stiffening(x, 21, 5e-7));
+  ASSERT_TRUE(scan.chosen && scan.systematic) << scan.choice;
+  const auto& w = *scan.systematic;
+  // The window is the plateau's: it starts where S was smallest and holds the chosen fit.
+  ASSERT_TRUE(scan.rows[w.first].sensitivity);
+  EXPECT_LE(w.first, *scan.chosen);
+  EXPECT_GE(w.last, *scan.chosen);
+  EXPECT_GE(w.n_fits, 3u);
+  double lo = 1e9, hi = -1e9;
+  for (std::size_t k = w.first; k <= w.last; ++k)
+    if (scan.rows[k].fit.status == FitStatus::converged) {
+      lo = std::min(lo, scan.rows[k].fit.params->a);
+      hi = std::max(hi, scan.rows[k].fit.params->a);
+    }
+  EXPECT_NEAR(w.half_range.a, 0.5 * (hi - lo), 1e-12);
+  EXPECT_GT(w.half_range.a, 0.0);
+  // The quoted error combines both in quadrature, and the range part dominates here: with
+  // little noise the stiffening moves a more than the noise does.
+  const auto e = scan.errors();
+  ASSERT_TRUE(e && e->a.stat && e->a.total());
+  EXPECT_DOUBLE_EQ(e->a.sys, w.half_range.a);
+  EXPECT_NEAR(*e->a.total(), std::hypot(*e->a.stat, e->a.sys), 1e-15);
+  EXPECT_GT(e->a.sys, *e->a.stat);
+  EXPECT_GT(e->phi_j.sys, 0.0);
+  EXPECT_GT(e->p0.sys, 0.0);
+}
+
+TEST(RangeScan, ForcedFitGetsTheSpreadOfItsNeighbours) {
+  const auto x = grid(0.6460, 0.7450, 1e-3);
+  RangeScanOptions opt;
+  opt.forced_n = 40;
+  const auto scan = scan_fit_range(x, stiffening(x, 3, 5e-6), opt);
+  ASSERT_TRUE(scan.chosen && scan.systematic);
+  // n within a factor sqrt(1.5) of 40: 33 .. 48.
+  EXPECT_EQ(scan.rows[scan.systematic->first].n, 33u);
+  EXPECT_EQ(scan.rows[scan.systematic->last].n, 48u);
+  EXPECT_GT(scan.systematic->half_range.a, 0.0);
+}
+
+TEST(RangeScan, TheChosenFitSpansThePointToBeRead) {
+  const auto x = grid(0.6460, 0.7450, 1e-3);
+  const auto p = stiffening(x, 21, 5e-6);
+  RangeScanOptions opt;
+  opt.must_cover = 0.700;  // beyond the free plateau (phi_max < 0.685 there)
+  const auto free_scan = scan_fit_range(x, p);
+  ASSERT_TRUE(free_scan.chosen);
+  ASSERT_LT(free_scan.rows[*free_scan.chosen].phi_max, 0.700);
+  const auto scan = scan_fit_range(x, p, opt);
+  ASSERT_TRUE(scan.chosen) << scan.choice;
+  EXPECT_GE(scan.rows[*scan.chosen].phi_max, 0.700);
+  EXPECT_LE(scan.rows[*scan.chosen].fit.phi_min, 0.700);
+  for (std::size_t k : scan.window_fits()) EXPECT_GE(scan.rows[k].phi_max, 0.700) << k;
+  EXPECT_NE(scan.choice.find("spanning phi = 0.7"), std::string::npos) << scan.choice;
+  // Past the data: no fit may be chosen, and the choice says why.
+  opt.must_cover = 0.80;
+  const auto past = scan_fit_range(x, p, opt);
+  EXPECT_FALSE(past.chosen);
+  EXPECT_FALSE(past.systematic);
+  EXPECT_NE(past.choice.find("spanning phi = 0.8"), std::string::npos) << past.choice;
+  // A forced fit that ends below the point is refused too.
+  opt.must_cover = 0.700;
+  opt.forced_n = 10;
+  const auto forced = scan_fit_range(x, p, opt);
+  EXPECT_FALSE(forced.chosen);
+  EXPECT_NE(forced.choice.find("does not span"), std::string::npos) << forced.choice;
+}
+
+TEST(RangeScan, NarrowRangeAndTheLastUnjammedPoint) {
+  auto x = grid(0.6400, 0.7450, 1e-3);
+  const auto p = pressures(x, kTrue);  // zero up to phi_J = 0.645
+  RangeScanOptions opt;
+  opt.phi_max_limit = 0.665;
+  const auto scan = scan_fit_range(x, p, opt);
+  ASSERT_TRUE(scan.last_unjammed_phi);
+  EXPECT_NEAR(*scan.last_unjammed_phi, 0.645, 1e-9);
+  ASSERT_FALSE(scan.rows.empty());
+  EXPECT_LE(scan.rows.back().phi_max, 0.665);
+  EXPECT_EQ(scan.n_available, 20u);  // 0.646 .. 0.665
+}

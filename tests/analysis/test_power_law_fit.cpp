@@ -174,3 +174,45 @@ TEST(PowerLawFit, RejectsNonFiniteInput) {
   bad.a_min = -1;
   EXPECT_THROW(fit_power_law(x, x, bad), std::invalid_argument);
 }
+
+TEST(PowerLawFit, FourPointsOrFewerAreAnInterpolation) {
+  const auto x = grid(0.6460, 0.6500, 1e-3);  // 5 points
+  const auto p = pressures(x, kTrue);
+  const auto five = fit_power_law(x, p);
+  EXPECT_EQ(five.n_points, 5u);
+  EXPECT_FALSE(five.interpolation());
+  const auto four = fit_power_law(std::span(x).first(4), std::span(p).first(4));
+  EXPECT_EQ(four.n_points, 4u);
+  EXPECT_TRUE(four.interpolation());
+}
+
+TEST(PowerLawFit, APriorSettlesTheExponentOfANarrowRange) {
+  // P = P_offset + rising part, seen over a narrow range: a pure power law through it is
+  // degenerate in (phi_J, a). A prior a ~ N(1.25, sigma) pulls a to 1.25 as sigma shrinks,
+  // and leaves the fit alone as sigma grows.
+  std::mt19937 rng(4);
+  std::normal_distribution<double> noise(0.0, 1e-6);
+  const auto x = grid(0.8910, 0.9110, 1e-3);
+  std::vector<double> p;
+  for (double t : x) p.push_back(0.004 + 0.08 * std::pow(t - 0.889, 1.3) + noise(rng));
+  const auto plain = fit_power_law(x, p);
+  ASSERT_TRUE(plain.params) << plain.message;
+  EXPECT_FALSE(plain.a_prior_used);
+  PowerLawFitOptions opt;
+  opt.a_prior = GaussianPrior{1.25, 1e-4};
+  const auto tight = fit_power_law(x, p, opt);
+  ASSERT_TRUE(tight.params) << tight.message;
+  EXPECT_TRUE(tight.a_prior_used);
+  EXPECT_NEAR(tight.params->a, 1.25, 1e-3) << tight.message;
+  ASSERT_TRUE(tight.errors);
+  EXPECT_LT(tight.errors->a, 2e-4);  // the prior's width bounds a's error
+  opt.a_prior = GaussianPrior{1.25, 1e6};
+  const auto loose = fit_power_law(x, p, opt);
+  ASSERT_TRUE(loose.params) << loose.message;
+  EXPECT_NEAR(loose.params->a, plain.params->a, 1e-4 * std::abs(plain.params->a));
+  // A prior needs a residual scale: three points leave none.
+  opt.a_prior = GaussianPrior{1.25, 0.1};
+  const auto three = fit_power_law(std::span(x).first(3), std::span(p).first(3), opt);
+  EXPECT_EQ(three.status, FitStatus::insufficient_data);
+  EXPECT_NE(three.message.find("prior"), std::string::npos);
+}

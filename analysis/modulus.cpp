@@ -1,4 +1,5 @@
-// modulus: K from power-law fits with error propagation, and the five-point cross-check.
+// modulus: the species' fits at a transition, the derived moduli, their errors and the
+// five-point cross-check.
 #include "analysis/modulus.hpp"
 
 #include <fmt/core.h>
@@ -42,79 +43,388 @@ std::vector<double> bulk_modulus_five_point(std::span<const double> phi, std::sp
 void ModulusOptions::validate() const {
   if (!(offset > 0.0) || !std::isfinite(offset))
     throw std::invalid_argument(fmt::format("offset must be > 0, got {}", offset));
+  if (!(phi_j_below > 0.0) || !std::isfinite(phi_j_below))
+    throw std::invalid_argument(fmt::format("phi_j_below must be > 0, got {}", phi_j_below));
+  if (!(a_max > 0.0) || !std::isfinite(a_max))
+    throw std::invalid_argument(fmt::format("a_max must be > 0, got {}", a_max));
+  if (!(narrow_range > offset) || !std::isfinite(narrow_range))
+    throw std::invalid_argument(fmt::format("narrow_range must exceed the offset, got {}", narrow_range));
+  if (!(a_prior_width > 0.0) || !std::isfinite(a_prior_width))
+    throw std::invalid_argument(fmt::format("a_prior_width must be > 0, got {}", a_prior_width));
   scan.validate();
 }
 
-ModulusReport compute_moduli(std::span<const double> phi,
-                             const std::vector<std::pair<std::string, std::vector<double>>>& parts,
-                             double phi_ref, const ModulusOptions& options) {
-  options.validate();
-  if (!std::isfinite(phi_ref)) throw std::invalid_argument("moduli: phi_ref is not finite");
+const char* to_string(PartStatus s) {
+  switch (s) {
+    case PartStatus::ok:
+      return "ok";
+    case PartStatus::not_jammed:
+      return "not-jammed";
+    case PartStatus::failed:
+      return "failed";
+  }
+  return "?";
+}
+
+const ModulusPart* ModulusReport::part(const std::string& name) const {
+  for (const auto& p : parts)
+    if (p.name == name) return &p;
+  return nullptr;
+}
+
+namespace {
+
+// The branch sorted by phi, each present pressure column in that order.
+struct Sorted {
+  std::vector<double> phi;
+  std::vector<double> p, p_l, p_s, p_ll, p_ss, p_ls;  // empty when absent
+};
+
+std::vector<double> sorted_column(const std::vector<double>& v, const std::vector<std::size_t>& order,
+                                  std::span<const double> phi, const char* name) {
+  if (v.empty() || std::all_of(v.begin(), v.end(), [](double x) { return std::isnan(x); })) return {};
+  if (v.size() != phi.size())
+    throw std::invalid_argument(fmt::format("moduli: {} has {} values for {} frames", name, v.size(), phi.size()));
+  std::vector<double> out;
+  for (std::size_t k : order) {
+    if (!std::isfinite(v[k]))
+      throw std::invalid_argument(fmt::format("moduli: {} is not finite at phi = {}", name, phi[k]));
+    out.push_back(v[k]);
+  }
+  return out;
+}
+
+Sorted sort_branch(std::span<const double> phi, const PressureParts& parts) {
+  if (phi.size() < 5) throw std::invalid_argument(fmt::format("moduli: {} frames (need >= 5)", phi.size()));
   for (std::size_t i = 0; i < phi.size(); ++i)
-    if (!std::isfinite(phi[i]))
-      throw std::invalid_argument(fmt::format("moduli: phi is not finite at entry {}", i));
+    if (!std::isfinite(phi[i])) throw std::invalid_argument(fmt::format("moduli: phi is not finite at entry {}", i));
   std::vector<std::size_t> order(phi.size());
   std::iota(order.begin(), order.end(), 0);
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return phi[a] < phi[b]; });
-  ModulusReport rep;
-  rep.phi_ref = phi_ref;
-  rep.phi_eval = phi_ref + options.offset;
-  for (std::size_t k : order) rep.phi.push_back(phi[k]);
-  for (std::size_t i = 1; i < rep.phi.size(); ++i)
-    if (!(rep.phi[i] > rep.phi[i - 1]))
-      throw std::invalid_argument(fmt::format("moduli: phi = {} appears twice", rep.phi[i]));
+  Sorted s;
+  for (std::size_t k : order) s.phi.push_back(phi[k]);
+  for (std::size_t i = 1; i < s.phi.size(); ++i)
+    if (!(s.phi[i] > s.phi[i - 1])) throw std::invalid_argument(fmt::format("moduli: phi = {} appears twice", s.phi[i]));
+  s.p = sorted_column(parts.p, order, phi, "P");
+  s.p_l = sorted_column(parts.p_l, order, phi, "P_L");
+  s.p_s = sorted_column(parts.p_s, order, phi, "P_S");
+  s.p_ll = sorted_column(parts.p_ll, order, phi, "P_LL");
+  s.p_ss = sorted_column(parts.p_ss, order, phi, "P_SS");
+  s.p_ls = sorted_column(parts.p_ls, order, phi, "P_LS");
+  return s;
+}
 
-  for (const auto& [name, values] : parts) {
-    if (name.empty()) throw std::invalid_argument("moduli: a part without a name");
-    if (values.size() != phi.size())
-      throw std::invalid_argument(
-          fmt::format("moduli: {} has {} values for {} frames", name, values.size(), phi.size()));
-    if (std::all_of(values.begin(), values.end(), [](double v) { return std::isnan(v); })) continue;
-    std::vector<double> p;
-    for (std::size_t k : order) {
-      if (!std::isfinite(values[k]))
-        throw std::invalid_argument(fmt::format("moduli: {} is not finite at phi = {}", name, phi[k]));
-      p.push_back(values[k]);
+double median_spacing(const std::vector<double>& phi) {
+  std::vector<double> d;
+  for (std::size_t i = 1; i < phi.size(); ++i) d.push_back(phi[i] - phi[i - 1]);
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+  return d[d.size() / 2];
+}
+
+// P -> K, P_L -> K_L, ... (fmt: GCC 12 warns falsely on "K" + substr).
+std::string modulus_name(const std::string& pressure) {
+  return fmt::format("K{}", std::string_view(pressure).substr(1));
+}
+
+// Context of one site, shared by the parts.
+struct Site {
+  const std::vector<double>* phi;
+  double phi_eval, resolution;
+  const ModulusOptions* options;
+};
+
+// Why a fit may not give K at its transition phi_ref (empty: it may).
+std::string unusable_for_k(const PowerLawFit& f, double phi_ref, const Site& s) {
+  if (f.status != FitStatus::converged || !f.params)
+    return fmt::format("the fit is {}: {}", to_string(f.status), f.message);
+  const double lo = phi_ref - s.options->phi_j_below, hi = phi_ref + s.resolution;
+  if (f.params->phi_j < lo || f.params->phi_j > hi)
+    return fmt::format("the fit's phi_J = {:.5f} lies outside [{:.5f}, {:.5f}] of its transition", f.params->phi_j,
+                       lo, hi);
+  if (f.params->a > s.options->a_max)
+    return fmt::format("the fit's a = {:.3g} exceeds {}", f.params->a, s.options->a_max);
+  return {};
+}
+
+// The fit-range systematic of K: half the spread of K at phi_eval over the window's fits
+// that could give K themselves.
+double k_systematic(const RangeScan& scan, double phi_ref, const Site& s) {
+  double lo = bulk_modulus(scan.rows[*scan.chosen].fit, s.phi_eval).k;
+  double hi = lo;
+  for (std::size_t k : scan.window_fits()) {
+    const auto& f = scan.rows[k].fit;
+    if (!(f.phi_min <= s.phi_eval && s.phi_eval <= f.phi_max) || !unusable_for_k(f, phi_ref, s).empty()) continue;
+    const double v = bulk_modulus(f, s.phi_eval).k;
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  return 0.5 * (hi - lo);
+}
+
+void set_not_jammed(ModulusPart& part, double last_unjammed, const Site& s) {
+  part.status = PartStatus::not_jammed;
+  part.k = 0.0;
+  part.error = {0.0, 0.0};
+  part.reason = fmt::format("not jammed at phi = {:.5f}: {} <= {:g} x its largest value up to phi = {:.5f}",
+                            s.phi_eval, part.pressure, s.options->scan.p_floor, last_unjammed);
+}
+
+// A part fitted on its own above phi_ref (a species, or P without species columns).
+ModulusPart fit_part(const std::string& pressure, const std::vector<double>& p, double phi_ref,
+                     const std::string& belongs_to, const RangeScanOptions& so, const Site& s) {
+  ModulusPart part;
+  part.pressure = pressure;
+  part.name = modulus_name(pressure);
+  part.belongs_to = belongs_to;
+  part.phi_ref = phi_ref;
+  part.scan = scan_fit_range(*s.phi, p, so);
+  const auto& scan = *part.scan;
+  if (scan.last_unjammed_phi && *scan.last_unjammed_phi >= s.phi_eval) {
+    set_not_jammed(part, *scan.last_unjammed_phi, s);
+    return part;
+  }
+  if (!scan.chosen) {
+    part.reason = "no fit for K: " + scan.choice;
+    return part;
+  }
+  const auto& f = scan.rows[*scan.chosen].fit;
+  if (const auto why = unusable_for_k(f, phi_ref, s); !why.empty()) {
+    part.reason = "not used for K: " + why;
+    return part;
+  }
+  part.fit = f;
+  part.status = PartStatus::ok;
+  const auto v = bulk_modulus(f, s.phi_eval);
+  part.k = v.k;
+  part.error = {v.error, k_systematic(scan, phi_ref, s)};
+  part.reason = f.interpolation() ? "from its fit, which has 4 points or fewer: an interpolation, not a fit"
+                                  : "from its fit";
+  return part;
+}
+
+RangeScanOptions scan_for(double phi_ref, const Site& s) {
+  RangeScanOptions so = s.options->scan;
+  so.phi_start = phi_ref;
+  so.must_cover = s.phi_eval;
+  return so;
+}
+
+// Share of a species' fitted law carried by a contact type: <P_ij, f> / <P_species, f>
+// over the species fit's points, with its weights (see the file comment).
+double share(const std::vector<double>& phi, const std::vector<double>& p_ij, const std::vector<double>& p_sp,
+             const PowerLawFit& f, bool relative) {
+  double num = 0.0, den = 0.0;
+  for (std::size_t i = 0; i < phi.size(); ++i) {
+    if (phi[i] < f.phi_min || phi[i] > f.phi_max || !(p_sp[i] > 0.0)) continue;
+    const double shape = std::pow(phi[i] - f.params->phi_j, f.params->a);
+    const double w = relative ? 1.0 / (p_sp[i] * p_sp[i]) : 1.0;
+    num += w * p_ij[i] * shape;
+    den += w * p_sp[i] * shape;
+  }
+  return num / den;
+}
+
+// A sum of parts c_i K_i: statistical errors in quadrature, systematic linearly.
+void combine(ModulusPart& out, const std::vector<std::pair<double, const ModulusPart*>>& terms) {
+  out.k = 0.0;
+  double var = 0.0, sys = 0.0;
+  bool stat = true, all_unjammed = true;
+  for (const auto& [c, p] : terms) {
+    if (p->status == PartStatus::failed) {
+      out.status = PartStatus::failed;
+      out.reason = p->name + " failed: " + p->reason;
+      out.k = 0.0;
+      out.error = {};
+      return;
     }
-    ModulusPart part;
-    part.pressure = name;
-    part.name = fmt::format("K{}", std::string_view(name).substr(1));  // P -> K, P_L -> K_L, ...
-    RangeScanOptions so = options.scan;
-    so.phi_start = phi_ref;
-    part.scan = scan_fit_range(rep.phi, p, so);
-    part.k_fit.assign(rep.phi.size(), std::nullopt);
-    part.k_five_point.assign(rep.phi.size(), std::nullopt);
-    if (part.scan.chosen) {
-      const auto& fit = part.scan.rows[*part.scan.chosen].fit;
-      if (fit.params) {
-        part.fit = fit;
-        part.at_eval = bulk_modulus(fit, rep.phi_eval);
-        for (std::size_t i = 0; i < rep.phi.size(); ++i)
-          if (rep.phi[i] > phi_ref) part.k_fit[i] = bulk_modulus(fit, rep.phi[i]).k;
+    all_unjammed = all_unjammed && p->status == PartStatus::not_jammed;
+    out.k += c * p->k;
+    sys += std::abs(c) * p->error.sys;
+    if (p->error.stat) var += c * c * *p->error.stat * *p->error.stat;
+    else stat = false;
+  }
+  out.error = {stat ? std::optional(std::sqrt(var)) : std::nullopt, sys};
+  out.status = all_unjammed ? PartStatus::not_jammed : PartStatus::ok;
+}
+
+// One term c K_species of a contact-type part: c = the share when the species has a fit,
+// none when it is not jammed (it adds 0) or failed (the part fails with it).
+struct Term {
+  std::optional<double> c;
+  const ModulusPart* species = nullptr;
+};
+
+Term term_of(const std::vector<double>& phi, const std::vector<double>& p_ij, const std::vector<double>& p_sp,
+             const std::optional<ModulusPart>& sp, bool relative) {
+  if (!sp) return {};
+  Term t{std::nullopt, &*sp};
+  if (sp->status == PartStatus::ok) t.c = share(phi, p_ij, p_sp, *sp->fit, relative);
+  return t;
+}
+
+ModulusPart contact_part(const std::string& pressure, const std::vector<Term>& terms) {
+  ModulusPart out;
+  out.pressure = pressure;
+  out.name = modulus_name(pressure);
+  std::vector<std::pair<double, const ModulusPart*>> sum;
+  std::vector<std::string> how;
+  for (const auto& t : terms) {
+    if (!t.species) continue;
+    sum.emplace_back(t.c.value_or(0.0), t.species);
+    if (t.c) how.push_back(fmt::format("{:.6g} {}", *t.c, t.species->name));
+  }
+  combine(out, sum);
+  if (out.status == PartStatus::ok) {
+    out.reason = "= ";
+    for (std::size_t i = 0; i < how.size(); ++i) out.reason += (i ? " + " : "") + how[i];
+    out.reason += " (shares of the species' fitted laws)";
+  } else if (out.status == PartStatus::not_jammed) {
+    out.reason = "not jammed: no species carrying it is jammed at phi_eval";
+  }
+  return out;
+}
+
+// Five-point K on the jammed side: frames above phi_ref and above the last unjammed one
+// there (P <= p_floor x max P, as in the scan), so the stencil never straddles the kink.
+void add_five_point(ModulusPart& part, const std::vector<double>& phi, const std::vector<double>& p, double phi_ref,
+                    const Site& s) {
+  part.k_five_point.assign(phi.size(), std::nullopt);
+  double pmax = 0.0;
+  for (std::size_t i = 0; i < phi.size(); ++i)
+    if (phi[i] > phi_ref) pmax = std::max(pmax, p[i]);
+  const double floor = s.options->scan.p_floor * pmax;
+  std::size_t lo = phi.size();
+  for (std::size_t i = phi.size(); i-- > 0 && phi[i] > phi_ref;) {
+    if (!(p[i] > floor)) break;
+    lo = i;
+  }
+  if (phi.size() - lo < 5) return;
+  const auto k5 = bulk_modulus_five_point(std::span(phi).subspan(lo), std::span(p).subspan(lo));
+  for (std::size_t i = lo; i < phi.size(); ++i) part.k_five_point[i] = k5[i - lo];
+  const auto it = std::upper_bound(phi.begin() + static_cast<std::ptrdiff_t>(lo), phi.end(), s.phi_eval);
+  const auto j = static_cast<std::size_t>(it - phi.begin());
+  if (j > lo && j < phi.size()) {
+    const double t = (s.phi_eval - phi[j - 1]) / (phi[j] - phi[j - 1]);
+    part.five_point_at_eval = k5[j - 1 - lo] + t * (k5[j - lo] - k5[j - 1 - lo]);
+  }
+}
+
+// K(phi) of a fitted part: from its fit inside the fit's points only, 0 where its data are
+// unjammed above phi_ref, NA elsewhere.
+void add_fit_curve(ModulusPart& part, const std::vector<double>& phi) {
+  part.k_fit.assign(phi.size(), std::nullopt);
+  const auto& scan = part.scan;
+  for (std::size_t i = 0; i < phi.size(); ++i) {
+    if (part.fit && phi[i] >= part.fit->phi_min && phi[i] <= part.fit->phi_max)
+      part.k_fit[i] = bulk_modulus(*part.fit, phi[i]).k;
+    else if (scan && scan->last_unjammed_phi && phi[i] > part.phi_ref && phi[i] <= *scan->last_unjammed_phi)
+      part.k_fit[i] = 0.0;
+  }
+}
+
+// K(phi) of a derived part: sum of c x the species' curves (a species without a share adds
+// only where its curve is 0).
+void add_derived_curve(ModulusPart& part, const std::vector<Term>& terms, std::size_t n) {
+  part.k_fit.assign(n, std::nullopt);
+  for (std::size_t i = 0; i < n; ++i) {
+    double v = 0.0;
+    bool defined = true;
+    for (const auto& t : terms) {
+      if (!t.species) continue;
+      const auto& c = t.species->k_fit[i];
+      if (!c || (!t.c && *c != 0.0)) defined = false;
+      else v += t.c.value_or(0.0) * *c;
+    }
+    if (defined) part.k_fit[i] = v;
+  }
+}
+
+}  // namespace
+
+ModulusReport compute_moduli(std::span<const double> phi, const PressureParts& parts, const ModulusSite& site,
+                             const ModulusOptions& options) {
+  options.validate();
+  if (!std::isfinite(site.phi_j) || (site.phi_j_first && !std::isfinite(*site.phi_j_first)))
+    throw std::invalid_argument("moduli: the transition's phi_J is not finite");
+  const Sorted b = sort_branch(phi, parts);
+  ModulusReport rep;
+  rep.phi = b.phi;
+  rep.phi_ref = site.phi_j;
+  rep.phi_eval = site.phi_j + options.offset;
+  rep.resolution = median_spacing(b.phi);
+  const Site s{&rep.phi, rep.phi_eval, rep.resolution, &options};
+  const bool second = site.phi_j_first.has_value();
+  const double ref_l = site.phi_j_first.value_or(site.phi_j);
+  const bool relative = options.scan.fit.relative_weights;
+
+  std::optional<ModulusPart> kl, ks;
+  if (!b.p_l.empty()) {
+    kl = fit_part("P_L", b.p_l, ref_l, second ? "first" : site.label, scan_for(ref_l, s), s);
+    kl->fit_rule = "range by the plateau criterion among fits spanning phi_eval";
+  }
+  if (!b.p_s.empty()) {
+    RangeScanOptions so = scan_for(site.phi_j, s);
+    std::string rule = "range by the plateau criterion among fits spanning phi_eval";
+    if (second) {
+      so.phi_max_limit = site.phi_j + options.narrow_range;
+      so.fit.phi_j_min = site.phi_j - options.phi_j_below;
+      rule = fmt::format("narrow range phi <= phi_J + {}, phi_J >= phi_J - {}", options.narrow_range,
+                         options.phi_j_below);
+      if (kl && kl->fit) {
+        so.fit.a_prior = GaussianPrior{kl->fit->params->a, options.a_prior_width};
+        rule += fmt::format(", prior a ~ N(a_L = {:.4f}, {})", kl->fit->params->a, options.a_prior_width);
       }
     }
-    // Five-point K on the jammed side: frames above phi_ref and above the last unjammed one
-    // there (P <= p_floor x max P, as in the scan), so the stencil never straddles the kink.
-    double pmax = 0.0;
-    for (std::size_t i = 0; i < rep.phi.size(); ++i)
-      if (rep.phi[i] > phi_ref) pmax = std::max(pmax, p[i]);
-    const double floor = options.scan.p_floor * pmax;
-    std::size_t lo = rep.phi.size();
-    for (std::size_t i = rep.phi.size(); i-- > 0 && rep.phi[i] > phi_ref;) {
-      if (!(p[i] > floor)) break;
-      lo = i;
+    ks = fit_part("P_S", b.p_s, site.phi_j, site.label, so, s);
+    ks->fit_rule = rule;
+  }
+  for (auto* sp : {&kl, &ks})
+    if (*sp) {
+      add_fit_curve(**sp, rep.phi);
+      add_five_point(**sp, rep.phi, (*sp)->pressure == "P_L" ? b.p_l : b.p_s, (*sp)->phi_ref, s);
     }
-    if (rep.phi.size() - lo >= 5) {
-      const auto k5 = bulk_modulus_five_point(std::span(rep.phi).subspan(lo), std::span(p).subspan(lo));
-      for (std::size_t i = lo; i < rep.phi.size(); ++i) part.k_five_point[i] = k5[i - lo];
-      const auto it =
-          std::upper_bound(rep.phi.begin() + static_cast<std::ptrdiff_t>(lo), rep.phi.end(), rep.phi_eval);
-      const auto j = static_cast<std::size_t>(it - rep.phi.begin());
-      if (j > lo && j < rep.phi.size()) {
-        const double t = (rep.phi_eval - rep.phi[j - 1]) / (rep.phi[j] - rep.phi[j - 1]);
-        part.five_point_at_eval = k5[j - 1 - lo] + t * (k5[j - lo] - k5[j - 1 - lo]);
-      }
-    }
+
+  // K: the sum of the species (or P's own fit when the file has no species columns).
+  if (kl || ks) {
+    const std::vector<Term> t{{kl ? std::optional(1.0) : std::nullopt, kl ? &*kl : nullptr},
+                              {ks ? std::optional(1.0) : std::nullopt, ks ? &*ks : nullptr}};
+    ModulusPart k = contact_part("P", t);
+    if (k.status == PartStatus::ok) k.reason = "= K_L + K_S";
+    add_derived_curve(k, t, rep.phi.size());
+    if (!b.p.empty()) add_five_point(k, rep.phi, b.p, ref_l, s);
+    rep.parts.push_back(std::move(k));
+  } else if (!b.p.empty()) {
+    ModulusPart k = fit_part("P", b.p, ref_l, site.label, scan_for(ref_l, s), s);
+    add_fit_curve(k, rep.phi);
+    add_five_point(k, rep.phi, b.p, ref_l, s);
+    rep.parts.push_back(std::move(k));
+  }
+  if (kl) rep.parts.push_back(*kl);
+  if (ks) rep.parts.push_back(*ks);
+
+  // Contact types: shares of the species' laws; the mixed contacts half on each species.
+  std::vector<double> half_ls(b.p_ls.size());
+  for (std::size_t i = 0; i < b.p_ls.size(); ++i) half_ls[i] = 0.5 * b.p_ls[i];
+  struct Contact {
+    const char* pressure;
+    const std::vector<double>* p;
+    std::vector<Term> terms;
+    double ref;
+  };
+  std::vector<Contact> contacts;
+  if (!b.p_ll.empty()) contacts.push_back({"P_LL", &b.p_ll, {term_of(rep.phi, b.p_ll, b.p_l, kl, relative)}, ref_l});
+  if (!b.p_ss.empty())
+    contacts.push_back({"P_SS", &b.p_ss, {term_of(rep.phi, b.p_ss, b.p_s, ks, relative)}, site.phi_j});
+  if (!b.p_ls.empty())
+    contacts.push_back({"P_LS", &b.p_ls,
+                        {term_of(rep.phi, half_ls, b.p_l, kl, relative), term_of(rep.phi, half_ls, b.p_s, ks, relative)},
+                        ref_l});
+  for (const auto& c : contacts) {
+    ModulusPart part = contact_part(c.pressure, c.terms);
+    for (const auto& t : c.terms)
+      if (t.c) (t.species->pressure == "P_L" ? part.share_l : part.share_s) = t.c;
+    add_derived_curve(part, c.terms, rep.phi.size());
+    add_five_point(part, rep.phi, *c.p, c.ref, s);
     rep.parts.push_back(std::move(part));
   }
   return rep;

@@ -1,13 +1,29 @@
-// modulus: bulk modulus K = phi dP/dphi = phi P0 a (phi - phi_J)^(a-1) (Sec. V) per part
-// (K_L, K_S, K_LL, K_SS, K_LS) and total, at phi_J + 0.01 (Fig. 14) with errors propagated
-// from the fit covariance, and the cross-check K = phi dP/dphi by the five-point derivative.
+// modulus: bulk modulus K = phi dP/dphi = phi P0 a (phi - phi_J)^(a-1) (Sec. V) at
+// phi_J + 0.01 of a transition (Fig. 14), split by species (K_L, K_S) and by contact type
+// (K_LL, K_SS, K_LS), with statistical and fit-range errors and the five-point cross-check.
+//
+// One consistent decomposition, so that the sums hold to round-off:
+//  - K_L and K_S come from power-law fits of P_L and P_S (the paper's Sec. V and Appendix
+//    C), and K = K_L + K_S by definition (as the paper writes it). A fit of the total P is
+//    not used: P is a sum of two power laws with different onsets where there are two
+//    transitions, which no single power law follows.
+//  - A contact-type modulus is the species' modulus times the share of that species'
+//    fitted pressure law carried by the contact type: c = <P_ij, f> / <P_species, f>, the
+//    least-squares amplitude of P_ij on the species fit's shape f = (phi - phi_J)^a over
+//    the species fit's points (and weights). The mixed contacts count half on each species
+//    (P_L = P_LL + P_LS/2, P_S = P_SS + P_LS/2), so K_LL = c_LL K_L, K_SS = c_SS K_S,
+//    K_LS = c_LS,L K_L + c_LS,S K_S, and since the amplitude is linear in the data, the
+//    shares of a species add to 1: K_LL + K_SS + K_LS = K_L + K_S = K.
+// Errors: statistical from the fit covariance, systematic from the fit range (half the
+// spread of K over the fits of the plateau window); a sum adds the statistical parts in
+// quadrature and the systematic parts linearly (the range choices of the parts may move
+// together); the total is sqrt(stat^2 + sys^2).
 #pragma once
 
 #include <cstddef>
 #include <optional>
 #include <span>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "analysis/fit_range_scan.hpp"
@@ -31,36 +47,75 @@ ModulusValue bulk_modulus(const PowerLawFit& fit, double phi);
 std::vector<double> bulk_modulus_five_point(std::span<const double> phi, std::span<const double> p);
 
 struct ModulusOptions {
-  double offset = 0.01;     ///< K is read at phi_ref + offset (the paper: 1 % above phi_J)
-  RangeScanOptions scan{};  ///< fit-range scan and plateau per part (phi_start is set to phi_ref)
+  double offset = 0.01;  ///< K is read at phi_J + offset (the paper: 1 % above phi_J)
+  /// A fit is used for K only when its phi_J lies in [phi_J - this, phi_J + one frame
+  /// spacing] of the transition its part belongs to (the frame spacing: the resolution of
+  /// the transition's phi_J) ...
+  double phi_j_below = 0.02;
+  double a_max = 3.0;  ///< ... and its exponent is at most this (Sec. V: a ~ 1.1-1.5)
+  /// At a second transition P_S is fitted in phi_J2 < phi <= phi_J2 + this only (Appendix
+  /// C: a narrow range near phi_J keeps the overlaps of the small particles low) ...
+  double narrow_range = 0.03;
+  /// ... with a prior a_S ~ N(a_L, this) (Appendix C: a_S kept close to a_L), a_L from
+  /// the P_L fit used for K_L there. Dimensionless.
+  double a_prior_width = 0.1;
+  RangeScanOptions scan{};  ///< fit-range scan and plateau per part (phi_start, must_cover set here)
   void validate() const;
 };
 
+/// The pressures of the branch, one entry per frame; an absent part (no such species or
+/// contacts) is empty or all NaN. P_L = P_LL + P_LS/2 and P_S = P_SS + P_LS/2.
+struct PressureParts {
+  std::vector<double> p, p_l, p_s, p_ll, p_ss, p_ls;
+};
+
+/// Where K is read.
+struct ModulusSite {
+  double phi_j = 0.0;  ///< phi_J of the transition where K is read (volume fraction)
+  /// For a second transition: phi_J of the first. The large particles jammed there, so
+  /// P_L's fit belongs to the first transition, P_S's to the second.
+  std::optional<double> phi_j_first;
+  std::string label = "first";  ///< the transition's name in the parts' belongs_to
+};
+
+enum class PartStatus { ok, not_jammed, failed };
+const char* to_string(PartStatus s);
+
 struct ModulusPart {
-  std::string pressure;                 ///< "P", "P_L", ... (the fitted column)
-  std::string name;                     ///< "K", "K_L", ...
-  RangeScan scan;                       ///< the whole scan (Figs. 15-16)
-  std::optional<PowerLawFit> fit;       ///< the chosen fit
-  std::optional<ModulusValue> at_eval;  ///< K from the fit at phi_eval
-  /// Five-point cross-check at phi_eval: phi dP/dphi of the data on the jammed side
-  /// (frames above phi_ref and above the last with P <= p_floor max P), linearly
-  /// interpolated between frames.
+  std::string name, pressure;  ///< "K_L" and "P_L", ...
+  PartStatus status = PartStatus::failed;
+  std::string reason;  ///< why failed or not jammed; how derived when ok
+  double k = 0.0;      ///< at phi_eval (0 when not jammed or failed)
+  ErrorParts error;    ///< statistical and fit-range parts
+  /// Species parts (and K when there are no species columns): the part's own fit.
+  std::string belongs_to;          ///< "first" or "second": whose phi_J bounds the fit
+  double phi_ref = 0.0;            ///< that transition's phi_J
+  std::optional<RangeScan> scan;   ///< the whole scan (Figs. 15-16)
+  std::optional<PowerLawFit> fit;  ///< the chosen fit, when it passed the checks
+  std::string fit_rule;            ///< the range and prior used, in words
+  /// Contact-type parts: the shares c of each species' law (see the file comment).
+  std::optional<double> share_l, share_s;
+  /// Five-point cross-check at phi_eval: phi dP/dphi of the data on the jammed side,
+  /// linearly interpolated between frames.
   std::optional<double> five_point_at_eval;
   std::vector<std::optional<double>> k_fit, k_five_point;  ///< per frame of ModulusReport::phi
+  bool interpolation() const { return fit && fit->interpolation(); }
 };
 
 struct ModulusReport {
-  double phi_ref = 0.0, phi_eval = 0.0;  ///< phi_J of the transition used, and phi_J + offset
+  double phi_ref = 0.0, phi_eval = 0.0;  ///< phi_J of the transition, and phi_J + offset
+  double resolution = 0.0;               ///< median frame spacing of the branch
   std::vector<double> phi;               ///< the branch, ascending
-  std::vector<ModulusPart> parts;
+  std::vector<ModulusPart> parts;        ///< K, K_L, K_S, K_LL, K_SS, K_LS (the present ones)
+  const ModulusPart* part(const std::string& name) const;
 };
 
-/// Fits every part (pressure columns, e.g. {"P", ...}) above phi_ref and evaluates K.
-/// Parts whose values are all NaN (absent, e.g. P_SS without small particles) are skipped.
-/// Throws std::invalid_argument for mismatched lengths, NaN in phi or in a present part,
-/// or repeated phi values.
-ModulusReport compute_moduli(std::span<const double> phi,
-                             const std::vector<std::pair<std::string, std::vector<double>>>& parts,
-                             double phi_ref, const ModulusOptions& options = {});
+/// Fits the species' pressures at the site and derives every modulus (see the file
+/// comment). Never evaluates a fit outside the points it used: a part whose data do not
+/// allow K at phi_eval is failed with the reason. Throws std::invalid_argument for
+/// mismatched lengths, NaN in phi or in a present part, repeated phi values, or fewer than
+/// 5 frames.
+ModulusReport compute_moduli(std::span<const double> phi, const PressureParts& parts, const ModulusSite& site,
+                             const ModulusOptions& options = {});
 
 }  // namespace jamlines::analysis

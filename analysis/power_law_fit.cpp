@@ -22,7 +22,8 @@ void PowerLawFitOptions::validate() const {
   if (solver.max_iterations == 0) throw std::invalid_argument("max_iterations must be >= 1");
   if (a_prior && (!std::isfinite(a_prior->mean) || !(a_prior->sigma > 0.0) || !std::isfinite(a_prior->sigma)))
     throw std::invalid_argument("a_prior needs a finite mean and a finite sigma > 0");
-  if (a_prior && phi_j_fixed) throw std::invalid_argument("a_prior is for a free phi_J only");
+  if (phi_j_min && (!std::isfinite(*phi_j_min) || phi_j_fixed))
+    throw std::invalid_argument("phi_j_min must be finite, and is for a free phi_J only");
 }
 
 double power_law(const PowerLawParams& q, double phi) {
@@ -84,11 +85,10 @@ struct Model {
         row[2] = m;
       }
     }
-    if (pts->prior_w) {  // prior row: d/da only (a is q[1], phi_J is free)
+    if (pts->prior_w) {  // prior row: d/da only
       double* row = &J[pts->x.size() * np];
-      row[0] = 0.0;
-      row[1] = *pts->prior_w;
-      row[2] = 0.0;
+      for (std::size_t j = 0; j < np; ++j) row[j] = 0.0;
+      row[fixed ? 0 : 1] = *pts->prior_w;
     }
   }
 };
@@ -123,9 +123,34 @@ double cost_of(const Model& m, const std::vector<double>& q) {
 
 }  // namespace
 
+namespace {
+PowerLawFit fit_unbounded(std::span<const double> phi, std::span<const double> p,
+                          const PowerLawFitOptions& options, std::optional<PowerLawParams> guess);
+}
+
+// A lower bound on phi_J, the active-set way: the free optimum when it respects the bound,
+// else the optimum on the bound (phi_J fixed there).
 PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p,
                           const PowerLawFitOptions& options, std::optional<PowerLawParams> guess) {
   options.validate();
+  if (!options.phi_j_min) return fit_unbounded(phi, p, options, guess);
+  PowerLawFitOptions free = options;
+  free.phi_j_min.reset();
+  PowerLawFit f = fit_unbounded(phi, p, free, guess);
+  if (!f.params || f.params->phi_j >= *options.phi_j_min) return f;
+  PowerLawFitOptions on_bound = free;
+  on_bound.phi_j_fixed = options.phi_j_min;
+  const double wanted = f.params->phi_j;
+  f = fit_unbounded(phi, p, on_bound, guess);
+  f.phi_j_at_bound = true;
+  f.message += fmt::format("; phi_J held at its lower bound {:.6g} (the free fit wanted {:.6g})",
+                           *options.phi_j_min, wanted);
+  return f;
+}
+
+namespace {
+PowerLawFit fit_unbounded(std::span<const double> phi, std::span<const double> p,
+                          const PowerLawFitOptions& options, std::optional<PowerLawParams> guess) {
   if (phi.size() != p.size())
     throw std::invalid_argument(
         fmt::format("power-law fit: {} phi values but {} pressures", phi.size(), p.size()));
@@ -343,5 +368,6 @@ PowerLawFit fit_power_law(std::span<const double> phi, std::span<const double> p
   if (out.status == FitStatus::converged && out.dof == 0) out.message += "; dof = 0: no standard errors";
   return out;
 }
+}  // namespace
 
 }  // namespace jamlines::analysis

@@ -31,6 +31,10 @@ struct PowerLawFitOptions {
   /// narrow range (Appendix C keeps a_S close to a_L); the errors are then scaled by that
   /// s^2. Needs dof >= 1 without the prior.
   std::optional<GaussianPrior> a_prior;
+  /// A lower bound on a free phi_J: when the free fit puts phi_J below it, the fit is made
+  /// on the bound (phi_J fixed there, PowerLawFit::phi_j_at_bound set). The upper bound
+  /// is built in: phi_J stays below the first fitted point.
+  std::optional<double> phi_j_min;
   double a_min = 0.1, a_max = 10.0;   ///< sane exponent range, else did-not-converge
   double phi_j_lower = 0.0;           ///< a free phi_J below this has run away: did-not-converge
   bool relative_weights = false;      ///< residuals (model - P)/P instead of model - P
@@ -55,6 +59,7 @@ struct PowerLawFit {
   std::size_t iterations = 0;
   double phi_min = 0.0, phi_max = 0.0;  ///< range of the points used
   bool a_prior_used = false;            ///< fitted with PowerLawFitOptions::a_prior
+  bool phi_j_at_bound = false;          ///< phi_J held at PowerLawFitOptions::phi_j_min
   /// Four points or fewer for three parameters: the curve interpolates the points rather
   /// than averaging over their noise, so its parameters follow every wiggle.
   static constexpr std::size_t kInterpolationPoints = 4;

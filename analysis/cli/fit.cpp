@@ -1,8 +1,11 @@
 // fit: `jamlines fit FILE --quantity P|P_L|P_S|P_LL|P_SS|P_LS`: P = P0 (phi - phi_J)^a on the
 // unloading branch with the fit-range scan behind Figs. 15-16 and the plateau choice
-// (Sec. V, Appendix C), as text or JSON.
+// (Sec. V, Appendix C), as text or JSON. Each parameter's error has a statistical part (the
+// covariance) and a systematic one (the spread over the plateau's fit ranges), and both are
+// printed with their combination.
 #include <fmt/core.h>
 
+#include <cmath>
 #include <memory>
 #include <optional>
 #include <string>
@@ -25,12 +28,54 @@ struct Args {
   double a_min = 0.1, a_max = 10.0;
 };
 
-std::string pm(double v, const std::optional<double>& e, const char* spec) {
-  return e ? fmt::format(fmt::runtime(std::string(spec) + " +- " + spec), v, *e)
-           : fmt::format(fmt::runtime(spec), v);
+constexpr const char* kErrorRule =
+    "total = sqrt(stat^2 + sys^2): stat = standard error from the covariance x chi^2/dof, sys = half the "
+    "spread over the fits of the plateau window (forced or fallback choices: the fits with n within a "
+    "factor sqrt(1.5) of the chosen n)";
+
+std::string pm(double v, const analysis::ErrorParts& e, const char* spec) {
+  const std::string f(spec);
+  if (!e.stat) return fmt::format(fmt::runtime(f + " +- NA (stat NA, sys " + f + ")"), v, e.sys);
+  return fmt::format(fmt::runtime(f + " +- " + f + " (stat " + f + ", sys " + f + ")"), v, *e.total(), *e.stat,
+                     e.sys);
+}
+
+// Flags checked once, here, naming the flag (CLI11 reads "nan" as a number).
+void validate(const Args& a) {
+  auto finite = [](const char* flag, const std::optional<double>& v) {
+    if (v && !std::isfinite(*v)) throw std::invalid_argument(fmt::format("{} {}: must be a finite volume fraction", flag, *v));
+  };
+  finite("--phi-j", a.phi_j);
+  finite("--phi-start", a.phi_start);
+  finite("--phi-max", a.phi_max);
+  if (!(a.a_min > 0.0) || !std::isfinite(a.a_min))
+    throw std::invalid_argument(fmt::format("--a-min {}: must be a finite exponent > 0", a.a_min));
+  if (!(a.a_max > a.a_min) || !std::isfinite(a.a_max))
+    throw std::invalid_argument(fmt::format("--a-max {}: must be finite and above --a-min ({})", a.a_max, a.a_min));
+}
+
+void write_uncertainty(JsonWriter& j, const analysis::RangeScan& scan) {
+  const auto e = scan.errors();
+  j.key("uncertainty");
+  if (!e || !scan.systematic) {
+    j.null();
+    return;
+  }
+  j.begin_object().field("rule", kErrorRule);
+  const auto& w = *scan.systematic;
+  j.key("window")
+      .begin_object()
+      .field("n_first", static_cast<std::uint64_t>(scan.rows[w.first].n))
+      .field("n_last", static_cast<std::uint64_t>(scan.rows[w.last].n))
+      .field("fits", static_cast<std::uint64_t>(w.n_fits))
+      .end();
+  for (const auto& [name, part] : {std::pair{"phi_J", e->phi_j}, std::pair{"a", e->a}, std::pair{"P0", e->p0}})
+    j.key(name).begin_object().field("stat", part.stat).field("sys", part.sys).field("total", part.total()).end();
+  j.end();
 }
 
 int run(const Args& a) {
+  validate(a);
   const auto branch = load_series_branch(a.input, "fit", 3);
   const auto phi = branch.finite_column("phi");
   branch.table.require({a.quantity});
@@ -86,6 +131,8 @@ int run(const Args& a) {
     j.key("chosen");
     if (chosen) {
       j.begin_object().field("n", static_cast<std::uint64_t>(chosen->n)).field("phi_max", chosen->phi_max);
+      j.field("interpolation", chosen->fit.interpolation());
+      write_uncertainty(j, scan);
       j.key("fit");
       write_fit(j, chosen->fit);
       j.end();
@@ -118,19 +165,17 @@ int run(const Args& a) {
   fmt::print("choice: {}\n", scan.choice);
   if (chosen) {
     const auto& f = chosen->fit;
-    fmt::print("chosen fit: n = {} points, phi {:.6g} .. {:.6g}, status {}\n", chosen->n, f.phi_min,
-               f.phi_max, analysis::to_string(f.status));
-    if (f.params) {
-      fmt::print("  phi_J = {}{}\n",
-                 pm(f.params->phi_j, f.errors ? std::optional(f.errors->phi_j) : std::nullopt, "{:.6f}"),
-                 f.phi_j_fixed ? " (fixed)" : "");
-      fmt::print("  a     = {}\n",
-                 pm(f.params->a, f.errors ? std::optional(f.errors->a) : std::nullopt, "{:.5f}"));
-      fmt::print("  P0    = {}\n",
-                 pm(f.params->p0, f.errors ? std::optional(f.errors->p0) : std::nullopt, "{:.5g}"));
+    fmt::print("chosen fit: n = {} points, phi {:.6g} .. {:.6g}, status {}{}\n", chosen->n, f.phi_min,
+               f.phi_max, analysis::to_string(f.status),
+               f.interpolation() ? "; 4 points or fewer: an interpolation, not a fit" : "");
+    if (const auto e = scan.errors()) {
+      fmt::print("  phi_J = {}{}\n", pm(f.params->phi_j, e->phi_j, "{:.6f}"), f.phi_j_fixed ? " (fixed)" : "");
+      fmt::print("  a     = {}\n", pm(f.params->a, e->a, "{:.5f}"));
+      fmt::print("  P0    = {}\n", pm(f.params->p0, e->p0, "{:.5g}"));
+      fmt::print("  errors: {}; window n = {}..{} ({} fits)\n", kErrorRule, scan.rows[scan.systematic->first].n,
+                 scan.rows[scan.systematic->last].n, scan.systematic->n_fits);
     }
-    fmt::print("  chi^2 = {:.4g}, dof {}{}; {}\n", f.chi2, f.dof,
-               f.errors ? "; errors: covariance x chi^2/dof" : "; no standard errors", f.message);
+    fmt::print("  chi^2 = {:.4g}, dof {}; {}\n", f.chi2, f.dof, f.message);
   }
   fmt::print("\nfit-range scan (Figs. 15-16): the first n points above the lower edge\n");
   fmt::print("{:>4} {:>9} {:>10} {:>9} {:>8} {:>8} {:>10} {:>9} {:>10} {:>9}  {}\n", "n", "phi_max", "phi_J",
@@ -176,7 +221,11 @@ std::function<int()> setup(CLI::App& sub) {
   sub.add_option("--a-min", a->a_min, "smallest sane exponent (outside: did-not-converge)")->default_val(0.1);
   sub.add_option("--a-max", a->a_max, "largest sane exponent")->default_val(10.0);
   sub.add_flag("--json", a->json, "JSON instead of text");
-  sub.footer("Exit status 2 when no fit of the scan could be chosen (the scan is still printed).");
+  sub.footer(
+      "Errors: total = sqrt(stat^2 + sys^2), stat from the fit covariance x chi^2/dof, sys half the spread of "
+      "the parameter over the fits of the plateau window of fit ranges (a forced --range/--phi-max: over the "
+      "fits with n within a factor sqrt(1.5) of it). A fit of 4 points or fewer is flagged as an "
+      "interpolation.\nExit status 2 when no fit of the scan could be chosen (the scan is still printed).");
   return [a] { return run(*a); };
 }
 

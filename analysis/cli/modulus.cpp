@@ -1,11 +1,13 @@
-// modulus: `jamlines modulus FILE`: bulk moduli K = phi P0 a (phi - phi_J)^(a-1) of every
-// part (K, K_L, K_S, K_LL, K_SS, K_LS) at phi_J + 0.01 of each transition (Sec. V, Fig. 14),
-// with errors by propagation and the five-point cross-check K = phi dP/dphi, text or JSON.
+// modulus: `jamlines modulus FILE`: bulk moduli at phi_J + 0.01 of each transition (Sec. V,
+// Fig. 14): K_L and K_S from the species' power-law fits, K = K_L + K_S, and the contact
+// types as shares of the species' laws (analysis/modulus.hpp says why), with statistical and
+// fit-range errors and the five-point cross-check K = phi dP/dphi, text or JSON.
 #include "analysis/modulus.hpp"
 
 #include <fmt/core.h>
 
-#include <map>
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <optional>
 #include <string>
@@ -26,145 +28,197 @@ struct Args {
   bool json = false, curve = false, relative = false;
 };
 
-const std::vector<std::string> kParts = {"P", "P_L", "P_S", "P_LL", "P_SS", "P_LS"};
-
 struct Evaluated {
   std::string which, source;
+  analysis::ModulusSite site;
   analysis::ModulusReport report;
 };
+
+constexpr const char* kRule =
+    "K_L, K_S from power-law fits of P_L, P_S (each fit: phi_J within [phi_J - 0.02, phi_J + one frame "
+    "spacing] of the transition it belongs to, a <= 3, points spanning phi_eval); K = K_L + K_S; "
+    "K_LL = c_LL K_L, K_SS = c_SS K_S, K_LS = c_LS,L K_L + c_LS,S K_S with c the least-squares share of "
+    "the species' fitted law carried by the contact type (mixed contacts half on each species), so "
+    "K = K_L + K_S = K_LL + K_SS + K_LS to round-off. At a second transition K_L comes from P_L's fit "
+    "above the first transition, K_S from P_S fitted in a narrow range above the second with a prior "
+    "a_S ~ N(a_L, 0.1). Errors: stat from the covariance, sys = half the spread of K over the fits of "
+    "the plateau window, total = sqrt(stat^2 + sys^2); sums add stat in quadrature and sys linearly";
+
+analysis::PressureParts pressures(const SeriesBranch& b) {
+  b.table.require({"P", "P_L", "P_S", "P_LL", "P_SS", "P_LS"});
+  analysis::PressureParts p{b.optional_column("P"),    b.optional_column("P_L"),  b.optional_column("P_S"),
+                            b.optional_column("P_LL"), b.optional_column("P_SS"), b.optional_column("P_LS")};
+  if (p.p.empty() && p.p_l.empty() && p.p_s.empty())
+    throw FormatError(b.path(), "every pressure column is NA on the " + b.phase + " branch");
+  return p;
+}
+
+// K may only be read inside the branch: one-line errors naming the flag.
+void check_site(const Args& a, const std::vector<double>& phi, double phi_j, const std::string& which) {
+  const auto [lo, hi] = std::minmax_element(phi.begin(), phi.end());
+  if (a.phi_j && (phi_j < *lo || phi_j > *hi))
+    throw std::invalid_argument(fmt::format(
+        "--phi-j {}: outside the branch (phi {:.5f} .. {:.5f}); give a phi_J inside it, or omit --phi-j to use "
+        "the transitions",
+        phi_j, *lo, *hi));
+  if (phi_j + a.offset > *hi)
+    throw std::invalid_argument(fmt::format(
+        "--offset {}: K would be read at phi = {:.5f} ({} transition {:.5f} + {}), above the largest phi of the "
+        "branch ({:.5f}); no fit may be evaluated outside its data",
+        a.offset, phi_j + a.offset, which, phi_j, a.offset, *hi));
+}
+
+std::vector<Evaluated> evaluate(const Args& a, const SeriesBranch& branch, const std::vector<double>& phi,
+                                const analysis::PressureParts& parts) {
+  analysis::ModulusOptions mo;
+  mo.offset = a.offset;
+  mo.scan.fit.relative_weights = a.relative;
+  std::vector<Evaluated> runs;
+  auto add = [&](std::string which, std::string source, analysis::ModulusSite site) {
+    check_site(a, phi, site.phi_j, which);
+    auto rep = analysis::compute_moduli(phi, parts, site, mo);
+    runs.push_back({std::move(which), std::move(source), site, std::move(rep)});
+  };
+  if (a.phi_j) {
+    if (!std::isfinite(*a.phi_j)) throw std::invalid_argument(fmt::format("--phi-j {}: must be a finite volume fraction", *a.phi_j));
+    add("given", "--phi-j", {*a.phi_j, std::nullopt, "given"});
+    return runs;
+  }
+  analysis::TransitionOptions to;
+  const auto tr = analysis::find_transitions(transition_input(branch, to), to);
+  if (a.transition == "second" && !tr.second) throw std::invalid_argument("--transition second: " + tr.second_verdict);
+  if (a.transition != "second")
+    add("first", fmt::format("peak of dn_{}/dphi", tr.first.species), {tr.first.phi_j, std::nullopt, "first"});
+  if (a.transition != "first" && tr.second)
+    add("second", "peak of dn_S/dphi", {tr.second->phi_j, tr.first.phi_j, "second"});
+  return runs;
+}
 
 std::optional<double> sum_of(const analysis::ModulusReport& r, const std::vector<std::string>& names) {
   double s = 0.0;
   bool any = false;
   for (const auto& n : names)
-    for (const auto& p : r.parts)
-      if (p.name == n) {
-        if (!p.at_eval) return std::nullopt;  // a part without a fit: no sum
-        s += p.at_eval->k;
-        any = true;
-      }
+    if (const auto* p = r.part(n)) {
+      if (p->status == analysis::PartStatus::failed) return std::nullopt;
+      s += p->k;
+      any = true;
+    }
   return any ? std::optional(s) : std::nullopt;
+}
+
+std::optional<bool> jammed(const analysis::ModulusPart& p) {
+  if (p.status == analysis::PartStatus::failed) return std::nullopt;
+  return p.status == analysis::PartStatus::ok;
+}
+
+void write_part(JsonWriter& j, const analysis::ModulusPart& p, bool curve) {
+  const bool have = p.status != analysis::PartStatus::failed;
+  j.begin_object().field("name", p.name).field("pressure", p.pressure);
+  j.field("status", analysis::to_string(p.status)).field("reason", p.reason);
+  j.field("K", have ? std::optional(p.k) : std::nullopt);
+  j.field("error", have ? p.error.total() : std::nullopt);
+  j.field("error_stat", have ? p.error.stat : std::nullopt);
+  j.field("error_sys", have ? std::optional(p.error.sys) : std::nullopt);
+  j.field("jammed", jammed(p)).field("interpolation", p.interpolation());
+  j.field("five_point", p.five_point_at_eval);
+  j.field("share_L", p.share_l).field("share_S", p.share_s);
+  if (p.scan) {
+    j.field("belongs_to", p.belongs_to).field("phi_ref_of_fit", p.phi_ref).field("fit_rule", p.fit_rule);
+    j.field("choice", p.scan->choice);
+    if (p.scan->systematic)
+      j.key("fit_window")
+          .begin_object()
+          .field("n_first", static_cast<std::uint64_t>(p.scan->rows[p.scan->systematic->first].n))
+          .field("n_last", static_cast<std::uint64_t>(p.scan->rows[p.scan->systematic->last].n))
+          .field("fits", static_cast<std::uint64_t>(p.scan->systematic->n_fits))
+          .end();
+  }
+  j.key("fit");
+  if (p.fit)
+    write_fit(j, *p.fit);
+  else
+    j.null();
+  if (curve) j.field("K_fit_curve", p.k_fit).field("K_five_point_curve", p.k_five_point);
+  j.end();
+}
+
+void print_json(const Args& a, const SeriesBranch& branch, const std::vector<Evaluated>& runs) {
+  JsonWriter j;
+  j.begin_object();
+  j.field("file", branch.path()).field("phase", branch.phase).field("offset", a.offset);
+  j.field("convention",
+          "K = phi dP/dphi = phi P0 a (phi - phi_J)^(a-1) from the species' fits; five_point = phi dP/dphi of "
+          "the data, interpolated to phi_eval; status ok, not-jammed (K = 0: the part's pressure is at the "
+          "floor there) or failed (reason given, K null)");
+  j.field("rule", kRule);
+  j.key("transitions").begin_array();
+  for (const auto& e : runs) {
+    const auto& r = e.report;
+    j.begin_object().field("transition", e.which).field("source", e.source);
+    j.field("phi_ref", r.phi_ref).field("phi_eval", r.phi_eval).field("phi_J_first", e.site.phi_j_first);
+    j.key("parts").begin_array();
+    for (const auto& p : r.parts) write_part(j, p, a.curve);
+    j.end();
+    j.key("sums").begin_object();
+    j.field("K_L_plus_K_S", sum_of(r, {"K_L", "K_S"}));
+    j.field("K_LL_plus_K_LS_plus_K_SS", sum_of(r, {"K_LL", "K_LS", "K_SS"})).end();
+    if (a.curve) j.field("phi", r.phi);
+    j.end();
+  }
+  j.end();
+  j.end();
+  fmt::print("{}", j.str());
+}
+
+std::string num(const std::optional<double>& v, const char* spec) {
+  return v ? fmt::format(fmt::runtime(spec), *v) : std::string("NA");
+}
+
+void print_site(const Evaluated& e, const Args& a) {
+  const auto& r = e.report;
+  fmt::print("\n{} transition: phi_J = {:.5f} ({}); K at phi = {:.5f} (phi_J + {})\n", e.which, r.phi_ref, e.source,
+             r.phi_eval, a.offset);
+  fmt::print("  {:<5} {:>9} {:>9} {:>9} {:>9} {:>9}   {:>9} {:>7} {:>9} {:>4}  {}\n", "part", "K", "err", "stat",
+             "sys", "K5", "fit phi_J", "a", "P0", "n", "status");
+  for (const auto& p : r.parts) {
+    const bool have = p.status != analysis::PartStatus::failed;
+    const auto& f = p.fit;
+    fmt::print("  {:<5} {:>9} {:>9} {:>9} {:>9} {:>9}   {:>9} {:>7} {:>9} {:>4}  {}{}: {}\n", p.name,
+               have ? fmt::format("{:.5g}", p.k) : "NA", have ? num(p.error.total(), "{:.2g}") : "NA",
+               have ? num(p.error.stat, "{:.2g}") : "NA", have ? fmt::format("{:.2g}", p.error.sys) : "NA",
+               num(p.five_point_at_eval, "{:.5g}"), f ? fmt::format("{:.5f}", f->params->phi_j) : "-",
+               f ? fmt::format("{:.4f}", f->params->a) : "-", f ? fmt::format("{:.4g}", f->params->p0) : "-",
+               f ? std::to_string(f->n_points) : "-", analysis::to_string(p.status),
+               p.interpolation() ? " (interpolation)" : "", p.reason);
+  }
+  for (const auto& p : r.parts)
+    if (p.scan) fmt::print("  {} fit ({}, belongs to the {} transition): {}\n", p.name, p.fit_rule, p.belongs_to, p.scan->choice);
+  const auto s1 = sum_of(r, {"K_L", "K_S"}), s2 = sum_of(r, {"K_LL", "K_LS", "K_SS"});
+  fmt::print("  sums: K_L + K_S = {}, K_LL + K_LS + K_SS = {}\n", num(s1, "{:.6g}"), num(s2, "{:.6g}"));
+  if (!a.curve) return;
+  fmt::print("\n  {:>10}", "phi");
+  for (const auto& p : r.parts) fmt::print(" {:>11} {:>11}", p.name, p.name + "5");
+  fmt::print("\n");
+  for (std::size_t i = 0; i < r.phi.size(); ++i) {
+    fmt::print("  {:>10.6f}", r.phi[i]);
+    for (const auto& p : r.parts)
+      fmt::print(" {:>11} {:>11}", num(p.k_fit[i], "{:.5g}"), num(p.k_five_point[i], "{:.5g}"));
+    fmt::print("\n");
+  }
 }
 
 int run(const Args& a) {
   const auto branch = load_series_branch(a.input, "modulus", 10);
   const auto phi = branch.finite_column("phi");
-  std::vector<std::pair<std::string, std::vector<double>>> parts;
-  branch.table.require(kParts);
-  for (const auto& name : kParts) {
-    auto v = branch.optional_column(name);
-    if (!v.empty()) parts.emplace_back(name, std::move(v));
-  }
-  if (parts.empty())
-    throw FormatError(branch.path(), "every pressure column is NA on the " + branch.phase + " branch");
-
-  analysis::ModulusOptions mo;
-  mo.offset = a.offset;
-  mo.scan.fit.relative_weights = a.relative;
-  std::vector<Evaluated> runs;
-  if (a.phi_j) {
-    runs.push_back({"given", "--phi-j", analysis::compute_moduli(phi, parts, *a.phi_j, mo)});
-  } else {
-    analysis::TransitionOptions to;
-    const auto tin = transition_input(branch, to);
-    const auto tr = analysis::find_transitions(tin, to);
-    if (a.transition != "second")
-      runs.push_back({"first", fmt::format("peak of dn_{}/dphi", tr.first.species),
-                      analysis::compute_moduli(phi, parts, tr.first.phi_j, mo)});
-    if (a.transition != "first" && tr.second)
-      runs.push_back(
-          {"second", "peak of dn_S/dphi", analysis::compute_moduli(phi, parts, tr.second->phi_j, mo)});
-    if (a.transition == "second" && !tr.second)
-      throw std::invalid_argument("--transition second: " + tr.second_verdict);
-  }
-
-  const char* sums_note =
-      "K = K_L + K_S = K_LL + K_LS + K_SS holds for the data (P_L = P_LL + P_LS/2, "
-      "P_S = P_SS + P_LS/2); each part is fitted on its own, so the sums of fitted K agree only "
-      "approximately";
+  const auto parts = pressures(branch);
+  const auto runs = evaluate(a, branch, phi, parts);
   if (a.json) {
-    JsonWriter j;
-    j.begin_object();
-    j.field("file", branch.path()).field("phase", branch.phase).field("offset", a.offset);
-    j.field("convention",
-            "K = phi dP/dphi = phi P0 a (phi - phi_J)^a-1 from each part's chosen fit; K = 0 at or below "
-            "that fit's phi_J; five_point = phi dP/dphi of the data, interpolated to phi_eval");
-    j.field("sums_note", sums_note);
-    j.key("transitions").begin_array();
-    for (const auto& e : runs) {
-      const auto& r = e.report;
-      j.begin_object().field("transition", e.which).field("source", e.source);
-      j.field("phi_ref", r.phi_ref).field("phi_eval", r.phi_eval);
-      j.key("parts").begin_array();
-      for (const auto& p : r.parts) {
-        j.begin_object().field("name", p.name).field("pressure", p.pressure);
-        j.field("K", p.at_eval ? std::optional(p.at_eval->k) : std::nullopt);
-        j.field("error", p.at_eval ? p.at_eval->error : std::nullopt);
-        j.field("jammed", p.at_eval ? std::optional(p.at_eval->jammed) : std::nullopt);
-        j.field("five_point", p.five_point_at_eval);
-        j.field("choice", p.scan.choice);
-        j.key("fit");
-        if (p.fit)
-          write_fit(j, *p.fit);
-        else
-          j.null();
-        if (a.curve) j.field("K_fit_curve", p.k_fit).field("K_five_point_curve", p.k_five_point);
-        j.end();
-      }
-      j.end();
-      j.key("sums").begin_object();
-      j.field("K_L_plus_K_S", sum_of(r, {"K_L", "K_S"}));
-      j.field("K_LL_plus_K_LS_plus_K_SS", sum_of(r, {"K_LL", "K_LS", "K_SS"})).end();
-      if (a.curve) j.field("phi", r.phi);
-      j.end();
-    }
-    j.end();
-    j.end();
-    fmt::print("{}", j.str());
+    print_json(a, branch, runs);
     return 0;
   }
-
   fmt::print("jamlines modulus: {} ({} branch, {} frames)\n", branch.path(), branch.phase, phi.size());
-  fmt::print(
-      "K = phi P0 a (phi - phi_J)^(a-1) from each part's fit (range by the plateau criterion, `jamlines "
-      "fit`); "
-      "errors propagated from the fit covariance; K5 = phi dP/dphi of the data (five-point), the "
-      "cross-check\n");
-  for (const auto& e : runs) {
-    const auto& r = e.report;
-    fmt::print("\n{} transition: phi_J = {:.5f} ({}); K at phi = {:.5f} (phi_J + {})\n", e.which, r.phi_ref,
-               e.source, r.phi_eval, a.offset);
-    fmt::print("  {:<5} {:>11} {:>10} {:>11}   {:>10} {:>8} {:>10} {:>4}  {}\n", "part", "K", "err", "K5",
-               "fit phi_J", "a", "P0", "n", "status");
-    for (const auto& p : r.parts) {
-      const auto& f = p.fit;
-      fmt::print("  {:<5} {:>11} {:>10} {:>11}   {:>10} {:>8} {:>10} {:>4}  {}{}\n", p.name,
-                 p.at_eval ? fmt::format("{:.5g}", p.at_eval->k) : "NA",
-                 p.at_eval && p.at_eval->error ? fmt::format("{:.2g}", *p.at_eval->error) : "NA",
-                 p.five_point_at_eval ? fmt::format("{:.5g}", *p.five_point_at_eval) : "NA",
-                 f ? fmt::format("{:.6f}", f->params->phi_j) : "NA",
-                 f ? fmt::format("{:.4f}", f->params->a) : "NA",
-                 f ? fmt::format("{:.4g}", f->params->p0) : "NA", f ? std::to_string(f->n_points) : "NA",
-                 f ? analysis::to_string(f->status) : "no fit",
-                 p.at_eval && !p.at_eval->jammed ? " (not jammed here)" : "");
-    }
-    const auto s1 = sum_of(r, {"K_L", "K_S"}), s2 = sum_of(r, {"K_LL", "K_LS", "K_SS"});
-    fmt::print("  sums: K_L + K_S = {}, K_LL + K_LS + K_SS = {}\n", s1 ? fmt::format("{:.5g}", *s1) : "NA",
-               s2 ? fmt::format("{:.5g}", *s2) : "NA");
-    if (a.curve) {
-      fmt::print("\n  {:>10}", "phi");
-      for (const auto& p : r.parts) fmt::print(" {:>11} {:>11}", p.name, p.name + "5");
-      fmt::print("\n");
-      for (std::size_t i = 0; i < r.phi.size(); ++i) {
-        fmt::print("  {:>10.6f}", r.phi[i]);
-        for (const auto& p : r.parts)
-          fmt::print(" {:>11} {:>11}", p.k_fit[i] ? fmt::format("{:.5g}", *p.k_fit[i]) : "NA",
-                     p.k_five_point[i] ? fmt::format("{:.5g}", *p.k_five_point[i]) : "NA");
-        fmt::print("\n");
-      }
-    }
-  }
-  fmt::print("\n{}\n", sums_note);
+  fmt::print("rule: {}\n", kRule);
+  for (const auto& e : runs) print_site(e, a);
   return 0;
 }
 
@@ -174,14 +228,23 @@ std::function<int()> setup(CLI::App& sub) {
   sub.add_option("--transition", a->transition, "which transition's phi_J: first, second or both (default)")
       ->check(CLI::IsMember({"first", "second", "both"}))
       ->default_val("both");
-  sub.add_option("--phi-j", a->phi_j, "use this phi_J instead of the transitions");
-  sub.add_option("--offset", a->offset, "K is read at phi_J + offset")
+  sub.add_option("--phi-j", a->phi_j, "use this phi_J instead of the transitions (a single site)");
+  sub.add_option("--offset", a->offset, "K is read at phi_J + offset (inside the branch)")
       ->default_val(0.01)
       ->check(CLI::Range(1e-9, 1.0));
   sub.add_flag("--relative", a->relative, "fit with relative residuals (model - P)/P");
   sub.add_flag("--curve", a->curve,
-               "also K(phi) per frame from the fits and the five-point derivative (Figs. 9, 12)");
+               "also K(phi) per frame from the fits (inside each fit's points) and the five-point derivative "
+               "(Figs. 9, 12)");
   sub.add_flag("--json", a->json, "JSON instead of text");
+  sub.footer(
+      "K_L and K_S come from power-law fits of P_L and P_S, K = K_L + K_S, and the contact-type moduli are "
+      "the shares of the species' fitted laws carried by each contact type, so that K = K_L + K_S = K_LL + "
+      "K_SS + K_LS to round-off. A fit gives K only if its points span phi_J + offset, its phi_J lies within "
+      "[phi_J - 0.02, phi_J + one frame spacing] of the transition it belongs to and a <= 3; otherwise the part "
+      "is 'failed' with the reason. At a second transition K_L comes from P_L's fit above the first transition "
+      "and K_S from P_S fitted within phi_J2 + 0.03 with a prior a_S ~ N(a_L, 0.1). Errors: err = sqrt(stat^2 "
+      "+ sys^2), stat from the fit covariance, sys half the spread of K over the plateau window of fit ranges.");
   return [a] { return run(*a); };
 }
 

@@ -227,7 +227,7 @@ TEST_F(CliFit, ModulusPerPartWithCrossCheck) {
   const auto line = t.out.find("  K_LL ");
   ASSERT_NE(line, std::string::npos) << t.out;
   EXPECT_NEAR(std::stod(t.out.substr(line + 7)), kll, 0.02 * kll) << t.out;
-  EXPECT_NE(t.out.find("(not jammed here)"), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("not-jammed: not jammed at phi = 0.7"), std::string::npos) << t.out;
 }
 
 TEST_F(CliFit, ModelTables) {

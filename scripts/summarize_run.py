@@ -42,15 +42,26 @@ def main():
               f"phi~_J = {fmt(value(t, 'phi_tilde'))}, Z~ = {fmt(value(t, 'Z_tilde'), '.3f')} "
               f"(Z~_LL {fmt(value(t, 'Z_tilde_LL'), '.2f')}, Z~_LS {fmt(value(t, 'Z_tilde_LS'), '.2f')}, "
               f"Z~_SS {fmt(value(t, 'Z_tilde_SS'), '.2f')}, Z~_SL {fmt(value(t, 'Z_tilde_SL'), '.2f')})")
-    c = (fit.get("chosen") or {}).get("fit") or {}
-    e = c.get("errors") or {}
+    ch = fit.get("chosen") or {}
+    c = ch.get("fit") or {}
+    u = ch.get("uncertainty") or {}
+
+    def err(name, spec):  # total (stat from the covariance, sys from the fit range)
+        e = u.get(name) or {}
+        return f"{fmt(e.get('total'), spec)} (stat {fmt(e.get('stat'), spec)}, sys {fmt(e.get('sys'), spec)})"
+
     print(f"  fit P = P0 (phi - phi_J)^a [{c.get('status', 'no fit')}]: a = {fmt(c.get('a'), '.3f')} +- "
-          f"{fmt(e.get('a'), '.3f')}, phi_J = {fmt(c.get('phi_J'))} +- {fmt(e.get('phi_J'), '.4f')}, "
-          f"P0 = {fmt(c.get('P0'), '.3f')} +- {fmt(e.get('P0'), '.3f')}")
+          f"{err('a', '.3f')}, phi_J = {fmt(c.get('phi_J'))} +- {err('phi_J', '.4f')}, "
+          f"P0 = {fmt(c.get('P0'), '.3f')} +- {err('P0', '.3f')}")
+
+    def k_text(p):
+        if p.get("status") == "failed":
+            return f"{p['name']} failed ({p.get('reason')})"
+        return f"{p['name']} = {fmt(p.get('K'), '.3f')} +- {fmt(p.get('error'), '.2g')}"
+
     for t in mod.get("transitions", []):
         parts = {p["name"]: p for p in t.get("parts", [])}
-        line = ", ".join(f"{n} = {fmt(parts[n].get('K'), '.3f')} +- {fmt(parts[n].get('error'), '.2g')}"
-                         for n in ("K", "K_L", "K_S") if n in parts)
+        line = ", ".join(k_text(parts[n]) for n in ("K", "K_L", "K_S") if n in parts)
         print(f"  {t['transition']} transition: at phi = {fmt(t.get('phi_eval'))} (phi_J + 0.01): {line}")
     print("  paper (N = 6000, full protocol): phi_J^mono ~ 0.64, phi~_J^mono ~ 0.61, Z_iso = 6, "
           "a_mono ~ 1.25, K_mono ~ 0.76 (see README 'How close a default run comes')")

@@ -29,6 +29,8 @@ AT_TRANSITION = [
     ("alpha_SS", "2 r_L", "mean overlap of SS contacts"),
 ]
 FIT_PARTS = [("P", ""), ("P_L", "_L"), ("P_S", "_S")]
+ERR = ("its error sqrt(stat^2 + sys^2): stat from the fit covariance, sys half the spread over the plateau "
+       "window of fit ranges")
 K_PARTS = ["K", "K_L", "K_S", "K_LL", "K_SS", "K_LS"]
 
 
@@ -62,17 +64,18 @@ def columns():
             (f"fit_status{s}", "-", f"status of the chosen fit {q} = P0 (phi - phi_J)^a above the first phi_J"),
             (f"fit_n{s}", "-", f"points in the chosen fit of {q}"),
             (f"fit_phi_J{s}", D, f"phi_J of the fit of {q}"),
-            (f"fit_phi_J{s}_err", D, "its standard error"),
+            (f"fit_phi_J{s}_err", D, ERR),
             (f"a{s}", D, f"exponent a of the fit of {q}"),
-            (f"a{s}_err", D, "its standard error"),
+            (f"a{s}_err", D, ERR),
             (f"P0{s}", PU, f"prefactor P0 of the fit of {q}"),
-            (f"P0{s}_err", PU, "its standard error"),
+            (f"P0{s}_err", PU, ERR),
         ]
     for t, name in ((1, "first"), (2, "second")):
         c.append((f"phi_K_{t}", D, f"phi where K is read: phi_J + 0.01 of the {name} transition"))
         for k in K_PARTS:
-            c += [(f"{k}_{t}", PU, f"bulk modulus {k} = phi dP/dphi from its fit at phi_K_{t}"),
-                  (f"{k}_err_{t}", PU, "its standard error (propagated from the fit covariance)")]
+            c += [(f"{k}_{t}", PU, f"bulk modulus {k} = phi dP/dphi at phi_K_{t} (jamlines modulus: K = K_L + K_S "
+                                   "from the species' fits, contact types as their shares); NA when failed"),
+                  (f"{k}_err_{t}", PU, ERR + " (propagated to K)")]
     return c
 
 
@@ -144,9 +147,9 @@ def row(point_dir, files, info):
         v[f"fit_phi_J{s}"] = fit.get("phi_J")
         v[f"a{s}"] = fit.get("a")
         v[f"P0{s}"] = fit.get("P0")
-        v[f"fit_phi_J{s}_err"] = _get(fit, "errors", "phi_J")
-        v[f"a{s}_err"] = _get(fit, "errors", "a")
-        v[f"P0{s}_err"] = _get(fit, "errors", "P0")
+        v[f"fit_phi_J{s}_err"] = _get(ch, "uncertainty", "phi_J", "total")
+        v[f"a{s}_err"] = _get(ch, "uncertainty", "a", "total")
+        v[f"P0{s}_err"] = _get(ch, "uncertainty", "P0", "total")
     if os.path.exists(files.modulus):
         m = read_json(files.modulus)
         for tr in m.get("transitions", []):

@@ -230,6 +230,91 @@ TEST_F(CliFit, ModulusPerPartWithCrossCheck) {
   EXPECT_NE(t.out.find("not-jammed: not jammed at phi = 0.7"), std::string::npos) << t.out;
 }
 
+// The value in column `col` (0 = the name) of the row `name` of the text table that follows
+// `section` in modulus's output.
+double table_value(const std::string& text, const std::string& section, const std::string& name, int col) {
+  const auto at = text.find(section);
+  if (at == std::string::npos) return NAN;
+  const auto row = text.find("\n  " + name + " ", at);
+  if (row == std::string::npos) return NAN;
+  std::istringstream line(text.substr(row + 1, text.find('\n', row + 1) - row - 1));
+  std::string cell;
+  for (int c = 0; c <= col; ++c) line >> cell;
+  try {
+    return std::stod(cell);
+  } catch (...) {
+    return NAN;
+  }
+}
+
+TEST_F(CliFit, FitErrorsCarryTheirFitRangePart) {
+  const Result r = run("fit '" + series_ + "' --quantity P_LL");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  // "  a     = 1.19990 +- 0.00123 (stat 0.00100, sys 0.00071)"
+  const std::string a_line = r.out.substr(r.out.find("  a     = "));
+  const double stat = number_after(a_line, "(stat "), sys = number_after(a_line, ", sys "),
+               err = number_after(a_line, " +- ");
+  ASSERT_TRUE(std::isfinite(err) && std::isfinite(stat) && std::isfinite(sys)) << r.out;
+  EXPECT_NEAR(err, std::hypot(stat, sys), 2e-5 + 1e-3 * err) << r.out;
+  EXPECT_GT(sys, 0.0) << r.out;
+  EXPECT_NE(r.out.find("sqrt(stat^2 + sys^2)"), std::string::npos);
+  const Result j = run("fit '" + series_ + "' --quantity P_LL --json");
+  ASSERT_EQ(j.rc, 0) << j.err;
+  expect_valid_json(j.out);
+  EXPECT_NE(j.out.find("\"uncertainty\": {"), std::string::npos);
+  EXPECT_NE(j.out.find("\"total\": "), std::string::npos);
+  EXPECT_NE(j.out.find("\"interpolation\": false"), std::string::npos);
+}
+
+TEST_F(CliFit, FlagsAreNamedInErrors) {
+  expect_one_line_error(run("fit '" + series_ + "' --phi-j nan"), {"--phi-j nan", "finite"});
+  expect_one_line_error(run("fit '" + series_ + "' --phi-start inf"), {"--phi-start inf", "finite"});
+  expect_one_line_error(run("fit '" + series_ + "' --a-max 0.05"), {"--a-max 0.05"});
+  expect_one_line_error(run("modulus '" + series_ + "' --phi-j nan"), {"--phi-j nan", "finite"});
+}
+
+TEST_F(CliFit, ModulusIsNeverReadOutsideTheData) {
+  expect_one_line_error(run("modulus '" + series_ + "' --offset 0.5"),
+                        {"--offset 0.5", "phi = 1.20999", "above the largest phi", "0.95000"});
+  expect_one_line_error(run("modulus '" + series_ + "' --phi-j 0.5"), {"--phi-j 0.5", "outside the branch", "0.70000"});
+  // Inside the branch where nothing is jammed yet: K = 0 and the reason, not NA.
+  const Result u = run("modulus '" + series_ + "' --phi-j 0.701 --offset 0.005");
+  ASSERT_EQ(u.rc, 0) << u.err;
+  EXPECT_NE(u.out.find("not-jammed: not jammed at phi = 0.70600: P_L <= "), std::string::npos) << u.out;
+  EXPECT_EQ(table_value(u.out, "\ngiven transition:", "K", 1), 0.0) << u.out;
+}
+
+TEST_F(CliFit, ModulusSumsAndTheSecondTransition) {
+  const Result r = run("modulus '" + series_ + "'");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  for (const char* t : {"\nfirst transition:", "\nsecond transition:"}) {
+    const double k = table_value(r.out, t, "K", 1), kl = table_value(r.out, t, "K_L", 1),
+                 ks = table_value(r.out, t, "K_S", 1), kll = table_value(r.out, t, "K_LL", 1),
+                 kss = table_value(r.out, t, "K_SS", 1), kls = table_value(r.out, t, "K_LS", 1);
+    EXPECT_NEAR(kl + ks, k, 1e-4 * k) << t << "\n" << r.out;  // 5 printed digits
+    EXPECT_NEAR(kll + kss + kls, k, 2e-4 * k) << t << "\n" << r.out;
+  }
+  // The second transition: K_L from P_L's fit above the first, K_S from the narrow fit;
+  // K = phi dP/dphi of the synthetic laws at 0.88 is 2.14, the first transition's 0.75.
+  const double k1 = table_value(r.out, "\nfirst transition:", "K", 1), k2 = table_value(r.out, "\nsecond transition:", "K", 1);
+  EXPECT_NEAR(k1, 0.72 * 2.2 * 1.2 * std::pow(0.72 - 0.7102, 0.2), 0.03) << r.out;
+  EXPECT_NEAR(k2, 2.14, 0.25) << r.out;
+  EXPECT_GT(k2, 1.5 * k1);
+  EXPECT_NE(r.out.find("K_L fit (range by the plateau criterion among fits spanning phi_eval, belongs to the first"),
+            std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("K_S fit (narrow range phi <= phi_J + 0.03"), std::string::npos) << r.out;
+  // Each K row has a total error from its two parts.
+  const double err = table_value(r.out, "\nsecond transition:", "K", 2), stat = table_value(r.out, "\nsecond transition:", "K", 3),
+               sys = table_value(r.out, "\nsecond transition:", "K", 4);
+  EXPECT_NEAR(err, std::hypot(stat, sys), 0.06 * err) << r.out;  // 2 printed digits
+  const Result j = run("modulus '" + series_ + "' --json --curve");
+  ASSERT_EQ(j.rc, 0) << j.err;
+  expect_valid_json(j.out);
+  for (const char* key : {"\"error_stat\": ", "\"error_sys\": ", "\"status\": \"ok\"", "\"share_L\": ",
+                          "\"belongs_to\": \"first\"", "\"belongs_to\": \"second\"", "\"K_fit_curve\": ["})
+    EXPECT_NE(j.out.find(key), std::string::npos) << key;
+}
+
 TEST_F(CliFit, ModelTables) {
   const Result f = run("model furnas --points 5");
   ASSERT_EQ(f.rc, 0) << f.err;

@@ -137,6 +137,8 @@ def main():
                   "P0", "K_1", "K_err_1", "K_L_1", "K_S_1"):
             check(finite_column(t, c), f"sweep.tsv: {c} finite")
         check(0.6 < t["phi_J_1"][0] < 0.82, f"phi_J_1 inside the cycle ({t['phi_J_1'][0]})")
+        k_sum = t["K_L_1"][0] + t["K_S_1"][0]
+        check(abs(t["K_1"][0] - k_sum) <= 1e-9 * abs(k_sum), f"K_1 = K_L_1 + K_S_1 ({t['K_1'][0]} vs {k_sum})")
         check(t["fit_status"][0] in ("converged", "no-choice", "did-not-converge"), "fit status recorded")
 
         # Resuming: nothing is redone, outputs keep their modification times.

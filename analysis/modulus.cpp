@@ -49,6 +49,8 @@ void ModulusOptions::validate() const {
     throw std::invalid_argument(fmt::format("a_max must be > 0, got {}", a_max));
   if (!(narrow_range > offset) || !std::isfinite(narrow_range))
     throw std::invalid_argument(fmt::format("narrow_range must exceed the offset, got {}", narrow_range));
+  if (!(share_half_width > 0.0) || !std::isfinite(share_half_width))
+    throw std::invalid_argument(fmt::format("share_half_width must be > 0, got {}", share_half_width));
   if (!(a_prior_width > 0.0) || !std::isfinite(a_prior_width))
     throw std::invalid_argument(fmt::format("a_prior_width must be > 0, got {}", a_prior_width));
   scan.validate();
@@ -209,19 +211,36 @@ RangeScanOptions scan_for(double phi_ref, const Site& s) {
   return so;
 }
 
-// Share of a species' fitted law carried by a contact type: <P_ij, f> / <P_species, f>
-// over the species fit's points, with its weights (see the file comment).
-double share(const std::vector<double>& phi, const std::vector<double>& p_ij, const std::vector<double>& p_sp,
-             const PowerLawFit& f, bool relative) {
-  double num = 0.0, den = 0.0;
-  for (std::size_t i = 0; i < phi.size(); ++i) {
-    if (phi[i] < f.phi_min || phi[i] > f.phi_max || !(p_sp[i] > 0.0)) continue;
-    const double shape = std::pow(phi[i] - f.params->phi_j, f.params->a);
-    const double w = relative ? 1.0 / (p_sp[i] * p_sp[i]) : 1.0;
-    num += w * p_ij[i] * shape;
-    den += w * p_sp[i] * shape;
-  }
-  return num / den;
+// Least-squares slope of y against phi over the frames with |phi - at| <= h inside [lo, hi];
+// none with fewer than 3 frames.
+std::optional<double> local_slope(const std::vector<double>& phi, const std::vector<double>& y, double at, double h,
+                                  double lo, double hi) {
+  double sx = 0.0, sy = 0.0, n = 0.0;
+  for (std::size_t i = 0; i < phi.size(); ++i)
+    if (std::abs(phi[i] - at) <= h && phi[i] >= lo && phi[i] <= hi) {
+      sx += phi[i];
+      sy += y[i];
+      n += 1.0;
+    }
+  if (n < 3.0) return std::nullopt;
+  double sxy = 0.0, sxx = 0.0;
+  for (std::size_t i = 0; i < phi.size(); ++i)
+    if (std::abs(phi[i] - at) <= h && phi[i] >= lo && phi[i] <= hi) {
+      sxy += (phi[i] - sx / n) * (y[i] - sy / n);
+      sxx += (phi[i] - sx / n) * (phi[i] - sx / n);
+    }
+  return sxy / sxx;
+}
+
+// Share of a species' stiffness carried by a contact type at `at`: the ratio of the local
+// slopes dP_ij/dphi and dP_species/dphi of the data near it, inside the species fit's points
+// (see the file comment). Linear in the data, so the shares of a species add to 1.
+std::optional<double> local_share(const std::vector<double>& phi, const std::vector<double>& p_ij,
+                                  const std::vector<double>& p_sp, const PowerLawFit& f, double at, double h) {
+  const auto num = local_slope(phi, p_ij, at, h, f.phi_min, f.phi_max);
+  const auto den = local_slope(phi, p_sp, at, h, f.phi_min, f.phi_max);
+  if (!num || !den || !(*den > 0.0)) return std::nullopt;
+  return *num / *den;
 }
 
 // A sum of parts c_i K_i: statistical errors in quadrature, systematic linearly.
@@ -247,18 +266,23 @@ void combine(ModulusPart& out, const std::vector<std::pair<double, const Modulus
   out.status = all_unjammed ? PartStatus::not_jammed : PartStatus::ok;
 }
 
-// One term c K_species of a contact-type part: c = the share when the species has a fit,
-// none when it is not jammed (it adds 0) or failed (the part fails with it).
+// One term c K_species of a derived part: c = the share when the species has a fit, none
+// when it is not jammed (it adds 0) or failed (the part fails with it); c_curve per frame
+// (empty: c everywhere).
 struct Term {
   std::optional<double> c;
   const ModulusPart* species = nullptr;
+  std::vector<std::optional<double>> c_curve;
 };
 
 Term term_of(const std::vector<double>& phi, const std::vector<double>& p_ij, const std::vector<double>& p_sp,
-             const std::optional<ModulusPart>& sp, bool relative) {
+             const std::optional<ModulusPart>& sp, const Site& s) {
   if (!sp) return {};
-  Term t{std::nullopt, &*sp};
-  if (sp->status == PartStatus::ok) t.c = share(phi, p_ij, p_sp, *sp->fit, relative);
+  Term t{std::nullopt, &*sp, std::vector<std::optional<double>>(phi.size())};
+  if (sp->status != PartStatus::ok) return t;
+  const double h = s.options->share_half_width;
+  t.c = local_share(phi, p_ij, p_sp, *sp->fit, s.phi_eval, h);
+  for (std::size_t i = 0; i < phi.size(); ++i) t.c_curve[i] = local_share(phi, p_ij, p_sp, *sp->fit, phi[i], h);
   return t;
 }
 
@@ -270,6 +294,10 @@ ModulusPart contact_part(const std::string& pressure, const std::vector<Term>& t
   std::vector<std::string> how;
   for (const auto& t : terms) {
     if (!t.species) continue;
+    if (t.species->status == PartStatus::ok && !t.c) {
+      out.reason = fmt::format("fewer than 3 frames of {}'s fit near phi_eval for its local share", t.species->name);
+      return out;
+    }
     sum.emplace_back(t.c.value_or(0.0), t.species);
     if (t.c) how.push_back(fmt::format("{:.6g} {}", *t.c, t.species->name));
   }
@@ -277,7 +305,7 @@ ModulusPart contact_part(const std::string& pressure, const std::vector<Term>& t
   if (out.status == PartStatus::ok) {
     out.reason = "= ";
     for (std::size_t i = 0; i < how.size(); ++i) out.reason += (i ? " + " : "") + how[i];
-    out.reason += " (shares of the species' fitted laws)";
+    out.reason += " (local shares of the species' dP/dphi)";
   } else if (out.status == PartStatus::not_jammed) {
     out.reason = "not jammed: no species carrying it is jammed at phi_eval";
   }
@@ -331,9 +359,10 @@ void add_derived_curve(ModulusPart& part, const std::vector<Term>& terms, std::s
     bool defined = true;
     for (const auto& t : terms) {
       if (!t.species) continue;
-      const auto& c = t.species->k_fit[i];
-      if (!c || (!t.c && *c != 0.0)) defined = false;
-      else v += t.c.value_or(0.0) * *c;
+      const auto& k = t.species->k_fit[i];
+      const auto c = t.c_curve.empty() ? t.c : t.c_curve[i];
+      if (!k || (!c && *k != 0.0)) defined = false;
+      else v += c.value_or(0.0) * *k;
     }
     if (defined) part.k_fit[i] = v;
   }
@@ -355,7 +384,6 @@ ModulusReport compute_moduli(std::span<const double> phi, const PressureParts& p
   const Site s{&rep.phi, rep.phi_eval, rep.resolution, &options};
   const bool second = site.phi_j_first.has_value();
   const double ref_l = site.phi_j_first.value_or(site.phi_j);
-  const bool relative = options.scan.fit.relative_weights;
 
   std::optional<ModulusPart> kl, ks;
   if (!b.p_l.empty()) {
@@ -386,8 +414,8 @@ ModulusReport compute_moduli(std::span<const double> phi, const PressureParts& p
 
   // K: the sum of the species (or P's own fit when the file has no species columns).
   if (kl || ks) {
-    const std::vector<Term> t{{kl ? std::optional(1.0) : std::nullopt, kl ? &*kl : nullptr},
-                              {ks ? std::optional(1.0) : std::nullopt, ks ? &*ks : nullptr}};
+    const std::vector<Term> t{{kl ? std::optional(1.0) : std::nullopt, kl ? &*kl : nullptr, {}},
+                              {ks ? std::optional(1.0) : std::nullopt, ks ? &*ks : nullptr, {}}};
     ModulusPart k = contact_part("P", t);
     if (k.status == PartStatus::ok) k.reason = "= K_L + K_S";
     add_derived_curve(k, t, rep.phi.size());
@@ -402,7 +430,7 @@ ModulusReport compute_moduli(std::span<const double> phi, const PressureParts& p
   if (kl) rep.parts.push_back(*kl);
   if (ks) rep.parts.push_back(*ks);
 
-  // Contact types: shares of the species' laws; the mixed contacts half on each species.
+  // Contact types: local shares of the species' stiffness; mixed contacts half on each species.
   std::vector<double> half_ls(b.p_ls.size());
   for (std::size_t i = 0; i < b.p_ls.size(); ++i) half_ls[i] = 0.5 * b.p_ls[i];
   struct Contact {
@@ -412,12 +440,12 @@ ModulusReport compute_moduli(std::span<const double> phi, const PressureParts& p
     double ref;
   };
   std::vector<Contact> contacts;
-  if (!b.p_ll.empty()) contacts.push_back({"P_LL", &b.p_ll, {term_of(rep.phi, b.p_ll, b.p_l, kl, relative)}, ref_l});
+  if (!b.p_ll.empty()) contacts.push_back({"P_LL", &b.p_ll, {term_of(rep.phi, b.p_ll, b.p_l, kl, s)}, ref_l});
   if (!b.p_ss.empty())
-    contacts.push_back({"P_SS", &b.p_ss, {term_of(rep.phi, b.p_ss, b.p_s, ks, relative)}, site.phi_j});
+    contacts.push_back({"P_SS", &b.p_ss, {term_of(rep.phi, b.p_ss, b.p_s, ks, s)}, site.phi_j});
   if (!b.p_ls.empty())
     contacts.push_back({"P_LS", &b.p_ls,
-                        {term_of(rep.phi, half_ls, b.p_l, kl, relative), term_of(rep.phi, half_ls, b.p_s, ks, relative)},
+                        {term_of(rep.phi, half_ls, b.p_l, kl, s), term_of(rep.phi, half_ls, b.p_s, ks, s)},
                         ref_l});
   for (const auto& c : contacts) {
     ModulusPart part = contact_part(c.pressure, c.terms);

@@ -8,12 +8,15 @@
 //    not used: P is a sum of two power laws with different onsets where there are two
 //    transitions, which no single power law follows.
 //  - A contact-type modulus is the species' modulus times the share of that species'
-//    fitted pressure law carried by the contact type: c = <P_ij, f> / <P_species, f>, the
-//    least-squares amplitude of P_ij on the species fit's shape f = (phi - phi_J)^a over
-//    the species fit's points (and weights). The mixed contacts count half on each species
-//    (P_L = P_LL + P_LS/2, P_S = P_SS + P_LS/2), so K_LL = c_LL K_L, K_SS = c_SS K_S,
-//    K_LS = c_LS,L K_L + c_LS,S K_S, and since the amplitude is linear in the data, the
-//    shares of a species add to 1: K_LL + K_SS + K_LS = K_L + K_S = K.
+//    stiffness the contact type carries there: c = (dP_ij/dphi) / (dP_species/dphi), both
+//    slopes from a least-squares line through the frames within +-share_half_width of the
+//    reading point (inside the species fit's points). The mixed contacts count half on
+//    each species (P_L = P_LL + P_LS/2, P_S = P_SS + P_LS/2), so K_LL = c_LL K_L,
+//    K_SS = c_SS K_S, K_LS = c_LS,L K_L + c_LS,S K_S; the slope is linear in the data, so
+//    the shares of a species add to 1 and K_LL + K_SS + K_LS = K_L + K_S = K. (Own
+//    power-law fits of the contact types would break the sums, and P_LS, rising smoothly
+//    between the transitions, belongs to neither of them.) The errors of a share are not
+//    propagated: it multiplies its species' errors.
 // Errors: statistical from the fit covariance, systematic from the fit range (half the
 // spread of K over the fits of the plateau window); a sum adds the statistical parts in
 // quadrature and the systematic parts linearly (the range choices of the parts may move
@@ -59,6 +62,9 @@ struct ModulusOptions {
   /// ... with a prior a_S ~ N(a_L, this) (Appendix C: a_S kept close to a_L), a_L from
   /// the P_L fit used for K_L there. Dimensionless.
   double a_prior_width = 0.1;
+  /// Half-width of the window (in phi) of the local slopes behind the contact-type shares:
+  /// half the offset, the frames nearest the reading point. Dimensionless.
+  double share_half_width = 0.005;
   RangeScanOptions scan{};  ///< fit-range scan and plateau per part (phi_start, must_cover set here)
   void validate() const;
 };
@@ -93,7 +99,7 @@ struct ModulusPart {
   std::optional<RangeScan> scan;   ///< the whole scan (Figs. 15-16)
   std::optional<PowerLawFit> fit;  ///< the chosen fit, when it passed the checks
   std::string fit_rule;            ///< the range and prior used, in words
-  /// Contact-type parts: the shares c of each species' law (see the file comment).
+  /// Contact-type parts: the shares c of each species' stiffness at phi_eval (file comment).
   std::optional<double> share_l, share_s;
   /// Five-point cross-check at phi_eval: phi dP/dphi of the data on the jammed side,
   /// linearly interpolated between frames.

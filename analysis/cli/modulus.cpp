@@ -1,6 +1,6 @@
 // modulus: `jamlines modulus FILE`: bulk moduli at phi_J + 0.01 of each transition (Sec. V,
 // Fig. 14): K_L and K_S from the species' power-law fits, K = K_L + K_S, and the contact
-// types as shares of the species' laws (analysis/modulus.hpp says why), with statistical and
+// types as shares of the species' stiffness (analysis/modulus.hpp says why), with statistical and
 // fit-range errors and the five-point cross-check K = phi dP/dphi, text or JSON.
 #include "analysis/modulus.hpp"
 
@@ -37,8 +37,9 @@ struct Evaluated {
 constexpr const char* kRule =
     "K_L, K_S from power-law fits of P_L, P_S (each fit: phi_J within [phi_J - 0.02, phi_J + one frame "
     "spacing] of the transition it belongs to, a <= 3, points spanning phi_eval); K = K_L + K_S; "
-    "K_LL = c_LL K_L, K_SS = c_SS K_S, K_LS = c_LS,L K_L + c_LS,S K_S with c the least-squares share of "
-    "the species' fitted law carried by the contact type (mixed contacts half on each species), so "
+    "K_LL = c_LL K_L, K_SS = c_SS K_S, K_LS = c_LS,L K_L + c_LS,S K_S with c = (dP_ij/dphi)/(dP_species/dphi) "
+    "from least-squares slopes of the data within +-0.005 of the reading point (mixed contacts half on each "
+    "species), so "
     "K = K_L + K_S = K_LL + K_SS + K_LS to round-off. At a second transition K_L comes from P_L's fit "
     "above the first transition, K_S from P_S fitted in a narrow range above the second with a prior "
     "a_S ~ N(a_L, 0.1). Errors: stat from the covariance, sys = half the spread of K over the fits of "
@@ -239,7 +240,8 @@ std::function<int()> setup(CLI::App& sub) {
   sub.add_flag("--json", a->json, "JSON instead of text");
   sub.footer(
       "K_L and K_S come from power-law fits of P_L and P_S, K = K_L + K_S, and the contact-type moduli are "
-      "the shares of the species' fitted laws carried by each contact type, so that K = K_L + K_S = K_LL + "
+      "the shares of the species' stiffness carried by each contact type (the ratio of the local slopes "
+      "dP_ij/dphi and dP_species/dphi of the data within +-0.005), so that K = K_L + K_S = K_LL + "
       "K_SS + K_LS to round-off. A fit gives K only if its points span phi_J + offset, its phi_J lies within "
       "[phi_J - 0.02, phi_J + one frame spacing] of the transition it belongs to and a <= 3; otherwise the part "
       "is 'failed' with the reason. At a second transition K_L comes from P_L's fit above the first transition "

@@ -69,8 +69,8 @@ double lower_edge(const RangeScanOptions& o) {
   return o.fit.phi_j_fixed ? std::max(lower, *o.fit.phi_j_fixed) : lower;
 }
 
-// The candidate points, ascending: above the lower edge, at most phi_max_limit, and above
-// the last point with P <= p_floor max P (the jammed side is where P > 0 all the way up).
+// The candidate points, ascending: above the lower edge and the last point with P <= p_floor
+// max P (the jammed side is where P > 0 all the way up), at most phi_max_limit.
 void jammed_side(std::span<const double> phi, std::span<const double> p, const RangeScanOptions& o,
                  std::vector<double>& x, std::vector<double>& y, RangeScan& scan) {
   std::vector<std::size_t> order(phi.size());
@@ -78,21 +78,18 @@ void jammed_side(std::span<const double> phi, std::span<const double> p, const R
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return phi[a] < phi[b]; });
   const double lower = lower_edge(o);
   const double upper = o.phi_max_limit ? *o.phi_max_limit : std::numeric_limits<double>::infinity();
-  double pmax = 0.0;
+  double pmax = 0.0;  // over the whole branch above the edge: a part's own scale, whatever the cap
   for (std::size_t k : order)
-    if (phi[k] > lower && phi[k] <= upper) pmax = std::max(pmax, p[k]);
+    if (phi[k] > lower) pmax = std::max(pmax, p[k]);
   const double floor = o.p_floor * pmax;
-  for (std::size_t k : order) {
-    if (!(phi[k] > lower) || phi[k] > upper) continue;
-    if (!(p[k] > floor)) {
-      scan.last_unjammed_phi = phi[k];
-      x.clear();
-      y.clear();
-      continue;
+  for (std::size_t k : order)
+    if (phi[k] > lower && !(p[k] > floor)) scan.last_unjammed_phi = phi[k];
+  const double start = scan.last_unjammed_phi.value_or(lower);
+  for (std::size_t k : order)
+    if (phi[k] > start && phi[k] <= upper) {
+      x.push_back(phi[k]);
+      y.push_back(p[k]);
     }
-    x.push_back(phi[k]);
-    y.push_back(p[k]);
-  }
 }
 
 // Lower-edge cleaning (see RangeScanOptions::max_skipped).

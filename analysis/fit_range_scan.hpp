@@ -19,7 +19,8 @@ struct RangeScanOptions {
   std::optional<double> phi_start;
   std::size_t n_min = 3;  ///< first fit: the first 3 points above phi_start
   std::size_t n_max = 0;  ///< last fit (0: all points)
-  /// Points with P <= p_floor x max(P) (over the candidates) count as unjammed, like P <= 0:
+  /// Points with P <= p_floor x max(P) (over the points above phi_start, phi_max_limit
+  /// ignored) count as unjammed, like P <= 0:
   /// rattler or transient pressures below a part's own jamming, not a power law.
   double p_floor = 1e-6;
   /// Plateau: the window of fits n' in [n, max(n + min_fits - 1, floor(ratio n))] whose
@@ -82,8 +83,9 @@ struct RangeScan {
   double phi_first = 0.0;             ///< smallest phi that may enter a fit
   std::size_t n_available = 0;        ///< points available to the scan
   std::vector<double> skipped;        ///< phi of the points skipped as below jamming
-  /// The last candidate point (above the lower edge) with P <= p_floor max P: the data are
-  /// unjammed there, and the jammed side starts after it. Absent when P > floor throughout.
+  /// The last point above the lower edge (phi_max_limit ignored) with P <= p_floor max P: the
+  /// data are unjammed there, and the jammed side starts after it. Absent when P > floor
+  /// throughout.
   std::optional<double> last_unjammed_phi;
   std::optional<RangeSystematic> systematic;  ///< with the chosen fit
   /// Errors of the chosen fit's parameters: covariance and fit range (absent without a choice).

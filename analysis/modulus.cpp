@@ -204,10 +204,13 @@ ModulusPart fit_part(const std::string& pressure, const std::vector<double>& p, 
   return part;
 }
 
+// Fits for K start above the phi_J of the transition the part belongs to and end within
+// narrow_range above the site's phi_J, so that they describe the pressure near where K is read.
 RangeScanOptions scan_for(double phi_ref, const Site& s) {
   RangeScanOptions so = s.options->scan;
   so.phi_start = phi_ref;
   so.must_cover = s.phi_eval;
+  so.phi_max_limit = s.phi_eval - s.options->offset + s.options->narrow_range;
   return so;
 }
 
@@ -388,16 +391,16 @@ ModulusReport compute_moduli(std::span<const double> phi, const PressureParts& p
   std::optional<ModulusPart> kl, ks;
   if (!b.p_l.empty()) {
     kl = fit_part("P_L", b.p_l, ref_l, second ? "first" : site.label, scan_for(ref_l, s), s);
-    kl->fit_rule = "range by the plateau criterion among fits spanning phi_eval";
+    kl->fit_rule = fmt::format("range by the plateau criterion among fits spanning phi_eval, phi <= phi_J + {}",
+                               options.narrow_range);
   }
   if (!b.p_s.empty()) {
     RangeScanOptions so = scan_for(site.phi_j, s);
-    std::string rule = "range by the plateau criterion among fits spanning phi_eval";
+    std::string rule = fmt::format("range by the plateau criterion among fits spanning phi_eval, phi <= phi_J + {}",
+                                   options.narrow_range);
     if (second) {
-      so.phi_max_limit = site.phi_j + options.narrow_range;
       so.fit.phi_j_min = site.phi_j - options.phi_j_below;
-      rule = fmt::format("narrow range phi <= phi_J + {}, phi_J >= phi_J - {}", options.narrow_range,
-                         options.phi_j_below);
+      rule += fmt::format(", phi_J held >= phi_J - {}", options.phi_j_below);
       if (kl && kl->fit) {
         so.fit.a_prior = GaussianPrior{kl->fit->params->a, options.a_prior_width};
         rule += fmt::format(", prior a ~ N(a_L = {:.4f}, {})", kl->fit->params->a, options.a_prior_width);

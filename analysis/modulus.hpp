@@ -56,11 +56,16 @@ struct ModulusOptions {
   /// the transition's phi_J) ...
   double phi_j_below = 0.02;
   double a_max = 3.0;  ///< ... and its exponent is at most this (Sec. V: a ~ 1.1-1.5)
-  /// At a second transition P_S is fitted in phi_J2 < phi <= phi_J2 + this only (Appendix
-  /// C: a narrow range near phi_J keeps the overlaps of the small particles low) ...
+  /// Every fit for K uses the points up to the site's phi_J + this only: K is a local
+  /// slope at 1 % above jamming, and far above it the overlaps bend the power law (Appendix
+  /// C; at delta = 0.15 a P_L fit running to phi_J + 0.13 read K 30 % below the data's
+  /// slope). A part starts above the phi_J of the transition it belongs to, so at a second
+  /// transition P_L's fit spans both (the paper's K_L) and P_S's is narrow.
   double narrow_range = 0.03;
-  /// ... with a prior a_S ~ N(a_L, this) (Appendix C: a_S kept close to a_L), a_L from
-  /// the P_L fit used for K_L there. Dimensionless.
+  /// At a second transition P_S's fit has phi_J held at or above phi_J2 - phi_j_below (a
+  /// bounded fit: on the bound when the free fit runs below) and a prior a_S ~ N(a_L, this)
+  /// (Appendix C: a_S kept close to a_L), a_L from the P_L fit used for K_L there.
+  /// Dimensionless.
   double a_prior_width = 0.1;
   /// Half-width of the window (in phi) of the local slopes behind the contact-type shares:
   /// half the offset, the frames nearest the reading point. Dimensionless.

@@ -40,9 +40,9 @@ constexpr const char* kRule =
     "K_LL = c_LL K_L, K_SS = c_SS K_S, K_LS = c_LS,L K_L + c_LS,S K_S with c = (dP_ij/dphi)/(dP_species/dphi) "
     "from least-squares slopes of the data within +-0.005 of the reading point (mixed contacts half on each "
     "species), so "
-    "K = K_L + K_S = K_LL + K_SS + K_LS to round-off. At a second transition K_L comes from P_L's fit "
-    "above the first transition, K_S from P_S fitted in a narrow range above the second with a prior "
-    "a_S ~ N(a_L, 0.1). Errors: stat from the covariance, sys = half the spread of K over the fits of "
+    "K = K_L + K_S = K_LL + K_SS + K_LS to round-off. Every fit uses the points up to phi_J + 0.03 of the "
+    "site. At a second transition K_L comes from P_L's fit above the first transition, K_S from P_S fitted "
+    "above the second with phi_J held >= phi_J2 - 0.02 and a prior a_S ~ N(a_L, 0.1). Errors: stat from the covariance, sys = half the spread of K over the fits of "
     "the plateau window, total = sqrt(stat^2 + sys^2); sums add stat in quadrature and sys linearly";
 
 analysis::PressureParts pressures(const SeriesBranch& b) {
@@ -244,8 +244,9 @@ std::function<int()> setup(CLI::App& sub) {
       "dP_ij/dphi and dP_species/dphi of the data within +-0.005), so that K = K_L + K_S = K_LL + "
       "K_SS + K_LS to round-off. A fit gives K only if its points span phi_J + offset, its phi_J lies within "
       "[phi_J - 0.02, phi_J + one frame spacing] of the transition it belongs to and a <= 3; otherwise the part "
-      "is 'failed' with the reason. At a second transition K_L comes from P_L's fit above the first transition "
-      "and K_S from P_S fitted within phi_J2 + 0.03 with a prior a_S ~ N(a_L, 0.1). Errors: err = sqrt(stat^2 "
+      "is 'failed' with the reason. Every fit uses the points up to phi_J + 0.03 of the site. At a second "
+      "transition K_L comes from P_L's fit above the first transition and K_S from P_S's fit above the second, "
+      "with phi_J held >= phi_J2 - 0.02 and a prior a_S ~ N(a_L, 0.1). Errors: err = sqrt(stat^2 "
       "+ sys^2), stat from the fit covariance, sys half the spread of K over the plateau window of fit ranges.");
   return [a] { return run(*a); };
 }

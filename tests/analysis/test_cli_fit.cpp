@@ -300,9 +300,10 @@ TEST_F(CliFit, ModulusSumsAndTheSecondTransition) {
   EXPECT_NEAR(k1, 0.72 * 2.2 * 1.2 * std::pow(0.72 - 0.7102, 0.2), 0.03) << r.out;
   EXPECT_NEAR(k2, 2.14, 0.25) << r.out;
   EXPECT_GT(k2, 1.5 * k1);
-  EXPECT_NE(r.out.find("K_L fit (range by the plateau criterion among fits spanning phi_eval, belongs to the first"),
+  EXPECT_NE(r.out.find("K_L fit (range by the plateau criterion among fits spanning phi_eval, phi <= phi_J + 0.03, belongs "
+                        "to the first"),
             std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("K_S fit (narrow range phi <= phi_J + 0.03"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("phi <= phi_J + 0.03, phi_J held >= phi_J - 0.02, prior a ~ N(a_L = 1.2"), std::string::npos) << r.out;
   // Each K row has a total error from its two parts.
   const double err = table_value(r.out, "\nsecond transition:", "K", 2), stat = table_value(r.out, "\nsecond transition:", "K", 3),
                sys = table_value(r.out, "\nsecond transition:", "K", 4);

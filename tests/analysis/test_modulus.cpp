@@ -193,14 +193,20 @@ TEST(Moduli, ErrorsIncludeTheFitRangeSystematic) {
   EXPECT_NEAR(*k.error.total(), std::hypot(*k.error.stat, k.error.sys), 1e-15);
   // K sums the species: its systematic part is theirs (one species here).
   EXPECT_DOUBLE_EQ(part(rep, "K").error.sys, k.error.sys);
-  // The systematic is the spread of K over the window's fits, evaluated at phi_eval.
+  // The systematic is the spread of K at phi_eval over the window's fits that could give K
+  // themselves (spanning phi_eval, phi_J within [0.625, 0.646], a <= 3).
   const auto& scan = *k.scan;
   double lo = 1e9, hi = -1e9;
+  std::size_t n = 0;
   for (std::size_t i : scan.window_fits()) {
-    const double v = bulk_modulus(scan.rows[i].fit, rep.phi_eval).k;
+    const auto& f = scan.rows[i].fit;
+    if (f.phi_max < rep.phi_eval || f.params->phi_j < 0.625 || f.params->phi_j > 0.646 || f.params->a > 3) continue;
+    ++n;
+    const double v = bulk_modulus(f, rep.phi_eval).k;
     lo = std::min(lo, v);
     hi = std::max(hi, v);
   }
+  EXPECT_GE(n, 3u);
   EXPECT_NEAR(k.error.sys, 0.5 * (hi - lo), 1e-12);
 }
 

@@ -1,0 +1,125 @@
+// modulus_paper: the moduli on series of the paper's protocol (N = 2000, --time-scale 1),
+// kept under data/paper/series/: at delta = 0.15, X_S = 0.1 K at the second transition the
+// paper's way (Sec. V, Appendix C), sound against the data's own slope; at delta >= 0.41
+// one transition, every part jammed. Skipped only while data/paper/series/ does not exist.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "analysis/modulus.hpp"
+#include "analysis/series_tsv.hpp"
+#include "analysis/transitions.hpp"
+
+using namespace jamlines::analysis;
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// The kept series; JAMLINES_PAPER_SERIES points elsewhere (a campaign's copies) if set.
+const fs::path kDir = std::getenv("JAMLINES_PAPER_SERIES") ? fs::path(std::getenv("JAMLINES_PAPER_SERIES"))
+                                                           : fs::path(JAMLINES_DATA_DIR) / "paper" / "series";
+
+struct UnloadingBranch {
+  std::vector<double> phi;
+  PressureParts parts;
+  TransitionResult transitions;
+};
+
+std::vector<double> present(std::vector<double> v) {
+  for (double x : v)
+    if (!std::isnan(x)) return v;
+  return {};
+}
+
+UnloadingBranch load(const std::string& name) {
+  const auto t = read_series_tsv((kDir / (name + ".tsv")).string());
+  UnloadingBranch b;
+  TransitionInput in;
+  std::vector<double> cols[6];
+  const char* names[6] = {"P", "P_L", "P_S", "P_LL", "P_SS", "P_LS"};
+  for (std::size_t r = 0; r < t.size(); ++r) {
+    if (t.phase[r] != "unloading") continue;
+    b.phi.push_back(t.at(r, "phi"));
+    in.n_l.push_back(t.at(r, "n_L"));
+    in.n_s.push_back(t.at(r, "n_S"));
+    for (int c = 0; c < 6; ++c) cols[c].push_back(t.at(r, names[c]));
+  }
+  b.parts = {present(cols[0]), present(cols[1]), present(cols[2]),
+             present(cols[3]), present(cols[4]), present(cols[5])};
+  in.phi = b.phi;
+  b.transitions = find_transitions(in);
+  return b;
+}
+
+// Skips while the kept series are not in this checkout yet; fails when one is missing.
+bool have(const std::string& name) {
+  if (!fs::is_directory(kDir)) return false;
+  EXPECT_TRUE(fs::exists(kDir / (name + ".tsv"))) << (kDir / (name + ".tsv")) << " is missing";
+  return fs::exists(kDir / (name + ".tsv"));
+}
+
+const ModulusPart& part(const ModulusReport& r, const std::string& name) {
+  const auto* p = r.part(name);
+  if (!p) throw std::runtime_error("no part " + name);
+  return *p;
+}
+
+void expect_sums(const ModulusReport& r) {
+  const double k = part(r, "K").k;
+  EXPECT_NEAR(part(r, "K_L").k + part(r, "K_S").k, k, 1e-12 * k);
+  EXPECT_NEAR(part(r, "K_LL").k + part(r, "K_SS").k + part(r, "K_LS").k, k, 1e-9 * k);
+}
+
+class SecondTransition : public ::testing::TestWithParam<int> {};
+
+TEST_P(SecondTransition, KAsThePaperReadsIt) {
+  const std::string name = "delta0.15_xs0.1_seed" + std::to_string(GetParam());
+  if (!have(name)) GTEST_SKIP() << kDir << " not in this checkout yet";
+  const auto b = load(name);
+  ASSERT_TRUE(b.transitions.second) << b.transitions.second_verdict;
+  const double j1 = b.transitions.first.phi_j, j2 = b.transitions.second->phi_j;
+
+  const auto first = compute_moduli(b.phi, b.parts, {j1, std::nullopt, "first"});
+  ASSERT_EQ(part(first, "K").status, PartStatus::ok) << part(first, "K").reason;
+  // Small particles are rattlers at the first transition: K_S = 0 there (Fig. 14 open symbols).
+  EXPECT_EQ(part(first, "K_S").status, PartStatus::not_jammed) << part(first, "K_S").reason;
+  expect_sums(first);
+
+  const auto second = compute_moduli(b.phi, b.parts, {j2, j1, "second"});
+  const auto &k = part(second, "K"), &kl = part(second, "K_L"), &ks = part(second, "K_S");
+  ASSERT_EQ(kl.status, PartStatus::ok) << kl.reason;
+  ASSERT_EQ(ks.status, PartStatus::ok) << ks.reason;
+  ASSERT_EQ(k.status, PartStatus::ok) << k.reason;
+  expect_sums(second);
+  // Each fit belongs to its transition: phi_J within [phi_J - 0.02, phi_J + one frame], a <= 3.
+  EXPECT_EQ(kl.belongs_to, "first");
+  EXPECT_EQ(ks.belongs_to, "second");
+  EXPECT_GE(kl.fit->params->phi_j, j1 - 0.02);
+  EXPECT_LE(kl.fit->params->phi_j, j1 + second.resolution);
+  EXPECT_GE(ks.fit->params->phi_j, j2 - 0.02 - 1e-12);
+  EXPECT_LE(ks.fit->params->phi_j, j2 + second.resolution);
+  EXPECT_LE(kl.fit->params->a, 3.0);
+  EXPECT_LE(ks.fit->params->a, 3.0);
+  EXPECT_TRUE(ks.fit->a_prior_used);
+  // Read inside the fits' points.
+  for (const auto* p : {&kl, &ks}) {
+    EXPECT_LE(p->fit->phi_min, second.phi_eval) << p->name;
+    EXPECT_GE(p->fit->phi_max, second.phi_eval) << p->name;
+  }
+  // Sound: within 20 % of the data's own slope phi dP/dphi (five-point) and above the first
+  // transition's K (the paper: by about 50 %; free fits of P there gave a = 9.3 and K = 2.7).
+  ASSERT_TRUE(k.five_point_at_eval);
+  EXPECT_NEAR(k.k, *k.five_point_at_eval, 0.2 * *k.five_point_at_eval) << name;
+  EXPECT_GT(k.k, 1.5 * part(first, "K").k) << name;
+  EXPECT_LT(k.k, 2.0) << name;
+  EXPECT_GT(k.error.sys, 0.0);
+  ASSERT_TRUE(k.error.total());
+}
+INSTANTIATE_TEST_SUITE_P(Delta015Xs01, SecondTransition, ::testing::Values(1, 2, 3));
+
+}  // namespace

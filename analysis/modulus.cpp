@@ -133,6 +133,9 @@ struct Site {
   const std::vector<double>* phi;
   double phi_eval, resolution;
   const ModulusOptions* options;
+  double ref_l, ref_s;  ///< phi_J of the transitions P_L and P_S belong to
+  bool second;          ///< a second transition (P_L's fit belongs to the first)
+  std::string label;
 };
 
 // Why a fit may not give K at its transition phi_ref (empty: it may).
@@ -371,6 +374,91 @@ void add_derived_curve(ModulusPart& part, const std::vector<Term>& terms, std::s
   }
 }
 
+struct Species {
+  std::optional<ModulusPart> l, s;
+};
+
+// K_L and K_S from the species' own fits (see ModulusOptions for the ranges, bound and prior).
+Species fit_species(const Sorted& b, const Site& s) {
+  const auto& o = *s.options;
+  const std::string range = fmt::format("range by the plateau criterion among fits spanning phi_eval, phi <= phi_J + {}",
+                                        o.narrow_range);
+  Species sp;
+  if (!b.p_l.empty()) {
+    sp.l = fit_part("P_L", b.p_l, s.ref_l, s.second ? "first" : s.label, scan_for(s.ref_l, s), s);
+    sp.l->fit_rule = range;
+  }
+  if (!b.p_s.empty()) {
+    RangeScanOptions so = scan_for(s.ref_s, s);
+    std::string rule = range;
+    if (s.second) {
+      so.fit.phi_j_min = s.ref_s - o.phi_j_below;
+      rule += fmt::format(", phi_J held >= phi_J - {}", o.phi_j_below);
+      if (sp.l && sp.l->fit) {
+        so.fit.a_prior = GaussianPrior{sp.l->fit->params->a, o.a_prior_width};
+        rule += fmt::format(", prior a ~ N(a_L = {:.4f}, {})", sp.l->fit->params->a, o.a_prior_width);
+      }
+    }
+    sp.s = fit_part("P_S", b.p_s, s.ref_s, s.label, so, s);
+    sp.s->fit_rule = rule;
+  }
+  if (sp.l) {
+    add_fit_curve(*sp.l, *s.phi);
+    add_five_point(*sp.l, *s.phi, b.p_l, s.ref_l, s);
+  }
+  if (sp.s) {
+    add_fit_curve(*sp.s, *s.phi);
+    add_five_point(*sp.s, *s.phi, b.p_s, s.ref_s, s);
+  }
+  return sp;
+}
+
+// K = K_L + K_S, or P's own fit when the file has no species columns.
+ModulusPart total_part(const Sorted& b, const Species& sp, const Site& s) {
+  if (!sp.l && !sp.s) {
+    ModulusPart k = fit_part("P", b.p, s.ref_l, s.label, scan_for(s.ref_l, s), s);
+    add_fit_curve(k, *s.phi);
+    add_five_point(k, *s.phi, b.p, s.ref_l, s);
+    return k;
+  }
+  const std::vector<Term> t{{sp.l ? std::optional(1.0) : std::nullopt, sp.l ? &*sp.l : nullptr, {}},
+                            {sp.s ? std::optional(1.0) : std::nullopt, sp.s ? &*sp.s : nullptr, {}}};
+  ModulusPart k = contact_part("P", t);
+  if (k.status == PartStatus::ok) k.reason = "= K_L + K_S";
+  add_derived_curve(k, t, s.phi->size());
+  if (!b.p.empty()) add_five_point(k, *s.phi, b.p, s.ref_l, s);
+  return k;
+}
+
+// Contact types: local shares of the species' stiffness; mixed contacts half on each species.
+std::vector<ModulusPart> contact_parts(const Sorted& b, const Species& sp, const Site& s) {
+  std::vector<double> half_ls(b.p_ls.size());
+  for (std::size_t i = 0; i < b.p_ls.size(); ++i) half_ls[i] = 0.5 * b.p_ls[i];
+  struct Contact {
+    const char* pressure;
+    const std::vector<double>* p;
+    std::vector<Term> terms;
+    double ref;
+  };
+  const auto& phi = *s.phi;
+  std::vector<Contact> contacts;
+  if (!b.p_ll.empty()) contacts.push_back({"P_LL", &b.p_ll, {term_of(phi, b.p_ll, b.p_l, sp.l, s)}, s.ref_l});
+  if (!b.p_ss.empty()) contacts.push_back({"P_SS", &b.p_ss, {term_of(phi, b.p_ss, b.p_s, sp.s, s)}, s.ref_s});
+  if (!b.p_ls.empty())
+    contacts.push_back(
+        {"P_LS", &b.p_ls, {term_of(phi, half_ls, b.p_l, sp.l, s), term_of(phi, half_ls, b.p_s, sp.s, s)}, s.ref_l});
+  std::vector<ModulusPart> out;
+  for (const auto& c : contacts) {
+    ModulusPart part = contact_part(c.pressure, c.terms);
+    for (const auto& t : c.terms)
+      if (t.c) (t.species->pressure == "P_L" ? part.share_l : part.share_s) = t.c;
+    add_derived_curve(part, c.terms, phi.size());
+    add_five_point(part, phi, *c.p, c.ref, s);
+    out.push_back(std::move(part));
+  }
+  return out;
+}
+
 }  // namespace
 
 ModulusReport compute_moduli(std::span<const double> phi, const PressureParts& parts, const ModulusSite& site,
@@ -384,80 +472,14 @@ ModulusReport compute_moduli(std::span<const double> phi, const PressureParts& p
   rep.phi_ref = site.phi_j;
   rep.phi_eval = site.phi_j + options.offset;
   rep.resolution = median_spacing(b.phi);
-  const Site s{&rep.phi, rep.phi_eval, rep.resolution, &options};
-  const bool second = site.phi_j_first.has_value();
-  const double ref_l = site.phi_j_first.value_or(site.phi_j);
-
-  std::optional<ModulusPart> kl, ks;
-  if (!b.p_l.empty()) {
-    kl = fit_part("P_L", b.p_l, ref_l, second ? "first" : site.label, scan_for(ref_l, s), s);
-    kl->fit_rule = fmt::format("range by the plateau criterion among fits spanning phi_eval, phi <= phi_J + {}",
-                               options.narrow_range);
-  }
-  if (!b.p_s.empty()) {
-    RangeScanOptions so = scan_for(site.phi_j, s);
-    std::string rule = fmt::format("range by the plateau criterion among fits spanning phi_eval, phi <= phi_J + {}",
-                                   options.narrow_range);
-    if (second) {
-      so.fit.phi_j_min = site.phi_j - options.phi_j_below;
-      rule += fmt::format(", phi_J held >= phi_J - {}", options.phi_j_below);
-      if (kl && kl->fit) {
-        so.fit.a_prior = GaussianPrior{kl->fit->params->a, options.a_prior_width};
-        rule += fmt::format(", prior a ~ N(a_L = {:.4f}, {})", kl->fit->params->a, options.a_prior_width);
-      }
-    }
-    ks = fit_part("P_S", b.p_s, site.phi_j, site.label, so, s);
-    ks->fit_rule = rule;
-  }
-  for (auto* sp : {&kl, &ks})
-    if (*sp) {
-      add_fit_curve(**sp, rep.phi);
-      add_five_point(**sp, rep.phi, (*sp)->pressure == "P_L" ? b.p_l : b.p_s, (*sp)->phi_ref, s);
-    }
-
-  // K: the sum of the species (or P's own fit when the file has no species columns).
-  if (kl || ks) {
-    const std::vector<Term> t{{kl ? std::optional(1.0) : std::nullopt, kl ? &*kl : nullptr, {}},
-                              {ks ? std::optional(1.0) : std::nullopt, ks ? &*ks : nullptr, {}}};
-    ModulusPart k = contact_part("P", t);
-    if (k.status == PartStatus::ok) k.reason = "= K_L + K_S";
-    add_derived_curve(k, t, rep.phi.size());
-    if (!b.p.empty()) add_five_point(k, rep.phi, b.p, ref_l, s);
-    rep.parts.push_back(std::move(k));
-  } else if (!b.p.empty()) {
-    ModulusPart k = fit_part("P", b.p, ref_l, site.label, scan_for(ref_l, s), s);
-    add_fit_curve(k, rep.phi);
-    add_five_point(k, rep.phi, b.p, ref_l, s);
-    rep.parts.push_back(std::move(k));
-  }
-  if (kl) rep.parts.push_back(*kl);
-  if (ks) rep.parts.push_back(*ks);
-
-  // Contact types: local shares of the species' stiffness; mixed contacts half on each species.
-  std::vector<double> half_ls(b.p_ls.size());
-  for (std::size_t i = 0; i < b.p_ls.size(); ++i) half_ls[i] = 0.5 * b.p_ls[i];
-  struct Contact {
-    const char* pressure;
-    const std::vector<double>* p;
-    std::vector<Term> terms;
-    double ref;
-  };
-  std::vector<Contact> contacts;
-  if (!b.p_ll.empty()) contacts.push_back({"P_LL", &b.p_ll, {term_of(rep.phi, b.p_ll, b.p_l, kl, s)}, ref_l});
-  if (!b.p_ss.empty())
-    contacts.push_back({"P_SS", &b.p_ss, {term_of(rep.phi, b.p_ss, b.p_s, ks, s)}, site.phi_j});
-  if (!b.p_ls.empty())
-    contacts.push_back({"P_LS", &b.p_ls,
-                        {term_of(rep.phi, half_ls, b.p_l, kl, s), term_of(rep.phi, half_ls, b.p_s, ks, s)},
-                        ref_l});
-  for (const auto& c : contacts) {
-    ModulusPart part = contact_part(c.pressure, c.terms);
-    for (const auto& t : c.terms)
-      if (t.c) (t.species->pressure == "P_L" ? part.share_l : part.share_s) = t.c;
-    add_derived_curve(part, c.terms, rep.phi.size());
-    add_five_point(part, rep.phi, *c.p, c.ref, s);
-    rep.parts.push_back(std::move(part));
-  }
+  // P_L belongs to the first transition, P_S to the site's (the same unless it is a second).
+  const Site s{&rep.phi, rep.phi_eval, rep.resolution, &options, site.phi_j_first.value_or(site.phi_j), site.phi_j,
+               site.phi_j_first.has_value(), site.label};
+  const Species sp = fit_species(b, s);
+  rep.parts.push_back(total_part(b, sp, s));
+  if (sp.l) rep.parts.push_back(*sp.l);
+  if (sp.s) rep.parts.push_back(*sp.s);
+  for (auto& c : contact_parts(b, sp, s)) rep.parts.push_back(std::move(c));
   return rep;
 }
 

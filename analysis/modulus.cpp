@@ -68,6 +68,27 @@ const char* to_string(PartStatus s) {
   return "?";
 }
 
+std::string why_not_for_k(const PowerLawFit& f, double phi_ref, double resolution, const ModulusOptions& o) {
+  if (f.status != FitStatus::converged || !f.params)
+    return fmt::format("the fit is {}: {}", to_string(f.status), f.message);
+  const double lo = phi_ref - o.phi_j_below, hi = phi_ref + resolution;
+  if (f.params->phi_j < lo || f.params->phi_j > hi)
+    return fmt::format("the fit's phi_J = {:.5f} lies outside [{:.5f}, {:.5f}] of its transition", f.params->phi_j,
+                       lo, hi);
+  if (f.params->a > o.a_max) return fmt::format("the fit's a = {:.3g} exceeds {}", f.params->a, o.a_max);
+  return {};
+}
+
+double frame_spacing(std::span<const double> phi) {
+  std::vector<double> x(phi.begin(), phi.end()), d;
+  std::sort(x.begin(), x.end());
+  for (std::size_t i = 1; i < x.size(); ++i)
+    if (x[i] > x[i - 1]) d.push_back(x[i] - x[i - 1]);
+  if (d.empty()) return 0.0;
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+  return d[d.size() / 2];
+}
+
 const ModulusPart* ModulusReport::part(const std::string& name) const {
   for (const auto& p : parts)
     if (p.name == name) return &p;
@@ -116,13 +137,6 @@ Sorted sort_branch(std::span<const double> phi, const PressureParts& parts) {
   return s;
 }
 
-double median_spacing(const std::vector<double>& phi) {
-  std::vector<double> d;
-  for (std::size_t i = 1; i < phi.size(); ++i) d.push_back(phi[i] - phi[i - 1]);
-  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
-  return d[d.size() / 2];
-}
-
 // P -> K, P_L -> K_L, ... (fmt: GCC 12 warns falsely on "K" + substr).
 std::string modulus_name(const std::string& pressure) {
   return fmt::format("K{}", std::string_view(pressure).substr(1));
@@ -138,17 +152,8 @@ struct Site {
   std::string label;
 };
 
-// Why a fit may not give K at its transition phi_ref (empty: it may).
 std::string unusable_for_k(const PowerLawFit& f, double phi_ref, const Site& s) {
-  if (f.status != FitStatus::converged || !f.params)
-    return fmt::format("the fit is {}: {}", to_string(f.status), f.message);
-  const double lo = phi_ref - s.options->phi_j_below, hi = phi_ref + s.resolution;
-  if (f.params->phi_j < lo || f.params->phi_j > hi)
-    return fmt::format("the fit's phi_J = {:.5f} lies outside [{:.5f}, {:.5f}] of its transition", f.params->phi_j,
-                       lo, hi);
-  if (f.params->a > s.options->a_max)
-    return fmt::format("the fit's a = {:.3g} exceeds {}", f.params->a, s.options->a_max);
-  return {};
+  return why_not_for_k(f, phi_ref, s.resolution, *s.options);
 }
 
 // The fit-range systematic of K: half the spread of K at phi_eval over the window's fits
@@ -471,7 +476,7 @@ ModulusReport compute_moduli(std::span<const double> phi, const PressureParts& p
   rep.phi = b.phi;
   rep.phi_ref = site.phi_j;
   rep.phi_eval = site.phi_j + options.offset;
-  rep.resolution = median_spacing(b.phi);
+  rep.resolution = frame_spacing(b.phi);
   // P_L belongs to the first transition, P_S to the site's (the same unless it is a second).
   const Site s{&rep.phi, rep.phi_eval, rep.resolution, &options, site.phi_j_first.value_or(site.phi_j), site.phi_j,
                site.phi_j_first.has_value(), site.label};

@@ -121,6 +121,14 @@ struct ModulusReport {
   const ModulusPart* part(const std::string& name) const;
 };
 
+/// Why a fit may not give K at the transition phi_ref it belongs to (empty: it may): not
+/// converged, phi_J outside [phi_ref - phi_j_below, phi_ref + resolution] (resolution: the
+/// frame spacing, the grid resolution of the transition's phi_J), or a > a_max.
+std::string why_not_for_k(const PowerLawFit& f, double phi_ref, double resolution, const ModulusOptions& o = {});
+
+/// The median spacing of distinct phi values (0 for fewer than two).
+double frame_spacing(std::span<const double> phi);
+
 /// Fits the species' pressures at the site and derives every modulus (see the file
 /// comment). Never evaluates a fit outside the points it used: a part whose data do not
 /// allow K at phi_eval is failed with the reason. Throws std::invalid_argument for

@@ -14,6 +14,7 @@
 #include "analysis/cli/series_input.hpp"
 #include "analysis/cli/subcommand.hpp"
 #include "analysis/fit_range_scan.hpp"
+#include "analysis/modulus.hpp"
 #include "analysis/transitions.hpp"
 
 namespace jamlines::cli {
@@ -94,6 +95,7 @@ int run(const Args& a) {
   so.forced_n = a.range;
   so.forced_phi_max = a.phi_max;
   std::string edge_source;
+  std::optional<double> transition_phi_j;  // the transition the fit belongs to, when it starts there
   if (a.phi_j) {
     edge_source = "the fixed phi_J";
   } else if (a.phi_start) {
@@ -109,12 +111,19 @@ int run(const Args& a) {
     } else {
       so.phi_start = tr.first.phi_j;
     }
+    transition_phi_j = so.phi_start;
     edge_source = fmt::format("phi_J of the {} transition (peak of dn_{}/dphi)", a.transition,
                               a.transition == "second" ? tr.second->species : tr.first.species);
   }
   so.validate();
   const auto scan = analysis::scan_fit_range(phi, p, so);
   const analysis::RangeScanRow* chosen = scan.chosen ? &scan.rows[*scan.chosen] : nullptr;
+  // The rule that `modulus` applies before a fit may give K (phi_J near its transition, a <= 3).
+  std::optional<std::string> k_check;
+  if (chosen && transition_phi_j) {
+    const auto why = analysis::why_not_for_k(chosen->fit, *transition_phi_j, analysis::frame_spacing(phi));
+    k_check = why.empty() ? std::string("ok") : why;
+  }
 
   if (a.json) {
     JsonWriter j;
@@ -131,7 +140,7 @@ int run(const Args& a) {
     j.key("chosen");
     if (chosen) {
       j.begin_object().field("n", static_cast<std::uint64_t>(chosen->n)).field("phi_max", chosen->phi_max);
-      j.field("interpolation", chosen->fit.interpolation());
+      j.field("interpolation", chosen->fit.interpolation()).field("transition_check", k_check);
       write_uncertainty(j, scan);
       j.key("fit");
       write_fit(j, chosen->fit);
@@ -176,6 +185,10 @@ int run(const Args& a) {
                  scan.rows[scan.systematic->last].n, scan.systematic->n_fits);
     }
     fmt::print("  chi^2 = {:.4g}, dof {}; {}\n", f.chi2, f.dof, f.message);
+    if (k_check)
+      fmt::print("  transition check (phi_J within [phi_J - 0.02, phi_J + one frame] of the {} transition, a <= 3): "
+                 "{}\n",
+                 a.transition, *k_check);
   }
   fmt::print("\nfit-range scan (Figs. 15-16): the first n points above the lower edge\n");
   fmt::print("{:>4} {:>9} {:>10} {:>9} {:>8} {:>8} {:>10} {:>9} {:>10} {:>9}  {}\n", "n", "phi_max", "phi_J",

@@ -258,12 +258,18 @@ TEST_F(CliFit, FitErrorsCarryTheirFitRangePart) {
   EXPECT_NEAR(err, std::hypot(stat, sys), 2e-5 + 1e-3 * err) << r.out;
   EXPECT_GT(sys, 0.0) << r.out;
   EXPECT_NE(r.out.find("sqrt(stat^2 + sys^2)"), std::string::npos);
+  EXPECT_NE(r.out.find("a <= 3): ok\n"), std::string::npos) << r.out;
+  // Above the second transition P_LL (large particles, jammed at the first) is no fit of it.
+  const Result w = run("fit '" + series_ + "' --quantity P_LL --transition second");
+  ASSERT_EQ(w.rc, 0) << w.err;
+  EXPECT_NE(w.out.find("of the second transition, a <= 3): the fit's phi_J = 0.69"), std::string::npos) << w.out;
   const Result j = run("fit '" + series_ + "' --quantity P_LL --json");
   ASSERT_EQ(j.rc, 0) << j.err;
   expect_valid_json(j.out);
   EXPECT_NE(j.out.find("\"uncertainty\": {"), std::string::npos);
   EXPECT_NE(j.out.find("\"total\": "), std::string::npos);
   EXPECT_NE(j.out.find("\"interpolation\": false"), std::string::npos);
+  EXPECT_NE(j.out.find("\"transition_check\": \"ok\""), std::string::npos);
 }
 
 TEST_F(CliFit, FlagsAreNamedInErrors) {

@@ -1,7 +1,8 @@
 // transitions: jamming transitions on the unloading branch from the peaks of dn_L/dphi and
-// dn_S/dphi (Sec. III, Fig. 3, SPEC.md 5): the first transition (n_L) and, where a separate
-// later n_S peak exists, the second; peak heights and widths; quantities at each
-// transition taken from the jammed side; E_kin/E_pot at the transitions (Fig. 2 arrows).
+// dn_S/dphi (Sec. III, Figs. 3-5): the first transition (the n_L peak) and, where the
+// second-transition criterion holds (second_transition.hpp), the second (an n_S peak); the
+// quantities at each transition taken from the jammed side; E_kin/E_pot at the transitions
+// (Fig. 2 arrows). Peak geometry is derivative_peak.hpp, the noise peak_noise.hpp.
 #pragma once
 
 #include <cstddef>
@@ -11,33 +12,29 @@
 #include <utility>
 #include <vector>
 
+#include "analysis/derivative_peak.hpp"
+#include "analysis/peak_noise.hpp"
+#include "analysis/second_transition.hpp"
+
 namespace jamlines::analysis {
 
 struct TransitionOptions {
   /// Quantities at a transition come from the frames with phi_J < phi <= phi_J + window,
-  /// the peak's own frame excluded, extrapolated linearly back to phi_J (SPEC.md 5).
-  /// Dimensionless (volume fraction).
+  /// the peak's own frame excluded, extrapolated linearly back to phi_J: below phi_J the
+  /// packing is not jammed, and the peak's frame is mid-jump. Units of volume fraction.
   double jammed_side_window = 0.005;
   /// A derivative peak is significant when its prominence is at least this many standard
-  /// deviations of the prominence's own noise (d_peak - d_base, exact for white noise of n of
-  /// the level found around the peak: the trimmed RMS of the residuals of n (from the linear
-  /// interpolation of the neighbours) within the prominence window, with the whole peak left
-  /// out, from its left to its right base and at least +-max(half-widths, 3 points); never
-  /// below the whole branch's level, which is used when fewer than 8 residuals remain). A
-  /// broad jump of n made of many rearrangements thus is not its own noise (a real delta =
-  /// 0.15 second transition), while steps beside a peak still are (delta = 0.41 staircase
-  /// just above jamming). In pure-noise branches of 250 jittered frames (the PureNoise test's
-  /// set-up, seeds 1..400) the largest noise peak reached 4.21 of these (median 2.96), so 5 is
-  /// a false-alarm rate well below 1 in 400 branches.
+  /// deviations of its own noise (BranchNoise::assess: the noise of n around the peak, the
+  /// peak itself left out, so that a broad jump made of many rearrangements is not its own
+  /// noise while a staircase of rearrangements beside a peak still is). 5 keeps false alarms
+  /// well below 1 in 400 branches of 250 frames of pure noise (the largest noise peak in the
+  /// PureNoise test's set-up reaches ~4.2).
   double significance = 5.0;
   /// The bases of a peak (for its prominence) are searched within +- this in phi, so that a
   /// broad smooth rise or far-away noise does not count as part of the peak.
   double prominence_window = 0.02;
-  /// A second transition's n_S peak must lie above the first transition by at least
-  /// separation x (right half-width of the n_L peak + left half-width of the n_S peak) ...
-  double separation = 1.0;
-  /// ... and by at least this many grid points.
-  std::size_t min_separation_points = 3;
+  /// The criterion for a second transition besides the significance above.
+  SecondTransitionOptions second;
   /// Lower bounds on the noise (standard deviation) of n_L and n_S, e.g. the quantisation
   /// 1/(N sqrt 12) of a fraction of N particles; dimensionless.
   double noise_floor_l = 1e-6, noise_floor_s = 1e-6;
@@ -56,21 +53,6 @@ struct TransitionInput {
   /// Reported at each transition from the jammed side (e.g. phi_tilde, Z_tilde_LL,
   /// alpha_LS); NaN marks a value that does not exist (NA).
   std::vector<std::pair<std::string, std::vector<double>>> quantities;
-};
-
-/// A maximum of a derivative curve.
-struct DerivativePeak {
-  std::size_t index = 0;       ///< grid index (branch sorted by phi)
-  double phi = 0.0;            ///< position: vertex of the parabola through the top three points
-  double phi_grid = 0.0;       ///< the grid point of the maximum
-  double height = 0.0;         ///< dn/dphi there
-  double prominence = 0.0;     ///< height above the higher of its two bases (within the window)
-  std::optional<double> fwhm;  ///< full width at half prominence (absent if a side never falls)
-  std::optional<double> left_half, right_half;  ///< the two half-widths
-  double noise_n = 0.0;       ///< noise of n around the peak, the peak left out (never below the branch's)
-  double noise = 0.0;         ///< standard deviation of the prominence from that noise of n
-  double significance = 0.0;  ///< prominence / noise
-  bool at_edge = false;       ///< within two points of an end of the branch
 };
 
 /// A value at a transition from the jammed side.
@@ -104,19 +86,14 @@ struct TransitionResult {
   std::optional<DerivativePeak> main_l, main_s;  ///< global maxima (phi_J of each species)
   Transition first;
   std::optional<Transition> second;
-  std::string second_verdict;  ///< the criterion's outcome, in words
+  SecondTransitionCheck second_check;  ///< the criterion's tests on the nearest candidate
+  std::string second_verdict;          ///< the criterion's outcome, in words
   std::size_t duplicates_dropped = 0;
 };
 
 /// Runs the analysis. Throws std::invalid_argument for fewer than 5 distinct frames, NaN in
 /// phi or in a present n column, mismatched lengths, or no species at all.
 TransitionResult find_transitions(const TransitionInput& in, const TransitionOptions& options = {});
-
-/// Robust noise of y on a grid x from the residuals r_i = (y_i - linear interpolation of its
-/// neighbours) / sqrt(1 + a^2 + b^2): the RMS of the smallest 90 % of |r|, scaled to a
-/// Gaussian standard deviation; insensitive to a few jumps, non-zero for quantised data;
-/// never below `floor`.
-double estimate_noise(std::span<const double> x, std::span<const double> y, double floor);
 
 /// The value of y at phi_j from the jammed side (see TransitionOptions::jammed_side_window):
 /// frames with max(phi_j, exclude_up_to) < phi <= phi_j + window, fitted linearly and

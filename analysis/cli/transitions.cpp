@@ -1,6 +1,6 @@
 // transitions: `jamlines transitions FILE`: jamming transitions on the unloading branch from
-// the peaks of dn_L/dphi and dn_S/dphi (Sec. III), with the quantities at each transition
-// from the jammed side (SPEC.md 5), as text or JSON.
+// the peaks of dn_L/dphi and dn_S/dphi (Sec. III), the second-transition criterion's tests,
+// and the quantities at each transition from the jammed side, as text or JSON.
 #include "analysis/transitions.hpp"
 
 #include <fmt/core.h>
@@ -36,6 +36,49 @@ void json_peak(JsonWriter& j, const analysis::DerivativePeak& p) {
   j.field("noise_n", p.noise_n).field("noise", p.noise).field("significance", p.significance);
   j.field("at_edge", p.at_edge);
   j.end();
+}
+
+void json_second_criterion(JsonWriter& j, const analysis::SecondTransitionCheck& c,
+                           const analysis::TransitionOptions& o) {
+  j.begin_object();
+  j.field("found", c.found);
+  j.key("thresholds").begin_object();
+  j.field("significance", o.significance).field("separation", o.second.separation);
+  j.field("min_separation_points", static_cast<std::uint64_t>(o.second.min_separation_points));
+  j.field("max_small_ratio_at_first", o.second.max_small_ratio_at_first);
+  j.field("first_probe", o.second.first_probe).field("min_rise_share", o.second.min_rise_share);
+  j.field("top_probe", o.second.top_probe).field("rise_window", o.second.rise_window).end();
+  j.key("candidate");
+  if (!c.candidate) {
+    j.null().end();
+    return;
+  }
+  const auto& k = *c.candidate;
+  j.begin_object();
+  j.key("peak");
+  json_peak(j, k.peak);
+  j.field("separation_ratio", k.separation_ratio);
+  j.field("n_L_at_first", k.n_l_at_first).field("n_S_at_first", k.n_s_at_first);
+  j.field("small_ratio_at_first", k.small_ratio_at_first);
+  j.field("rise", k.rise).field("rise_after_first", k.rise_after_first).field("rise_share", k.rise_share);
+  j.key("passed").begin_object();
+  j.field("significant", k.significant).field("resolved", k.resolved);
+  j.field("small_rattlers_at_first", k.small_rattlers_at_first).field("carries_rise", k.carries_rise).end();
+  j.end();
+  j.end();
+}
+
+void print_second_criterion(const analysis::SecondTransitionCheck& c) {
+  if (!c.candidate) return;
+  const auto& k = *c.candidate;
+  auto mark = [](bool ok) { return ok ? "pass" : "FAIL"; };
+  fmt::print("second-transition tests on the n_S peak at phi = {:.5f}:\n", k.peak.phi);
+  fmt::print("  significance       {:>8.3g} sigma            {}\n", k.peak.significance, mark(k.significant));
+  fmt::print("  separation         {:>8.3g} half-widths      {}\n", k.separation_ratio, mark(k.resolved));
+  fmt::print("  n_S/n_L at first   {:>8.3g} (n_S {:.3g}, n_L {:.3g})  {}\n", k.small_ratio_at_first,
+             k.n_s_at_first, k.n_l_at_first, mark(k.small_rattlers_at_first));
+  fmt::print("  share of n_S rise  {:>8.3g} ({:.3g} of {:.3g})   {}\n", k.rise_share, k.rise, k.rise_after_first,
+             mark(k.carries_rise));
 }
 
 void json_transition(JsonWriter& j, const analysis::Transition& t) {
@@ -100,6 +143,8 @@ int run(const Args& a) {
     else
       j.null();
     j.field("second_verdict", r.second_verdict);
+    j.key("second_criterion");
+    json_second_criterion(j, r.second_check, opt);
     j.field("jammed_side", window_note);
     j.key("main_peaks").begin_object();
     j.key("n_L");
@@ -155,6 +200,7 @@ int run(const Args& a) {
         r.first.species);
   print_transition("first transition", r.first);
   if (r.second) print_transition("second transition", *r.second);
+  print_second_criterion(r.second_check);
   fmt::print("{}\n", r.second_verdict);
   fmt::print("{}:\n", window_note);
   fmt::print("  {:<12} {:>14} {:>7}", "quantity", "first", "frames");
@@ -191,12 +237,46 @@ std::function<int()> setup(CLI::App& sub) {
   sub.add_flag("--curves", a->curves, "text: also print dn_L/dphi and dn_S/dphi per frame (Fig. 3)");
   sub.add_option("--window", a->opt.jammed_side_window,
                  "jammed-side window: quantities from frames with phi_J < phi <= phi_J + window")
-      ->default_val(0.005)
+      ->default_val(analysis::TransitionOptions{}.jammed_side_window)
       ->check(CLI::Range(1e-9, 1.0));
+  const analysis::TransitionOptions d;
   sub.add_option("--significance", a->opt.significance,
-                 "second transition: n_S peak prominence in standard deviations of its noise")
-      ->default_val(5.0)
+                 "a derivative peak counts when its prominence is at least this many standard deviations of "
+                 "the noise around it (5: false alarms well below 1 in 400 pure-noise branches)")
+      ->default_val(d.significance)
       ->check(CLI::Range(0.1, 1000.0));
+  // The second-transition criterion: small particles jamming onto the large particles' structure.
+  auto& s = a->opt.second;
+  sub.add_option("--separation", s.separation,
+                 "second transition: the n_S peak lies above the n_L peak by at least this many times the sum of "
+                 "their facing half-widths (closer peaks are one jump seen in both species)")
+      ->default_val(d.second.separation)
+      ->check(CLI::Range(0.0, 100.0));
+  sub.add_option("--max-small-ratio", s.max_small_ratio_at_first,
+                 "second transition: n_S/n_L just above the first transition at most this (most small particles "
+                 "still rattlers; near 1 where both species jam together)")
+      ->default_val(d.second.max_small_ratio_at_first)
+      ->check(CLI::Range(1e-6, 10.0));
+  sub.add_option("--first-probe", s.first_probe,
+                 "second transition: 'just above the first transition' = the medians of n_L, n_S over phi_J1 < "
+                 "phi <= phi_J1 + this (past the few mid-jump frames)")
+      ->default_val(d.second.first_probe)
+      ->check(CLI::Range(1e-6, 1.0));
+  sub.add_option("--min-rise-share", s.min_rise_share,
+                 "second transition: the n_S peak carries at least this share of the rise of n_S from just above "
+                 "the first transition to the top of the branch (a jump of the small particles, not one step of a "
+                 "gradual filling in)")
+      ->default_val(d.second.min_rise_share)
+      ->check(CLI::Range(0.0, 1.0));
+  sub.add_option("--rise-window", s.rise_window,
+                 "second transition: the rise an n_S peak carries is n_S at phi_S + this minus at phi_S - this "
+                 "(a fixed span: a jump made of many rearrangements has a ragged derivative)")
+      ->default_val(d.second.rise_window)
+      ->check(CLI::Range(1e-6, 1.0));
+  sub.add_option("--top-probe", s.top_probe,
+                 "second transition: the top of the branch's n_S = its median over phi >= phi_max - this")
+      ->default_val(d.second.top_probe)
+      ->check(CLI::Range(1e-6, 1.0));
   return [a] { return run(*a); };
 }
 

@@ -1,0 +1,150 @@
+// second_transition: judges the n_S peaks above the first transition (see the header).
+#include "analysis/second_transition.hpp"
+
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <utility>
+
+namespace jamlines::analysis {
+
+void SecondTransitionOptions::validate() const {
+  auto check = [](bool ok, const char* name, double v, const char* want) {
+    if (!ok || !std::isfinite(v))
+      throw std::invalid_argument(fmt::format("{} must be {}, got {}", name, want, v));
+  };
+  check(separation >= 0.0, "separation", separation, ">= 0");
+  check(max_small_ratio_at_first > 0.0, "max_small_ratio_at_first", max_small_ratio_at_first, "> 0");
+  check(first_probe > 0.0, "first_probe", first_probe, "> 0");
+  check(min_rise_share >= 0.0 && min_rise_share <= 1.0, "min_rise_share", min_rise_share, "in [0, 1]");
+  check(top_probe > 0.0, "top_probe", top_probe, "> 0");
+  check(rise_window > 0.0, "rise_window", rise_window, "> 0");
+}
+
+namespace {
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+// Median of y over the frames with lo < phi < hi; the first frame above lo if none.
+double median_between(std::span<const double> phi, std::span<const double> y, double lo, double hi) {
+  std::vector<double> v;
+  for (std::size_t i = 0; i < phi.size(); ++i)
+    if (phi[i] > lo && phi[i] < hi) v.push_back(y[i]);
+  if (!v.empty()) return median(std::move(v));
+  const auto above = std::upper_bound(phi.begin(), phi.end(), lo);
+  return above != phi.end() ? y[static_cast<std::size_t>(above - phi.begin())] : y.back();
+}
+
+// Level of y at x: the median of the three frames nearest to it, robust to one spike.
+double level_at(std::span<const double> phi, std::span<const double> y, double x) {
+  const auto it = std::lower_bound(phi.begin(), phi.end(), x);
+  std::size_t b = static_cast<std::size_t>(it - phi.begin());
+  if (b == phi.size() || (b > 0 && x - phi[b - 1] < phi[b] - x)) --b;
+  const std::size_t lo = b > 0 ? b - 1 : 0, hi = std::min(b + 2, y.size());
+  return median(std::vector<double>(y.begin() + static_cast<std::ptrdiff_t>(lo),
+                                    y.begin() + static_cast<std::ptrdiff_t>(hi)));
+}
+
+// The criterion's tests for one candidate.
+SecondTransitionCandidate evaluate(const SecondTransitionInput& in, const DerivativePeak& p,
+                                   const SecondTransitionOptions& o) {
+  SecondTransitionCandidate c;
+  c.peak = p;
+  const auto& first = in.first;
+  c.significant = p.significance >= in.significance;
+  // Resolution: the gap against the widths of the two jumps.
+  const double gap = p.phi - first.phi;
+  if (first.right_half && p.left_half && *first.right_half + *p.left_half > 0.0)
+    c.separation_ratio = gap / (*first.right_half + *p.left_half);
+  c.resolved = first.right_half && p.left_half && gap >= o.separation * (*first.right_half + *p.left_half) &&
+               p.index >= first.index + o.min_separation_points;
+  // Where this peak's rise is measured from: rise_window below it, but past the first jump.
+  const double from = std::max(p.phi - o.rise_window, first.phi + first.right_half.value_or(0.0));
+  const double to = std::min(p.phi + o.rise_window, in.phi.back());
+  // Small particles at the first transition, from the frames before that.
+  const double probe_end = std::min(first.phi + o.first_probe, from);
+  c.n_l_at_first = median_between(in.phi, in.n_l, first.phi, probe_end);
+  c.n_s_at_first = median_between(in.phi, in.n_s, first.phi, probe_end);
+  c.small_ratio_at_first = c.n_l_at_first > 0.0 ? c.n_s_at_first / c.n_l_at_first : INFINITY;
+  c.small_rattlers_at_first = c.small_ratio_at_first <= o.max_small_ratio_at_first;
+  // The rise of n_S this peak carries, against all that follows the first transition.
+  c.rise = level_at(in.phi, in.n_s, to) - level_at(in.phi, in.n_s, from);
+  const double top = median_between(in.phi, in.n_s, in.phi.back() - o.top_probe, INFINITY);
+  c.rise_after_first = top - c.n_s_at_first;
+  c.rise_share = c.rise_after_first > 0.0 ? c.rise / c.rise_after_first : 0.0;
+  c.carries_rise = c.rise_share >= o.min_rise_share;
+  return c;
+}
+
+// The accepted candidate of largest prominence; else the closest miss.
+std::optional<SecondTransitionCandidate> choose(const std::vector<SecondTransitionCandidate>& all) {
+  const SecondTransitionCandidate* best = nullptr;
+  auto rank = [](const SecondTransitionCandidate& c) {
+    // accepted > significant and resolved > the rest; then prominence, or significance last.
+    const int tier = c.accepted() ? 2 : (c.significant && c.resolved ? 1 : 0);
+    return std::pair<int, double>(tier, tier > 0 ? c.peak.prominence : c.peak.significance);
+  };
+  for (const auto& c : all)
+    if (!best || rank(c) > rank(*best)) best = &c;
+  if (!best) return std::nullopt;
+  return *best;
+}
+
+std::string failed_tests(const SecondTransitionCandidate& c, const SecondTransitionOptions& o, double sig) {
+  std::string s;
+  auto add = [&](const std::string& t) { s += (s.empty() ? "" : "; ") + t; };
+  if (!c.significant) add(fmt::format("{:.3g} sigma < {}", c.peak.significance, sig));
+  if (!c.resolved) add(fmt::format("not resolved from the first transition ({:.3g} half-widths)", c.separation_ratio));
+  if (!c.small_rattlers_at_first)
+    add(fmt::format("small particles already jammed at the first transition (n_S/n_L = {:.3g} > {})",
+                    c.small_ratio_at_first, o.max_small_ratio_at_first));
+  if (!c.carries_rise)
+    add(fmt::format("carries {:.3g} of the later rise of n_S < {}", c.rise_share, o.min_rise_share));
+  return s;
+}
+
+std::string rule_text(const SecondTransitionOptions& o, double sig) {
+  return fmt::format(
+      "criterion: small particles jamming onto the large particles' structure, i.e. an n_S derivative peak "
+      "above phi_J1 with (1) prominence >= {} sigma of the noise around it, (2) separated from the n_L peak by "
+      ">= {} x (its right + the n_S peak's left half-width) and >= {} grid points, (3) n_S/n_L <= {} over "
+      "phi_J1 < phi <= phi_J1 + {} (most small particles rattlers at the first transition), (4) n_S rising "
+      "across the peak (+-{} in phi) by >= {} of its rise from there to the top of the branch",
+      sig, o.separation, o.min_separation_points, o.max_small_ratio_at_first, o.first_probe, o.rise_window,
+      o.min_rise_share);
+}
+
+}  // namespace
+
+SecondTransitionCheck judge_second_transition(const SecondTransitionInput& in, const SecondTransitionOptions& o) {
+  o.validate();
+  if (in.n_l.size() != in.phi.size() || in.n_s.size() != in.phi.size() || in.phi.empty())
+    throw std::invalid_argument("second transition: phi, n_L and n_S must have the same non-zero length");
+  std::vector<SecondTransitionCandidate> all;
+  for (const auto& p : in.candidates) all.push_back(evaluate(in, p, o));
+  SecondTransitionCheck r;
+  r.candidate = choose(all);
+  r.found = r.candidate && r.candidate->accepted();
+  const std::string rule = rule_text(o, in.significance);
+  if (r.found) {
+    const auto& c = *r.candidate;
+    r.verdict = fmt::format(
+        "second transition at phi = {:.5f}: n_S peak {:.3g} sigma, {:.4f} above the first; n_S/n_L = {:.3g} "
+        "just above the first; the peak carries {:.3g} of the later rise of n_S; {}",
+        c.peak.phi, c.peak.significance, c.peak.phi - in.first.phi, c.small_ratio_at_first, c.rise_share, rule);
+  } else if (r.candidate) {
+    r.verdict = fmt::format("no second transition (nearest: the n_S peak at phi = {:.5f}: {}); {}",
+                            r.candidate->peak.phi, failed_tests(*r.candidate, o, in.significance), rule);
+  } else {
+    r.verdict = "no second transition (no n_S peak above the first transition); " + rule;
+  }
+  return r;
+}
+
+}  // namespace jamlines::analysis

@@ -82,14 +82,14 @@ SecondTransitionCandidate evaluate(const SecondTransitionInput& in, const Deriva
   return c;
 }
 
-// The accepted candidate of largest prominence; else the closest miss.
+// The accepted candidate of largest prominence; else the closest miss: the most tests passed,
+// then the largest significance.
 std::optional<SecondTransitionCandidate> choose(const std::vector<SecondTransitionCandidate>& all) {
-  const SecondTransitionCandidate* best = nullptr;
   auto rank = [](const SecondTransitionCandidate& c) {
-    // accepted > significant and resolved > the rest; then prominence, or significance last.
-    const int tier = c.accepted() ? 2 : (c.significant && c.resolved ? 1 : 0);
-    return std::pair<int, double>(tier, tier > 0 ? c.peak.prominence : c.peak.significance);
+    const int passed = int{c.significant} + int{c.resolved} + int{c.small_rattlers_at_first} + int{c.carries_rise};
+    return std::pair<int, double>(passed, passed == 4 ? c.peak.prominence : c.peak.significance);
   };
+  const SecondTransitionCandidate* best = nullptr;
   for (const auto& c : all)
     if (!best || rank(c) > rank(*best)) best = &c;
   if (!best) return std::nullopt;

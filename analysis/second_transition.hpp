@@ -72,8 +72,8 @@ struct SecondTransitionCandidate {
 /// The criterion's outcome.
 struct SecondTransitionCheck {
   /// The candidate the verdict is about: the accepted peak of largest prominence if any, else
-  /// the one that came closest (largest prominence among the significant and resolved, else
-  /// largest significance); absent when dn_S/dphi has no local maximum above phi_J1.
+  /// the one that came closest (the most tests passed, then the largest significance);
+  /// absent when dn_S/dphi has no local maximum above phi_J1.
   std::optional<SecondTransitionCandidate> candidate;
   bool found = false;   ///< candidate is accepted: a second transition
   std::string verdict;  ///< the outcome and the rule, in words

@@ -267,6 +267,137 @@ TEST(Transitions, PureNoiseGivesNoSecondTransition) {
 }
 
 // ------------------------------------------------------------------------------------
+// The second-transition criterion, one test at a time: each case passes every test of the
+// criterion but one, which fails; relaxing that one threshold finds the second transition.
+namespace {
+
+// n_L jumps to ~1 at phi = 0.70; n_S(phi) as given; Gaussian noise; phi 0.60 .. 0.95 every 1e-3.
+template <class Ns>
+TransitionInput criterion_case(Ns ns, double noise, unsigned seed) {
+  TransitionInput in;
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0.0, noise);
+  for (int k = 350; k >= 0; --k) {
+    const double phi = 0.60 + 1e-3 * k;
+    in.phi.push_back(phi);
+    in.n_l.push_back(std::clamp(0.97 * logistic(phi, 0.70, 8e-4) + 0.02 * (phi > 0.70) + g(rng), 0.0, 1.0));
+    in.n_s.push_back(std::clamp(ns(phi) + g(rng), 0.0, 1.0));
+  }
+  return in;
+}
+
+const SecondTransitionCandidate& candidate(const TransitionResult& r) {
+  static const SecondTransitionCandidate none;
+  return r.second_check.candidate ? *r.second_check.candidate : none;
+}
+
+}  // namespace
+
+TEST(SecondCriterion, TooSmallAPeakIsNotSignificant) {
+  // A small n_S jump (0.03, noise 0.01) long after the first: the small particles stay
+  // rattlers at the first transition and the jump is all of their later rise, but it does not
+  // stand out from the noise.
+  auto ns = [](double phi) { return 0.03 * logistic(phi, 0.85, 1e-3); };
+  const auto r = find_transitions(criterion_case(ns, 0.01, 2));
+  ASSERT_TRUE(r.second_check.candidate) << r.second_verdict;
+  const auto& c = candidate(r);
+  EXPECT_NEAR(c.peak.phi, 0.85, 3e-3);
+  EXPECT_FALSE(c.significant) << c.peak.significance;
+  EXPECT_TRUE(c.resolved && c.small_rattlers_at_first && c.carries_rise) << r.second_verdict;
+  EXPECT_FALSE(r.second) << r.second_verdict;
+  // The same jump with 10 x less noise is one.
+  const auto quiet = find_transitions(criterion_case(ns, 0.001, 2));
+  ASSERT_TRUE(quiet.second) << quiet.second_verdict;
+  EXPECT_NEAR(quiet.second->phi_j, 0.85, 2e-3);
+}
+
+TEST(SecondCriterion, APeakWithinTheFirstJumpIsNotResolved) {
+  // n_S jumps 8 frames after n_L, but both jumps are ~10 frames wide (half-widths 5.3 frames):
+  // one jump seen in both species.
+  auto ns = [](double phi) { return 0.95 * logistic(phi, 0.708, 3e-3); };
+  auto in = criterion_case(ns, 0.002, 3);
+  for (std::size_t i = 0; i < in.phi.size(); ++i)
+    in.n_l[i] = 0.99 * logistic(in.phi[i], 0.70, 3e-3);
+  const auto r = find_transitions(in);
+  const auto& c = candidate(r);
+  ASSERT_TRUE(r.second_check.candidate) << r.second_verdict;
+  EXPECT_NEAR(c.peak.phi, 0.708, 2e-3);
+  EXPECT_FALSE(c.resolved) << c.separation_ratio;
+  EXPECT_NEAR(c.separation_ratio, 0.008 / (2 * 1.7627 * 3e-3), 0.15);
+  EXPECT_TRUE(c.significant && c.small_rattlers_at_first && c.carries_rise) << r.second_verdict;
+  EXPECT_FALSE(r.second) << r.second_verdict;
+  TransitionOptions any_gap;
+  any_gap.second.separation = 0.0;
+  EXPECT_TRUE(find_transitions(in, any_gap).second);
+}
+
+TEST(SecondCriterion, SmallParticlesJammedAtTheFirstTransitionMakeNoSecond) {
+  // Both species jam together at 0.70 (n_S 0.7 there, Fig. 4(c)-(d)); a later jump of the rest
+  // of n_S (0.25 at 0.80) is the jammed packing rearranging, not small particles jamming onto
+  // a structure the large ones carry.
+  auto ns = [](double phi) { return 0.70 * logistic(phi, 0.70, 8e-4) + 0.25 * logistic(phi, 0.80, 1e-3); };
+  const auto r = find_transitions(criterion_case(ns, 0.003, 4));
+  const auto& c = candidate(r);
+  ASSERT_TRUE(r.second_check.candidate) << r.second_verdict;
+  EXPECT_NEAR(c.peak.phi, 0.80, 2e-3);
+  EXPECT_NEAR(c.small_ratio_at_first, 0.70 / 0.99, 0.03);
+  EXPECT_FALSE(c.small_rattlers_at_first);
+  EXPECT_TRUE(c.significant && c.resolved && c.carries_rise) << r.second_verdict;
+  EXPECT_FALSE(r.second) << r.second_verdict;
+  TransitionOptions lax;
+  lax.second.max_small_ratio_at_first = 0.8;
+  EXPECT_TRUE(find_transitions(criterion_case(ns, 0.003, 4), lax).second);
+}
+
+TEST(SecondCriterion, OneStepOfAGradualFillingInIsNoSecond) {
+  // The small particles join gradually (n_S 0 -> 0.8 over 0.71 .. 0.91) with one clear step of
+  // 0.08 at 0.80: significant and resolved, but it carries a small share of the rise.
+  auto ns = [](double phi) {
+    return 0.8 * std::clamp((phi - 0.71) / 0.20, 0.0, 1.0) + 0.08 * logistic(phi, 0.80, 5e-4);
+  };
+  const auto r = find_transitions(criterion_case(ns, 0.002, 5));
+  const auto& c = candidate(r);
+  ASSERT_TRUE(r.second_check.candidate) << r.second_verdict;
+  EXPECT_NEAR(c.peak.phi, 0.80, 2e-3);
+  // Rise across +-0.02: 0.08 + 0.8 x 0.04 / 0.2 = 0.24 of the later 0.88.
+  EXPECT_NEAR(c.rise_share, 0.24 / 0.88, 0.04);
+  EXPECT_FALSE(c.carries_rise);
+  EXPECT_TRUE(c.significant && c.resolved && c.small_rattlers_at_first) << r.second_verdict;
+  EXPECT_FALSE(r.second) << r.second_verdict;
+  TransitionOptions lax;
+  lax.second.min_rise_share = 0.2;
+  EXPECT_TRUE(find_transitions(criterion_case(ns, 0.002, 5), lax).second);
+}
+
+TEST(SecondCriterion, AllTestsPassForAJumpOfRattlersIntoTheNetwork) {
+  // Fig. 4(a): n_S ~0.05 at the first transition, a smooth rise to 0.3, then a jump to 0.95.
+  auto ns = [](double phi) {
+    return 0.05 * logistic(phi, 0.70, 8e-4) + 0.25 * std::clamp((phi - 0.72) / 0.14, 0.0, 1.0) +
+           0.65 * logistic(phi, 0.88, 2e-3);
+  };
+  const auto r = find_transitions(criterion_case(ns, 0.004, 6));
+  ASSERT_TRUE(r.second) << r.second_verdict;
+  const auto& c = candidate(r);
+  EXPECT_TRUE(c.accepted());
+  EXPECT_NEAR(r.second->phi_j, 0.88, 2e-3);
+  EXPECT_NEAR(c.n_s_at_first, 0.05, 0.02);
+  EXPECT_GT(c.rise_share, 0.6);
+  EXPECT_TRUE(r.second_check.found);
+}
+
+TEST(SecondCriterion, BadOptionsAreRejected) {
+  TransitionOptions o;
+  o.second.min_rise_share = 1.5;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+  o = {};
+  o.second.max_small_ratio_at_first = 0.0;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+  o = {};
+  o.second.rise_window = -0.01;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+}
+
+// ------------------------------------------------------------------------------------
 TEST(JammedSide, LinearExtrapolationBackToPhiJ) {
   // Frames 0.7010 .. 0.7050 lie in (phi_J, phi_J + 0.005]; y is linear: exact intercept.
   std::vector<double> phi, y;

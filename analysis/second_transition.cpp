@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-#include <utility>
+#include <tuple>
 
 namespace jamlines::analysis {
 
@@ -20,7 +20,7 @@ void SecondTransitionOptions::validate() const {
   check(first_probe > 0.0, "first_probe", first_probe, "> 0");
   check(min_rise_share >= 0.0 && min_rise_share <= 1.0, "min_rise_share", min_rise_share, "in [0, 1]");
   check(top_probe > 0.0, "top_probe", top_probe, "> 0");
-  check(rise_window > 0.0, "rise_window", rise_window, "> 0");
+  check(max_rise_before >= 0.0 && max_rise_before <= 1.0, "max_rise_before", max_rise_before, "in [0, 1]");
 }
 
 namespace {
@@ -64,30 +64,38 @@ SecondTransitionCandidate evaluate(const SecondTransitionInput& in, const Deriva
     c.separation_ratio = gap / (*first.right_half + *p.left_half);
   c.resolved = first.right_half && p.left_half && gap >= o.separation * (*first.right_half + *p.left_half) &&
                p.index >= first.index + o.min_separation_points;
-  // Where this peak's rise is measured from: rise_window below it, but past the first jump.
-  const double from = std::max(p.phi - o.rise_window, first.phi + first.right_half.value_or(0.0));
-  const double to = std::min(p.phi + o.rise_window, in.phi.back());
-  // Small particles at the first transition, from the frames before that.
-  const double probe_end = std::min(first.phi + o.first_probe, from);
+  // Half-way from the first transition to this peak, and as far beyond it.
+  const double half = 0.5 * (p.phi - first.phi);
+  const double mid = first.phi + half, beyond = std::min(p.phi + half, in.phi.back());
+  // Small particles just above the first transition (the medians of a few frames there).
+  const double probe_end = std::min(first.phi + o.first_probe, mid);
   c.n_l_at_first = median_between(in.phi, in.n_l, first.phi, probe_end);
   c.n_s_at_first = median_between(in.phi, in.n_s, first.phi, probe_end);
   c.small_ratio_at_first = c.n_l_at_first > 0.0 ? c.n_s_at_first / c.n_l_at_first : INFINITY;
   c.small_rattlers_at_first = c.small_ratio_at_first <= o.max_small_ratio_at_first;
-  // The rise of n_S this peak carries, against all that follows the first transition.
-  c.rise = level_at(in.phi, in.n_s, to) - level_at(in.phi, in.n_s, from);
+  // The rise of n_S after the first transition: how much of it before half-way, how much at
+  // the peak.
   const double top = median_between(in.phi, in.n_s, in.phi.back() - o.top_probe, INFINITY);
+  const double at_mid = level_at(in.phi, in.n_s, mid);
   c.rise_after_first = top - c.n_s_at_first;
-  c.rise_share = c.rise_after_first > 0.0 ? c.rise / c.rise_after_first : 0.0;
-  c.carries_rise = c.rise_share >= o.min_rise_share;
+  c.rise = level_at(in.phi, in.n_s, beyond) - at_mid;
+  const bool later_rise = c.rise_after_first > 0.0;
+  c.rise_before_share = later_rise ? (at_mid - c.n_s_at_first) / c.rise_after_first : 0.0;
+  c.rise_share = later_rise ? c.rise / c.rise_after_first : 0.0;
+  c.rattlers_half_way = later_rise && c.rise_before_share <= o.max_rise_before;
+  c.carries_rise = later_rise && c.rise_share >= o.min_rise_share;
   return c;
 }
 
-// The accepted candidate of largest prominence; else the closest miss: the most tests passed,
-// then the largest significance.
+// The accepted candidate of largest prominence; else the closest miss: resolved from the first
+// transition (else it is that transition seen in n_S), the most tests passed, the largest
+// significance.
 std::optional<SecondTransitionCandidate> choose(const std::vector<SecondTransitionCandidate>& all) {
   auto rank = [](const SecondTransitionCandidate& c) {
-    const int passed = int{c.significant} + int{c.resolved} + int{c.small_rattlers_at_first} + int{c.carries_rise};
-    return std::pair<int, double>(passed, passed == 4 ? c.peak.prominence : c.peak.significance);
+    const int passed = int{c.significant} + int{c.resolved} + int{c.small_rattlers_at_first} +
+                       int{c.rattlers_half_way} + int{c.carries_rise};
+    return std::tuple<bool, bool, int, double>(c.accepted(), c.resolved, passed,
+                                               c.accepted() ? c.peak.prominence : c.peak.significance);
   };
   const SecondTransitionCandidate* best = nullptr;
   for (const auto& c : all)
@@ -104,6 +112,9 @@ std::string failed_tests(const SecondTransitionCandidate& c, const SecondTransit
   if (!c.small_rattlers_at_first)
     add(fmt::format("small particles already jammed at the first transition (n_S/n_L = {:.3g} > {})",
                     c.small_ratio_at_first, o.max_small_ratio_at_first));
+  if (!c.rattlers_half_way)
+    add(fmt::format("n_S rose by {:.3g} of its later rise half-way to the peak > {}", c.rise_before_share,
+                    o.max_rise_before));
   if (!c.carries_rise)
     add(fmt::format("carries {:.3g} of the later rise of n_S < {}", c.rise_share, o.min_rise_share));
   return s;
@@ -112,11 +123,13 @@ std::string failed_tests(const SecondTransitionCandidate& c, const SecondTransit
 std::string rule_text(const SecondTransitionOptions& o, double sig) {
   return fmt::format(
       "criterion: small particles jamming onto the large particles' structure, i.e. an n_S derivative peak "
-      "above phi_J1 with (1) prominence >= {} sigma of the noise around it, (2) separated from the n_L peak by "
-      ">= {} x (its right + the n_S peak's left half-width) and >= {} grid points, (3) n_S/n_L <= {} over "
-      "phi_J1 < phi <= phi_J1 + {} (most small particles rattlers at the first transition), (4) n_S rising "
-      "across the peak (+-{} in phi) by >= {} of its rise from there to the top of the branch",
-      sig, o.separation, o.min_separation_points, o.max_small_ratio_at_first, o.first_probe, o.rise_window,
+      "at phi_S above phi_J1 with (1) prominence >= {} sigma of the noise around it, (2) separated from the n_L "
+      "peak by >= {} x (its right + the n_S peak's left half-width) and >= {} grid points, (3) n_S/n_L <= {} "
+      "over phi_J1 < phi <= phi_J1 + {} (most small particles rattlers at the first transition), (4) n_S risen "
+      "by <= {} of its later rise (from there to the top of the branch) half-way from phi_J1 to phi_S (still "
+      "rattlers while the large particles alone carry the packing), (5) n_S rising by >= {} of its later rise "
+      "from half-way to as far beyond phi_S (the peak carries most of it)",
+      sig, o.separation, o.min_separation_points, o.max_small_ratio_at_first, o.first_probe, o.max_rise_before,
       o.min_rise_share);
 }
 
@@ -126,10 +139,9 @@ SecondTransitionCheck judge_second_transition(const SecondTransitionInput& in, c
   o.validate();
   if (in.n_l.size() != in.phi.size() || in.n_s.size() != in.phi.size() || in.phi.empty())
     throw std::invalid_argument("second transition: phi, n_L and n_S must have the same non-zero length");
-  std::vector<SecondTransitionCandidate> all;
-  for (const auto& p : in.candidates) all.push_back(evaluate(in, p, o));
   SecondTransitionCheck r;
-  r.candidate = choose(all);
+  for (const auto& p : in.candidates) r.candidates.push_back(evaluate(in, p, o));
+  r.candidate = choose(r.candidates);
   r.found = r.candidate && r.candidate->accepted();
   const std::string rule = rule_text(o, in.significance);
   if (r.found) {

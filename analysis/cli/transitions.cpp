@@ -47,7 +47,7 @@ void json_second_criterion(JsonWriter& j, const analysis::SecondTransitionCheck&
   j.field("min_separation_points", static_cast<std::uint64_t>(o.second.min_separation_points));
   j.field("max_small_ratio_at_first", o.second.max_small_ratio_at_first);
   j.field("first_probe", o.second.first_probe).field("min_rise_share", o.second.min_rise_share);
-  j.field("top_probe", o.second.top_probe).field("rise_window", o.second.rise_window).end();
+  j.field("max_rise_before", o.second.max_rise_before).field("top_probe", o.second.top_probe).end();
   j.key("candidate");
   if (!c.candidate) {
     j.null().end();
@@ -60,10 +60,12 @@ void json_second_criterion(JsonWriter& j, const analysis::SecondTransitionCheck&
   j.field("separation_ratio", k.separation_ratio);
   j.field("n_L_at_first", k.n_l_at_first).field("n_S_at_first", k.n_s_at_first);
   j.field("small_ratio_at_first", k.small_ratio_at_first);
-  j.field("rise", k.rise).field("rise_after_first", k.rise_after_first).field("rise_share", k.rise_share);
+  j.field("rise_after_first", k.rise_after_first).field("rise_before_share", k.rise_before_share);
+  j.field("rise", k.rise).field("rise_share", k.rise_share);
   j.key("passed").begin_object();
   j.field("significant", k.significant).field("resolved", k.resolved);
-  j.field("small_rattlers_at_first", k.small_rattlers_at_first).field("carries_rise", k.carries_rise).end();
+  j.field("small_rattlers_at_first", k.small_rattlers_at_first).field("rattlers_half_way", k.rattlers_half_way);
+  j.field("carries_rise", k.carries_rise).end();
   j.end();
   j.end();
 }
@@ -73,12 +75,13 @@ void print_second_criterion(const analysis::SecondTransitionCheck& c) {
   const auto& k = *c.candidate;
   auto mark = [](bool ok) { return ok ? "pass" : "FAIL"; };
   fmt::print("second-transition tests on the n_S peak at phi = {:.5f}:\n", k.peak.phi);
-  fmt::print("  significance       {:>8.3g} sigma            {}\n", k.peak.significance, mark(k.significant));
-  fmt::print("  separation         {:>8.3g} half-widths      {}\n", k.separation_ratio, mark(k.resolved));
-  fmt::print("  n_S/n_L at first   {:>8.3g} (n_S {:.3g}, n_L {:.3g})  {}\n", k.small_ratio_at_first,
+  fmt::print("  (1) significance {:.3g} sigma: {}\n", k.peak.significance, mark(k.significant));
+  fmt::print("  (2) separation {:.3g} half-widths: {}\n", k.separation_ratio, mark(k.resolved));
+  fmt::print("  (3) n_S/n_L just above the first {:.3g} (n_S {:.3g}, n_L {:.3g}): {}\n", k.small_ratio_at_first,
              k.n_s_at_first, k.n_l_at_first, mark(k.small_rattlers_at_first));
-  fmt::print("  share of n_S rise  {:>8.3g} ({:.3g} of {:.3g})   {}\n", k.rise_share, k.rise, k.rise_after_first,
-             mark(k.carries_rise));
+  fmt::print("  (4) share of the later rise of n_S ({:.3g}) reached half-way to the peak {:.3g}: {}\n",
+             k.rise_after_first, k.rise_before_share, mark(k.rattlers_half_way));
+  fmt::print("  (5) share carried by the peak {:.3g}: {}\n", k.rise_share, mark(k.carries_rise));
 }
 
 void json_transition(JsonWriter& j, const analysis::Transition& t) {
@@ -263,16 +266,17 @@ std::function<int()> setup(CLI::App& sub) {
       ->default_val(d.second.first_probe)
       ->check(CLI::Range(1e-6, 1.0));
   sub.add_option("--min-rise-share", s.min_rise_share,
-                 "second transition: the n_S peak carries at least this share of the rise of n_S from just above "
-                 "the first transition to the top of the branch (a jump of the small particles, not one step of a "
-                 "gradual filling in)")
+                 "second transition: the n_S peak carries at least this share of the rise of n_S after the first "
+                 "transition, from half-way to as far beyond the peak (a jump of the small particles, not one "
+                 "step of a gradual filling in)")
       ->default_val(d.second.min_rise_share)
       ->check(CLI::Range(0.0, 1.0));
-  sub.add_option("--rise-window", s.rise_window,
-                 "second transition: the rise an n_S peak carries is n_S at phi_S + this minus at phi_S - this "
-                 "(a fixed span: a jump made of many rearrangements has a ragged derivative)")
-      ->default_val(d.second.rise_window)
-      ->check(CLI::Range(1e-6, 1.0));
+  sub.add_option("--max-rise-before", s.max_rise_before,
+                 "second transition: at most this share of the rise of n_S after the first transition may have "
+                 "happened half-way from it to the n_S peak (small particles stay rattlers while the large ones "
+                 "alone carry the packing)")
+      ->default_val(d.second.max_rise_before)
+      ->check(CLI::Range(0.0, 1.0));
   sub.add_option("--top-probe", s.top_probe,
                  "second transition: the top of the branch's n_S = its median over phi >= phi_max - this")
       ->default_val(d.second.top_probe)

@@ -1,13 +1,18 @@
 // transitions: derivative peaks on synthetic n(phi), the second-transition criterion on the
-// shapes of Fig. 4(a)-(d), and the jammed-side values (SPEC.md 5).
+// shapes of Fig. 4(a)-(d), on one synthetic case per test of the criterion and on the series
+// kept from runs at the paper's protocol (data/paper/series), and the jammed-side values.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <map>
+#include <optional>
 #include <random>
 #include <stdexcept>
 #include <vector>
 
+#include "analysis/series_tsv.hpp"
 #include "analysis/transitions.hpp"
 
 using namespace jamlines::analysis;
@@ -201,10 +206,11 @@ TEST(Transitions, RearrangementsJustAboveJammingAreNoSecondTransition) {
   const auto r = find_transitions(in, opt);
   EXPECT_NEAR(r.first.phi_j, 0.6995, 1e-3);
   EXPECT_FALSE(r.second) << r.second_verdict;
-  // With a real later jump of n_S (0.35 at 0.79, Fig. 4(a)-like), that one is found.
+  // With most small particles rattlers at the first transition (a fifth of that staircase) and
+  // a real later jump of the rest (0.75 at 0.79, Fig. 4(a)-like), that one is found.
   TransitionInput jump = in;
   for (std::size_t i = 0; i < jump.phi.size(); ++i)
-    jump.n_s[i] = 0.6 * jump.n_s[i] + 0.35 * logistic(jump.phi[i], 0.79, 7e-4);
+    jump.n_s[i] = 0.2 * jump.n_s[i] + 0.75 * logistic(jump.phi[i], 0.79, 7e-4);
   const auto rj = find_transitions(jump, opt);
   ASSERT_TRUE(rj.second) << rj.second_verdict;
   EXPECT_NEAR(rj.second->phi_j, 0.79, 1e-3);
@@ -294,19 +300,19 @@ const SecondTransitionCandidate& candidate(const TransitionResult& r) {
 }  // namespace
 
 TEST(SecondCriterion, TooSmallAPeakIsNotSignificant) {
-  // A small n_S jump (0.03, noise 0.01) long after the first: the small particles stay
-  // rattlers at the first transition and the jump is all of their later rise, but it does not
-  // stand out from the noise.
-  auto ns = [](double phi) { return 0.03 * logistic(phi, 0.85, 1e-3); };
-  const auto r = find_transitions(criterion_case(ns, 0.01, 2));
+  // A small, broad n_S jump (0.1 over ~0.015, noise 0.005) long after the first: the small
+  // particles stay rattlers until it and it is all of their later rise, but its derivative
+  // does not stand out from the noise.
+  auto ns = [](double phi) { return 0.1 * logistic(phi, 0.85, 4e-3); };
+  const auto r = find_transitions(criterion_case(ns, 0.005, 2));
   ASSERT_TRUE(r.second_check.candidate) << r.second_verdict;
   const auto& c = candidate(r);
-  EXPECT_NEAR(c.peak.phi, 0.85, 3e-3);
   EXPECT_FALSE(c.significant) << c.peak.significance;
-  EXPECT_TRUE(c.resolved && c.small_rattlers_at_first && c.carries_rise) << r.second_verdict;
+  EXPECT_TRUE(c.resolved && c.small_rattlers_at_first && c.rattlers_half_way && c.carries_rise)
+      << c.peak.phi << ": " << r.second_verdict;
   EXPECT_FALSE(r.second) << r.second_verdict;
   // The same jump with 10 x less noise is one.
-  const auto quiet = find_transitions(criterion_case(ns, 0.001, 2));
+  const auto quiet = find_transitions(criterion_case(ns, 0.0005, 2));
   ASSERT_TRUE(quiet.second) << quiet.second_verdict;
   EXPECT_NEAR(quiet.second->phi_j, 0.85, 2e-3);
 }
@@ -319,12 +325,14 @@ TEST(SecondCriterion, APeakWithinTheFirstJumpIsNotResolved) {
   for (std::size_t i = 0; i < in.phi.size(); ++i)
     in.n_l[i] = 0.99 * logistic(in.phi[i], 0.70, 3e-3);
   const auto r = find_transitions(in);
-  const auto& c = candidate(r);
-  ASSERT_TRUE(r.second_check.candidate) << r.second_verdict;
-  EXPECT_NEAR(c.peak.phi, 0.708, 2e-3);
+  const auto near = std::find_if(r.second_check.candidates.begin(), r.second_check.candidates.end(),
+                                 [](const auto& k) { return std::abs(k.peak.phi - 0.708) < 2e-3; });
+  ASSERT_NE(near, r.second_check.candidates.end()) << r.second_verdict;
+  const auto& c = *near;
   EXPECT_FALSE(c.resolved) << c.separation_ratio;
   EXPECT_NEAR(c.separation_ratio, 0.008 / (2 * 1.7627 * 3e-3), 0.15);
-  EXPECT_TRUE(c.significant && c.small_rattlers_at_first && c.carries_rise) << r.second_verdict;
+  EXPECT_TRUE(c.significant && c.small_rattlers_at_first && c.rattlers_half_way && c.carries_rise)
+      << r.second_verdict;
   EXPECT_FALSE(r.second) << r.second_verdict;
   TransitionOptions any_gap;
   any_gap.second.separation = 0.0;
@@ -342,31 +350,54 @@ TEST(SecondCriterion, SmallParticlesJammedAtTheFirstTransitionMakeNoSecond) {
   EXPECT_NEAR(c.peak.phi, 0.80, 2e-3);
   EXPECT_NEAR(c.small_ratio_at_first, 0.70 / 0.99, 0.03);
   EXPECT_FALSE(c.small_rattlers_at_first);
-  EXPECT_TRUE(c.significant && c.resolved && c.carries_rise) << r.second_verdict;
+  EXPECT_TRUE(c.significant && c.resolved && c.rattlers_half_way && c.carries_rise) << r.second_verdict;
   EXPECT_FALSE(r.second) << r.second_verdict;
   TransitionOptions lax;
   lax.second.max_small_ratio_at_first = 0.8;
   EXPECT_TRUE(find_transitions(criterion_case(ns, 0.003, 4), lax).second);
 }
 
-TEST(SecondCriterion, OneStepOfAGradualFillingInIsNoSecond) {
-  // The small particles join gradually (n_S 0 -> 0.8 over 0.71 .. 0.91) with one clear step of
-  // 0.08 at 0.80: significant and resolved, but it carries a small share of the rise.
+TEST(SecondCriterion, AStepOfAFillingInFromTheFirstTransitionOnIsNoSecond) {
+  // Rattlers join from the first transition on (n_S 0.15 there, then 0.72 more by 0.85, as at
+  // delta = 0.41, X_S = 0.1 at a fast protocol), with a clear late step of 0.08 at 0.82: half of
+  // the later rise is done half-way to it, though it and its surroundings carry most of the rest.
   auto ns = [](double phi) {
-    return 0.8 * std::clamp((phi - 0.71) / 0.20, 0.0, 1.0) + 0.08 * logistic(phi, 0.80, 5e-4);
+    return 0.15 * logistic(phi, 0.70, 8e-4) + 0.72 * std::clamp((phi - 0.70) / 0.15, 0.0, 1.0) +
+           0.08 * logistic(phi, 0.82, 5e-4);
   };
   const auto r = find_transitions(criterion_case(ns, 0.002, 5));
   const auto& c = candidate(r);
   ASSERT_TRUE(r.second_check.candidate) << r.second_verdict;
-  EXPECT_NEAR(c.peak.phi, 0.80, 2e-3);
-  // Rise across +-0.02: 0.08 + 0.8 x 0.04 / 0.2 = 0.24 of the later 0.88.
-  EXPECT_NEAR(c.rise_share, 0.24 / 0.88, 0.04);
+  EXPECT_NEAR(c.peak.phi, 0.82, 2e-3);
+  // Half-way (0.76): 0.72 x 0.4 = 0.29 of the later rise of ~0.78 done.
+  EXPECT_NEAR(c.rise_before_share, 0.29 / 0.78, 0.05);
+  EXPECT_FALSE(c.rattlers_half_way);
+  EXPECT_TRUE(c.significant && c.resolved && c.small_rattlers_at_first && c.carries_rise) << r.second_verdict;
+  EXPECT_FALSE(r.second) << r.second_verdict;
+  TransitionOptions lax;
+  lax.second.max_rise_before = 0.5;
+  EXPECT_TRUE(find_transitions(criterion_case(ns, 0.002, 5), lax).second);
+}
+
+TEST(SecondCriterion, AnEarlyStepOfAGradualFillingInCarriesTooLittle) {
+  // n_S rises gradually from 0 to 0.9 over 0.70 .. 0.90 with a step of 0.1 at 0.73: little had
+  // risen half-way to it, but the step and its surroundings carry only a quarter of the rise.
+  auto ns = [](double phi) {
+    return 0.9 * std::clamp((phi - 0.70) / 0.20, 0.0, 1.0) + 0.1 * logistic(phi, 0.73, 5e-4);
+  };
+  const auto r = find_transitions(criterion_case(ns, 0.002, 7));
+  const auto& c = candidate(r);
+  ASSERT_TRUE(r.second_check.candidate) << r.second_verdict;
+  EXPECT_NEAR(c.peak.phi, 0.73, 2e-3);
+  // From 0.715 to 0.745: 0.9 x 0.03 / 0.2 + 0.1 = 0.235 of ~1.0.
+  EXPECT_NEAR(c.rise_share, 0.235, 0.04);
   EXPECT_FALSE(c.carries_rise);
-  EXPECT_TRUE(c.significant && c.resolved && c.small_rattlers_at_first) << r.second_verdict;
+  EXPECT_TRUE(c.significant && c.resolved && c.small_rattlers_at_first && c.rattlers_half_way)
+      << r.second_verdict;
   EXPECT_FALSE(r.second) << r.second_verdict;
   TransitionOptions lax;
   lax.second.min_rise_share = 0.2;
-  EXPECT_TRUE(find_transitions(criterion_case(ns, 0.002, 5), lax).second);
+  EXPECT_TRUE(find_transitions(criterion_case(ns, 0.002, 7), lax).second);
 }
 
 TEST(SecondCriterion, AllTestsPassForAJumpOfRattlersIntoTheNetwork) {
@@ -381,7 +412,9 @@ TEST(SecondCriterion, AllTestsPassForAJumpOfRattlersIntoTheNetwork) {
   EXPECT_TRUE(c.accepted());
   EXPECT_NEAR(r.second->phi_j, 0.88, 2e-3);
   EXPECT_NEAR(c.n_s_at_first, 0.05, 0.02);
-  EXPECT_GT(c.rise_share, 0.6);
+  // Half-way (0.79): the smooth rise has done 0.25 x 0.07 / 0.14 of the later 0.9.
+  EXPECT_NEAR(c.rise_before_share, 0.125 / 0.9, 0.04);
+  EXPECT_GT(c.rise_share, 0.8);
   EXPECT_TRUE(r.second_check.found);
 }
 
@@ -393,7 +426,7 @@ TEST(SecondCriterion, BadOptionsAreRejected) {
   o.second.max_small_ratio_at_first = 0.0;
   EXPECT_THROW(o.validate(), std::invalid_argument);
   o = {};
-  o.second.rise_window = -0.01;
+  o.second.max_rise_before = -0.01;
   EXPECT_THROW(o.validate(), std::invalid_argument);
 }
 

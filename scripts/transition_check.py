@@ -5,7 +5,7 @@ series against the number of transitions the paper's diagram has at each point.
 Reads every SERIES/delta<d>_xs<x>_seed<s>.tsv, runs `jamlines transitions FILE --json` on it and
 writes one row per series: expected and found transitions, and the criterion's key quantities on
 the n_S peak it judged (significance, separation, n_S/n_L just above the first transition, the
-share of the later rise of n_S the peak carries). Exit status 1 when a series disagrees with the
+shares of the later rise of n_S done half-way to the peak and carried by it). Exit status 1 when a series disagrees with the
 expectation or has none.
 
 Usage: scripts/transition_check.py [--series DIR] [--expected FILE] [--out FILE] [--bin DIR]
@@ -40,7 +40,9 @@ COLUMNS = [
     ("n_S_first", "dimensionless", "median n_S just above the first transition"),
     ("n_L_first", "dimensionless", "median n_L there"),
     ("small_ratio", "dimensionless", "n_S_first / n_L_first (test 3)"),
-    ("rise_share", "dimensionless", "share of the rise of n_S after the first transition carried by the peak (test 4)"),
+    ("rise_after_first", "dimensionless", "rise of n_S from n_S_first to the top of the branch"),
+    ("rise_before", "dimensionless", "share of that rise done half-way from the first transition to the peak (test 4)"),
+    ("rise_share", "dimensionless", "share of it from half-way to as far beyond the peak (test 5)"),
     ("failed", "-", "the tests the peak failed (none: accepted)"),
 ]
 
@@ -63,7 +65,8 @@ def read_expected(path):
 
 
 def failed_tests(passed):
-    names = [k for k in ("significant", "resolved", "small_rattlers_at_first", "carries_rise") if not passed.get(k)]
+    names = [k for k in ("significant", "resolved", "small_rattlers_at_first", "rattlers_half_way", "carries_rise")
+             if not passed.get(k)]
     return ",".join(names) if names else "none"
 
 
@@ -78,7 +81,8 @@ def check_one(tools, path, delta, xs, seed, expected):
     return [f"delta{delta:g}_xs{xs:g}", delta, xs, seed, exp, found, None if exp is None else int(found == exp),
             tr["first"]["phi_J"], second["phi_J"] if second else None, peak.get("phi"), peak.get("significance"),
             cand.get("separation_ratio"), cand.get("n_S_at_first"), cand.get("n_L_at_first"),
-            cand.get("small_ratio_at_first"), cand.get("rise_share"),
+            cand.get("small_ratio_at_first"), cand.get("rise_after_first"), cand.get("rise_before_share"),
+            cand.get("rise_share"),
             failed_tests(cand.get("passed", {})) if cand else "no n_S peak"]
 
 
@@ -115,12 +119,13 @@ def main():
                     f"--out {rel(a.out)}",
                     f"commit: {git_commit()}",
                     "criterion (jamlines transitions --help): an n_S peak above the first transition is a second "
-                    "transition when it passes all four tests: significant, resolved, small particles mostly "
-                    "rattlers at the first transition, and carrying most of the later rise of n_S"])
+                    "transition when it passes all five tests: (1) significant, (2) resolved from the first, "
+                    "(3) small particles mostly rattlers at the first transition, (4) still so half-way to the "
+                    "peak, (5) the peak carrying most of the later rise of n_S"])
     bad = [r for r in rows if r[6] != 1]
     for r in rows:
         print(f"{r[0]:<16} seed {r[3]}: expected {r[4] if r[4] is not None else 'NA'}, found {r[5]}"
-              f"  (failed: {r[16]})")
+              f"  (failed: {r[-1]})")
     print(f"transition_check: {len(rows) - len(bad)}/{len(rows)} series agree; table in {rel(a.out)}")
     return 1 if bad else 0
 

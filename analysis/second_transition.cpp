@@ -51,30 +51,29 @@ double level_at(std::span<const double> phi, std::span<const double> y, double x
                                     y.begin() + static_cast<std::ptrdiff_t>(hi)));
 }
 
-// The criterion's tests for one candidate.
-SecondTransitionCandidate evaluate(const SecondTransitionInput& in, const DerivativePeak& p,
-                                   const SecondTransitionOptions& o) {
-  SecondTransitionCandidate c;
-  c.peak = p;
-  const auto& first = in.first;
-  c.significant = p.significance >= in.significance;
-  // Resolution: the gap against the widths of the two jumps.
+// Test (2): the gap between the two peaks against the widths of the two jumps.
+void judge_resolution(SecondTransitionCandidate& c, const DerivativePeak& first, const SecondTransitionOptions& o) {
+  const auto& p = c.peak;
   const double gap = p.phi - first.phi;
-  if (first.right_half && p.left_half && *first.right_half + *p.left_half > 0.0)
-    c.separation_ratio = gap / (*first.right_half + *p.left_half);
-  c.resolved = first.right_half && p.left_half && gap >= o.separation * (*first.right_half + *p.left_half) &&
-               p.index >= first.index + o.min_separation_points;
-  // Half-way from the first transition to this peak, and as far beyond it.
-  const double half = 0.5 * (p.phi - first.phi);
-  const double mid = first.phi + half, beyond = std::min(p.phi + half, in.phi.back());
-  // Small particles just above the first transition (the medians of a few frames there).
-  const double probe_end = std::min(first.phi + o.first_probe, mid);
-  c.n_l_at_first = median_between(in.phi, in.n_l, first.phi, probe_end);
-  c.n_s_at_first = median_between(in.phi, in.n_s, first.phi, probe_end);
+  const bool widths = first.right_half && p.left_half && *first.right_half + *p.left_half > 0.0;
+  if (widths) c.separation_ratio = gap / (*first.right_half + *p.left_half);
+  c.resolved = widths && c.separation_ratio >= o.separation && p.index >= first.index + o.min_separation_points;
+}
+
+// Test (3): n_S against n_L just above the first transition, before half-way to the peak.
+void judge_small_at_first(SecondTransitionCandidate& c, const SecondTransitionInput& in, double mid,
+                          const SecondTransitionOptions& o) {
+  const double probe_end = std::min(in.first.phi + o.first_probe, mid);
+  c.n_l_at_first = median_between(in.phi, in.n_l, in.first.phi, probe_end);
+  c.n_s_at_first = median_between(in.phi, in.n_s, in.first.phi, probe_end);
   c.small_ratio_at_first = c.n_l_at_first > 0.0 ? c.n_s_at_first / c.n_l_at_first : INFINITY;
   c.small_rattlers_at_first = c.small_ratio_at_first <= o.max_small_ratio_at_first;
-  // The rise of n_S after the first transition: how much of it before half-way, how much at
-  // the peak.
+}
+
+// Tests (4) and (5): how much of the rise of n_S after the first transition is done by
+// half-way to the peak, and how much from there to as far beyond it.
+void judge_rise(SecondTransitionCandidate& c, const SecondTransitionInput& in, double mid, double beyond,
+                const SecondTransitionOptions& o) {
   const double top = median_between(in.phi, in.n_s, in.phi.back() - o.top_probe, INFINITY);
   const double at_mid = level_at(in.phi, in.n_s, mid);
   c.rise_after_first = top - c.n_s_at_first;
@@ -84,6 +83,19 @@ SecondTransitionCandidate evaluate(const SecondTransitionInput& in, const Deriva
   c.rise_share = later_rise ? c.rise / c.rise_after_first : 0.0;
   c.rattlers_half_way = later_rise && c.rise_before_share <= o.max_rise_before;
   c.carries_rise = later_rise && c.rise_share >= o.min_rise_share;
+}
+
+SecondTransitionCandidate evaluate(const SecondTransitionInput& in, const DerivativePeak& p,
+                                   const SecondTransitionOptions& o) {
+  SecondTransitionCandidate c;
+  c.peak = p;
+  c.significant = p.significance >= in.significance;  // test (1)
+  judge_resolution(c, in.first, o);
+  // Half-way from the first transition to this peak, and as far beyond it.
+  const double half = 0.5 * (p.phi - in.first.phi);
+  const double mid = in.first.phi + half, beyond = std::min(p.phi + half, in.phi.back());
+  judge_small_at_first(c, in, mid, o);
+  judge_rise(c, in, mid, beyond, o);
   return c;
 }
 

@@ -1,13 +1,18 @@
 // transitions: derivative peaks on synthetic n(phi), the second-transition criterion on the
-// shapes of Fig. 4(a)-(d), and the jammed-side values (SPEC.md 5).
+// shapes of Fig. 4(a)-(d), on one synthetic case per test of the criterion and on the series
+// kept from runs at the paper's protocol (data/paper/series), and the jammed-side values.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <map>
+#include <optional>
 #include <random>
 #include <stdexcept>
 #include <vector>
 
+#include "analysis/series_tsv.hpp"
 #include "analysis/transitions.hpp"
 
 using namespace jamlines::analysis;
@@ -201,10 +206,11 @@ TEST(Transitions, RearrangementsJustAboveJammingAreNoSecondTransition) {
   const auto r = find_transitions(in, opt);
   EXPECT_NEAR(r.first.phi_j, 0.6995, 1e-3);
   EXPECT_FALSE(r.second) << r.second_verdict;
-  // With a real later jump of n_S (0.35 at 0.79, Fig. 4(a)-like), that one is found.
+  // With most small particles rattlers at the first transition (a fifth of that staircase) and
+  // a real later jump of the rest (0.75 at 0.79, Fig. 4(a)-like), that one is found.
   TransitionInput jump = in;
   for (std::size_t i = 0; i < jump.phi.size(); ++i)
-    jump.n_s[i] = 0.6 * jump.n_s[i] + 0.35 * logistic(jump.phi[i], 0.79, 7e-4);
+    jump.n_s[i] = 0.2 * jump.n_s[i] + 0.75 * logistic(jump.phi[i], 0.79, 7e-4);
   const auto rj = find_transitions(jump, opt);
   ASSERT_TRUE(rj.second) << rj.second_verdict;
   EXPECT_NEAR(rj.second->phi_j, 0.79, 1e-3);
@@ -264,6 +270,164 @@ TEST(Transitions, PureNoiseGivesNoSecondTransition) {
     const auto r = find_transitions(in);
     EXPECT_FALSE(r.second) << "seed " << seed << ": " << r.second_verdict;
   }
+}
+
+// ------------------------------------------------------------------------------------
+// The second-transition criterion, one test at a time: each case passes every test of the
+// criterion but one, which fails; relaxing that one threshold finds the second transition.
+namespace {
+
+// n_L jumps to ~1 at phi = 0.70; n_S(phi) as given; Gaussian noise; phi 0.60 .. 0.95 every 1e-3.
+template <class Ns>
+TransitionInput criterion_case(Ns ns, double noise, unsigned seed) {
+  TransitionInput in;
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0.0, noise);
+  for (int k = 350; k >= 0; --k) {
+    const double phi = 0.60 + 1e-3 * k;
+    in.phi.push_back(phi);
+    in.n_l.push_back(std::clamp(0.97 * logistic(phi, 0.70, 8e-4) + 0.02 * (phi > 0.70) + g(rng), 0.0, 1.0));
+    in.n_s.push_back(std::clamp(ns(phi) + g(rng), 0.0, 1.0));
+  }
+  return in;
+}
+
+const SecondTransitionCandidate& candidate(const TransitionResult& r) {
+  static const SecondTransitionCandidate none;
+  return r.second_check.candidate ? *r.second_check.candidate : none;
+}
+
+}  // namespace
+
+TEST(SecondCriterion, TooSmallAPeakIsNotSignificant) {
+  // A small, broad n_S jump (0.1 over ~0.015, noise 0.005) long after the first: the small
+  // particles stay rattlers until it and it is all of their later rise, but its derivative
+  // does not stand out from the noise.
+  auto ns = [](double phi) { return 0.1 * logistic(phi, 0.85, 4e-3); };
+  const auto r = find_transitions(criterion_case(ns, 0.005, 2));
+  ASSERT_TRUE(r.second_check.candidate) << r.second_verdict;
+  const auto& c = candidate(r);
+  EXPECT_FALSE(c.significant) << c.peak.significance;
+  EXPECT_TRUE(c.resolved && c.small_rattlers_at_first && c.rattlers_half_way && c.carries_rise)
+      << c.peak.phi << ": " << r.second_verdict;
+  EXPECT_FALSE(r.second) << r.second_verdict;
+  // The same jump with 10 x less noise is one.
+  const auto quiet = find_transitions(criterion_case(ns, 0.0005, 2));
+  ASSERT_TRUE(quiet.second) << quiet.second_verdict;
+  EXPECT_NEAR(quiet.second->phi_j, 0.85, 2e-3);
+}
+
+TEST(SecondCriterion, APeakWithinTheFirstJumpIsNotResolved) {
+  // n_S jumps 8 frames after n_L, but both jumps are ~10 frames wide (half-widths 5.3 frames):
+  // one jump seen in both species.
+  auto ns = [](double phi) { return 0.95 * logistic(phi, 0.708, 3e-3); };
+  auto in = criterion_case(ns, 0.002, 3);
+  for (std::size_t i = 0; i < in.phi.size(); ++i)
+    in.n_l[i] = 0.99 * logistic(in.phi[i], 0.70, 3e-3);
+  const auto r = find_transitions(in);
+  const auto near = std::find_if(r.second_check.candidates.begin(), r.second_check.candidates.end(),
+                                 [](const auto& k) { return std::abs(k.peak.phi - 0.708) < 2e-3; });
+  ASSERT_NE(near, r.second_check.candidates.end()) << r.second_verdict;
+  const auto& c = *near;
+  EXPECT_FALSE(c.resolved) << c.separation_ratio;
+  EXPECT_NEAR(c.separation_ratio, 0.008 / (2 * 1.7627 * 3e-3), 0.15);
+  EXPECT_TRUE(c.significant && c.small_rattlers_at_first && c.rattlers_half_way && c.carries_rise)
+      << r.second_verdict;
+  EXPECT_FALSE(r.second) << r.second_verdict;
+  TransitionOptions any_gap;
+  any_gap.second.separation = 0.0;
+  EXPECT_TRUE(find_transitions(in, any_gap).second);
+}
+
+TEST(SecondCriterion, SmallParticlesJammedAtTheFirstTransitionMakeNoSecond) {
+  // Both species jam together at 0.70 (n_S 0.7 there, Fig. 4(c)-(d)); a later jump of the rest
+  // of n_S (0.25 at 0.80) is the jammed packing rearranging, not small particles jamming onto
+  // a structure the large ones carry.
+  auto ns = [](double phi) { return 0.70 * logistic(phi, 0.70, 8e-4) + 0.25 * logistic(phi, 0.80, 1e-3); };
+  const auto r = find_transitions(criterion_case(ns, 0.003, 4));
+  const auto& c = candidate(r);
+  ASSERT_TRUE(r.second_check.candidate) << r.second_verdict;
+  EXPECT_NEAR(c.peak.phi, 0.80, 2e-3);
+  EXPECT_NEAR(c.small_ratio_at_first, 0.70 / 0.99, 0.03);
+  EXPECT_FALSE(c.small_rattlers_at_first);
+  EXPECT_TRUE(c.significant && c.resolved && c.rattlers_half_way && c.carries_rise) << r.second_verdict;
+  EXPECT_FALSE(r.second) << r.second_verdict;
+  TransitionOptions lax;
+  lax.second.max_small_ratio_at_first = 0.8;
+  EXPECT_TRUE(find_transitions(criterion_case(ns, 0.003, 4), lax).second);
+}
+
+TEST(SecondCriterion, AStepOfAFillingInFromTheFirstTransitionOnIsNoSecond) {
+  // Rattlers join from the first transition on (n_S 0.15 there, then 0.72 more by 0.85, as at
+  // delta = 0.41, X_S = 0.1 at a fast protocol), with a clear late step of 0.08 at 0.82: half of
+  // the later rise is done half-way to it, though it and its surroundings carry most of the rest.
+  auto ns = [](double phi) {
+    return 0.15 * logistic(phi, 0.70, 8e-4) + 0.72 * std::clamp((phi - 0.70) / 0.15, 0.0, 1.0) +
+           0.08 * logistic(phi, 0.82, 5e-4);
+  };
+  const auto r = find_transitions(criterion_case(ns, 0.002, 5));
+  const auto& c = candidate(r);
+  ASSERT_TRUE(r.second_check.candidate) << r.second_verdict;
+  EXPECT_NEAR(c.peak.phi, 0.82, 2e-3);
+  // Half-way (0.76): 0.72 x 0.4 = 0.29 of the later rise of ~0.78 done.
+  EXPECT_NEAR(c.rise_before_share, 0.29 / 0.78, 0.05);
+  EXPECT_FALSE(c.rattlers_half_way);
+  EXPECT_TRUE(c.significant && c.resolved && c.small_rattlers_at_first && c.carries_rise) << r.second_verdict;
+  EXPECT_FALSE(r.second) << r.second_verdict;
+  TransitionOptions lax;
+  lax.second.max_rise_before = 0.5;
+  EXPECT_TRUE(find_transitions(criterion_case(ns, 0.002, 5), lax).second);
+}
+
+TEST(SecondCriterion, AnEarlyStepOfAGradualFillingInCarriesTooLittle) {
+  // n_S rises gradually from 0 to 0.9 over 0.70 .. 0.90 with a step of 0.1 at 0.73: little had
+  // risen half-way to it, but the step and its surroundings carry only a quarter of the rise.
+  auto ns = [](double phi) {
+    return 0.9 * std::clamp((phi - 0.70) / 0.20, 0.0, 1.0) + 0.1 * logistic(phi, 0.73, 5e-4);
+  };
+  const auto r = find_transitions(criterion_case(ns, 0.002, 7));
+  const auto& c = candidate(r);
+  ASSERT_TRUE(r.second_check.candidate) << r.second_verdict;
+  EXPECT_NEAR(c.peak.phi, 0.73, 2e-3);
+  // From 0.715 to 0.745: 0.9 x 0.03 / 0.2 + 0.1 = 0.235 of ~1.0.
+  EXPECT_NEAR(c.rise_share, 0.235, 0.04);
+  EXPECT_FALSE(c.carries_rise);
+  EXPECT_TRUE(c.significant && c.resolved && c.small_rattlers_at_first && c.rattlers_half_way)
+      << r.second_verdict;
+  EXPECT_FALSE(r.second) << r.second_verdict;
+  TransitionOptions lax;
+  lax.second.min_rise_share = 0.2;
+  EXPECT_TRUE(find_transitions(criterion_case(ns, 0.002, 7), lax).second);
+}
+
+TEST(SecondCriterion, AllTestsPassForAJumpOfRattlersIntoTheNetwork) {
+  // Fig. 4(a): n_S ~0.05 at the first transition, a smooth rise to 0.3, then a jump to 0.95.
+  auto ns = [](double phi) {
+    return 0.05 * logistic(phi, 0.70, 8e-4) + 0.25 * std::clamp((phi - 0.72) / 0.14, 0.0, 1.0) +
+           0.65 * logistic(phi, 0.88, 2e-3);
+  };
+  const auto r = find_transitions(criterion_case(ns, 0.004, 6));
+  ASSERT_TRUE(r.second) << r.second_verdict;
+  const auto& c = candidate(r);
+  EXPECT_TRUE(c.accepted());
+  EXPECT_NEAR(r.second->phi_j, 0.88, 2e-3);
+  EXPECT_NEAR(c.n_s_at_first, 0.05, 0.02);
+  // Half-way (0.79): the smooth rise has done 0.25 x 0.07 / 0.14 of the later 0.9.
+  EXPECT_NEAR(c.rise_before_share, 0.125 / 0.9, 0.04);
+  EXPECT_GT(c.rise_share, 0.8);
+  EXPECT_TRUE(r.second_check.found);
+}
+
+TEST(SecondCriterion, BadOptionsAreRejected) {
+  TransitionOptions o;
+  o.second.min_rise_share = 1.5;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+  o = {};
+  o.second.max_small_ratio_at_first = 0.0;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
+  o = {};
+  o.second.max_rise_before = -0.01;
+  EXPECT_THROW(o.validate(), std::invalid_argument);
 }
 
 // ------------------------------------------------------------------------------------

@@ -4,8 +4,9 @@ its cost next to the DEM protocol's on the same scenes. Never run by the tests.
 
     bench/accuracy/quasistatic_acceptance.py [--work DIR] [--bin DIR] [--seeds 1,2,3]
 
-Scenes: monodisperse N = 1000 (seeds as given, --refine-phi-j 1e-5) and delta = 0.15,
-X_S = 0.1, N = 2000 (the first seed); both protocols for each. Per run it writes
+Scenes: monodisperse N = 1000 (seeds as given, --refine-phi-j 1e-5), both protocols, and
+delta = 0.15, X_S = 0.1, N = 2000 (the first seed), quasi-static only: its DEM cost at the
+paper's protocol is that of the campaign's runs (speed_vs_error.py's table). Per run it writes
 DIR/<scene>_<protocol>_seed<s>/ (run.h5 removed once series.tsv exists); a run whose
 series exists is not made again, so the script resumes. Then it writes
 bench/results/quasistatic_acceptance.tsv, one row per run:
@@ -147,6 +148,8 @@ def main():
     rows = []
     for scene, sargs in SCENES.items():
         for proto, pargs in PROTOCOLS.items():
+            if proto == "dem" and not scene.startswith("mono"):
+                continue
             for seed in seeds if scene.startswith("mono") else seeds[:1]:
                 d = os.path.join(a.work, f"{scene}_{proto}_seed{seed}")
                 os.makedirs(d, exist_ok=True)

@@ -71,6 +71,9 @@ int main(int argc, char** argv) {
                  "with both species present]")
       ->default_str("by delta");
   app.add_option("--period", o.protocol.period, "period T of the cosine loading and unloading, units of t_u (paper: ~12000)");
+  app.add_option("--loading-fraction", o.protocol.loading_fraction,
+                 "the loading half of the cosine cycle lasts this fraction of T/2, the unloading half T/2 (the "
+                 "transitions are read on unloading); 1: the paper's symmetric cycle");
   app.add_option("--t-initial", o.protocol.t_initial, "duration of the random start at phi_ini, units of t_u");
   app.add_option("--t-compression", o.protocol.t_compression, "duration of the compression phi_ini -> phi_0, units of t_u");
   app.add_option("--t-relaxation", o.protocol.t_relaxation, "duration of the relaxation at phi_0, units of t_u");

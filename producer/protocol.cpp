@@ -52,6 +52,8 @@ Protocol::Protocol(const ProtocolParams& params, const Scene& scene, double dt) 
     throw std::invalid_argument(fmt::format("--t-relaxation must be >= 0, got {}", p_.t_relaxation));
   if (!(p_.period > 0.0 && finite(p_.period)))
     throw std::invalid_argument(fmt::format("--period must be > 0, got {}", p_.period));
+  if (!(p_.loading_fraction > 0.0 && p_.loading_fraction <= 1.0))
+    throw std::invalid_argument(fmt::format("--loading-fraction must be in (0, 1], got {}", p_.loading_fraction));
   if (!(p_.time_scale > 0.0 && finite(p_.time_scale)))
     throw std::invalid_argument(fmt::format("--time-scale must be > 0, got {}", p_.time_scale));
   if (!(p_.dphi > 0.0 && p_.dphi <= p_.phimax - p_.phi0))
@@ -71,8 +73,10 @@ Protocol::Protocol(const ProtocolParams& params, const Scene& scene, double dt) 
   s_[1] = n_ini;
   s_[2] = s_[1] + n_comp;
   s_[3] = s_[2] + n_rel;
-  s_[4] = s_[3] + n_per / 2;
-  s_[5] = s_[3] + n_per;
+  const auto n_load =
+      std::max<std::int64_t>(1, std::llround(p_.loading_fraction * static_cast<double>(n_per / 2)));
+  s_[4] = s_[3] + n_load;
+  s_[5] = s_[4] + n_per / 2;
   if (s_[5] > (std::int64_t{1} << 62)) throw std::invalid_argument("the protocol needs more than 2^62 steps");
   trace_every_ = std::max<std::int64_t>(1, steps_of(ts * p_.trace_interval, dt, "--trace-interval"));
   scale0_ = scale_of_phi(p_.phi0);
@@ -134,10 +138,22 @@ double Protocol::scale(double k) const {
   }
   if (k <= s(3)) return scale0_;
   if (k <= s(5)) {  // paper eq. (1): L(t) = L_f + (L_0 - L_f)/2 (1 + cos(2 pi (t - t0) / T))
-    const double u = (k - s(3)) / (s(5) - s(3));
+    const double u = cycle_position(k);
     return scalef_ + 0.5 * (scale0_ - scalef_) * (1.0 + std::cos(2.0 * std::numbers::pi * u));
   }
   return scale0_;
+}
+
+double Protocol::cycle_position(double k) const {
+  const auto s = [this](int i) { return static_cast<double>(s_[i]); };
+  if (s_[4] - s_[3] == s_[5] - s_[4]) return (k - s(3)) / (s(5) - s(3));  // the paper's cycle, as always
+  return k <= s(4) ? 0.5 * (k - s(3)) / (s(4) - s(3)) : 0.5 + 0.5 * (k - s(4)) / (s(5) - s(4));
+}
+
+double Protocol::cycle_speed(double k) const {
+  const auto s = [this](int i) { return static_cast<double>(s_[i]); };
+  if (s_[4] - s_[3] == s_[5] - s_[4]) return 1.0 / (s(5) - s(3));
+  return k <= s(4) ? 0.5 / (s(4) - s(3)) : 0.5 / (s(5) - s(4));
 }
 
 double Protocol::rate(double k) const {
@@ -146,10 +162,13 @@ double Protocol::rate(double k) const {
   if (k > s(1) && k <= s(2)) {
     const double len = s(2) - s(1);
     dscale_dk = -0.5 * (1.0 - scale0_) * std::sin(std::numbers::pi * (k - s(1)) / len) * std::numbers::pi / len;
-  } else if (k > s(3) && k <= s(5)) {
+  } else if (k > s(3) && k <= s(5) && s_[4] - s_[3] == s_[5] - s_[4]) {  // the paper's cycle, as always
     const double len = s(5) - s(3);
     dscale_dk =
         -0.5 * (scale0_ - scalef_) * std::sin(2.0 * std::numbers::pi * (k - s(3)) / len) * 2.0 * std::numbers::pi / len;
+  } else if (k > s(3) && k <= s(5)) {
+    dscale_dk = -0.5 * (scale0_ - scalef_) * std::sin(2.0 * std::numbers::pi * cycle_position(k)) * 2.0 *
+                std::numbers::pi * cycle_speed(k);
   }
   return dscale_dk / dt_ / scale(k);
 }

@@ -25,6 +25,10 @@ struct ProtocolParams {
   double t_compression = 1000.0;  ///< phi_ini -> phi_0, smooth half cosine in L
   double t_relaxation = 1000.0;   ///< at phi_0
   double period = 12000.0;        ///< T of the cosine loading/unloading L(t) (paper eq. 1)
+  /// The loading half of the cycle lasts loading_fraction x T/2, the unloading half T/2
+  /// (each still a half cosine in L, eq. 1): the transitions are read on unloading, so a
+  /// fast loading spends the time where the rate matters. 1: the paper's symmetric cycle.
+  double loading_fraction = 1.0;
   double time_scale = 1.0;        ///< multiplies every duration above (and trace_interval)
   double dphi = 1e-3;             ///< frame spacing in phi on loading and unloading
   double trace_interval = 2.0;    ///< time between trace samples, units of t_u (scaled too)
@@ -36,7 +40,7 @@ class Protocol {
  public:
   /// Throws std::invalid_argument naming the flag for out-of-range values: phi_ini
   /// outside (0, 1), phi0 or phimax outside (phi_ini, 1), phimax <= phi0, durations < 0
-  /// (compression and period > 0), time_scale <= 0, dphi outside (0, phimax - phi0],
+  /// (compression and period > 0), loading_fraction outside (0, 1], time_scale <= 0, dphi outside (0, phimax - phi0],
   /// trace_interval <= 0, or a schedule over 2^62 steps.
   Protocol(const ProtocolParams& params, const Scene& scene, double dt);
 
@@ -66,6 +70,10 @@ class Protocol {
 
  private:
   static std::size_t index(Phase ph);
+  /// Position u in [0, 1] on the cosine cycle of eq. (1) at step k of loading/unloading,
+  /// and du/dk.
+  double cycle_position(double k) const;
+  double cycle_speed(double k) const;
   ProtocolParams p_;
   double dt_;
   double scale0_ = 1.0, scalef_ = 1.0;  // scale at phi0 and phimax

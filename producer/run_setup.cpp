@@ -115,6 +115,7 @@ RunInfo make_info(const RunOptions& o, const Setup& s) {
     p.set("dt_factor", s.contact.dt_factor);
     p.set("fastest_pair_type", std::string(to_string(s.contact.fastest)));
     p.set("period", pp.period);
+    p.set("loading_fraction", pp.loading_fraction);
     p.set("t_initial", pp.t_initial);
     p.set("t_compression", pp.t_compression);
     p.set("t_relaxation", pp.t_relaxation);

@@ -9,8 +9,9 @@ the paper's settings one knob at a time; resumable in chunks. Never run by the t
 Scenes: monodisperse; delta = 0.41, X_S = 0.3; delta = 0.15, X_S = 0.1 (two transitions);
 delta = 0.15, X_S = 0.3. Base: N = 2000, --time-scale 1, --dt-factor 50, dphi = 1e-3, the
 DEM protocol (the paper's). Knobs, one at a time: --time-scale, --dt-factor, N, the snapshot
-spacing (by thinning the frames of the base runs: no new runs), and the protocol
-(quasistatic). Seeds: 5 for the monodisperse and delta = 0.41 scenes, 3 for delta = 0.15
+spacing (by thinning the frames of the base runs: no new runs), the protocol
+(quasistatic), and --loading-fraction (a fast loading half, the unloading at the paper's
+rate: the transitions are read on unloading, so this spends the time where it matters). Seeds: 5 for the monodisperse and delta = 0.41 scenes, 3 for delta = 0.15
 and at N = 6000. Each setting is one `scripts/sweep.py` directory under --work (the base
 one is shared with the paper campaign, runs/paper), so a setting whose points are done is
 never run again and an interrupted producer resumes from its checkpoint.
@@ -41,13 +42,16 @@ SCENES = {  # name: (delta, X_S, seeds)
     "d0.15_xs0.1": (0.15, 0.1, 3),
     "d0.15_xs0.3": (0.15, 0.3, 3),
 }
-BASE = {"time_scale": 1.0, "dt_factor": 50.0, "n": 2000, "protocol": "dem", "dphi": 1e-3}
+BASE = {"time_scale": 1.0, "dt_factor": 50.0, "n": 2000, "protocol": "dem", "dphi": 1e-3, "loading_fraction": 1.0}
 KNOBS = {
     "time_scale": [0.03, 0.1, 0.3, 1.0, 3.0],
     "dt_factor": [10.0, 20.0, 50.0, 100.0],
     "n": [500, 1000, 2000, 6000],
     "dphi": [1e-3, 2e-3, 5e-3],
     "protocol": ["dem", "quasistatic"],
+    # The protocol of this study's design: the loading half of the cycle faster, the
+    # unloading half (where the transitions are read) at the paper's rate.
+    "loading_fraction": [0.1, 0.3, 1.0],
 }
 # The costliest settings are run on the two-transition scene only, to keep the grid near
 # ten core-hours: delta = 0.15 at X_S = 0.3 gets the cheap side of each knob.
@@ -76,7 +80,7 @@ def setting_of(knob, value):
 
 
 def is_base(s):
-    return all(s[k] == BASE[k] for k in ("time_scale", "dt_factor", "n", "protocol"))
+    return all(s[k] == BASE[k] for k in ("time_scale", "dt_factor", "n", "protocol", "loading_fraction"))
 
 
 def setting_dir(work, scene, s):
@@ -84,6 +88,8 @@ def setting_dir(work, scene, s):
     if is_base(s):
         return os.path.join(work, "paper")
     tag = f"n{s['n']}_ts{s['time_scale']:g}_dt{s['dt_factor']:g}_{s['protocol']}"
+    if s["loading_fraction"] != 1.0:
+        tag += f"_load{s['loading_fraction']:g}"
     return os.path.join(work, "accuracy", scene, tag)
 
 
@@ -97,7 +103,9 @@ def cost(scene, s):
     delta = SCENES[scene][0]
     if s["protocol"] == "quasistatic":
         return QS_COST[delta] * s["n"] / 2000
-    return BASE_COST[delta] * s["n"] / 2000 * s["time_scale"] * s["dt_factor"] / 50.0
+    # The cycle is ~85 % of the base run's steps, half of it loading.
+    cycle = 0.5 * 0.85 * (1.0 - s["loading_fraction"])
+    return BASE_COST[delta] * s["n"] / 2000 * s["time_scale"] * s["dt_factor"] / 50.0 * (1.0 - cycle)
 
 
 def settings():
@@ -159,6 +167,8 @@ def sweep(a, scene, s):
         cmd.append(f"--produce-arg=--dt-factor={s['dt_factor']:g}")
     if s["protocol"] != "dem":
         cmd.append(f"--produce-arg=--protocol={s['protocol']}")
+    if s["loading_fraction"] != 1.0:
+        cmd.append(f"--produce-arg=--loading-fraction={s['loading_fraction']:g}")
     print(" ".join(cmd), file=sys.stderr, flush=True)
     return subprocess.run(cmd).returncode
 

@@ -65,6 +65,34 @@ TEST(Protocol, VolumeFractionFollowsTheCosineLaw) {
   EXPECT_GT(pr.rate(9000), 0.0);
 }
 
+TEST(Protocol, AFastLoadingKeepsTheUnloadingHalfCycle) {
+  ProtocolParams pp;
+  pp.time_scale = 0.01;
+  pp.loading_fraction = 0.25;
+  const Protocol pr(pp, scene_of(500, 0.41, 0.3), kDt);
+  ProtocolParams sym = pp;
+  sym.loading_fraction = 1.0;
+  const Protocol ps(sym, scene_of(500, 0.41, 0.3), kDt);
+  EXPECT_EQ(pr.end(Phase::Loading) - pr.begin(Phase::Loading), 1500);  // a quarter of T/2 = 6000 steps
+  EXPECT_EQ(pr.end(Phase::Unloading) - pr.begin(Phase::Unloading), 6000);
+  EXPECT_NEAR(pr.phi_at(static_cast<double>(pr.end(Phase::Loading))), 0.82, 1e-14);
+  EXPECT_NEAR(pr.phi_at(static_cast<double>(pr.total_steps())), 0.60, 1e-14);
+  // Each half is the paper's half cosine on its own clock: loading 4x faster, unloading
+  // as in the symmetric cycle, step for step from its start.
+  const double l0 = pr.begin(Phase::Loading), s0 = ps.begin(Phase::Loading);
+  for (double u : {0.1, 0.5, 0.9}) {
+    EXPECT_NEAR(pr.scale(l0 + u * 1500), ps.scale(s0 + u * 6000), 1e-14) << u;
+    EXPECT_NEAR(pr.rate(l0 + u * 1500), 4.0 * ps.rate(s0 + u * 6000), 1e-12) << u;
+    EXPECT_NEAR(pr.scale(l0 + 1500 + u * 6000), ps.scale(s0 + 6000 + u * 6000), 1e-14) << u;
+    EXPECT_NEAR(pr.rate(l0 + 1500 + u * 6000), ps.rate(s0 + 6000 + u * 6000), 1e-12) << u;
+  }
+  // Continuous and at rest at the turning point; the frames of both branches are there.
+  const double turn = static_cast<double>(pr.end(Phase::Loading));
+  EXPECT_NEAR(pr.scale(turn - 1e-6), pr.scale(turn + 1e-6), 1e-9);
+  EXPECT_NEAR(pr.rate(turn), 0.0, 1e-12);
+  EXPECT_EQ(pr.frame_targets(), ps.frame_targets());
+}
+
 TEST(Protocol, FramesEveryDphiOnBothBranchesAndAtPhaseEnds) {
   ProtocolParams pp;
   pp.time_scale = 0.01;
@@ -136,6 +164,7 @@ TEST_P(ProtocolErrors, NameTheFlag) {
   if (flag == "--t-compression") pp.t_compression = value;
   if (flag == "--t-relaxation") pp.t_relaxation = value;
   if (flag == "--trace-interval") pp.trace_interval = value;
+  if (flag == "--loading-fraction") pp.loading_fraction = value;
   try {
     const Protocol pr(pp, scene_of(500, 0.41, 0.3), kDt);
     FAIL() << flag << " = " << value << " accepted";
@@ -146,7 +175,8 @@ TEST_P(ProtocolErrors, NameTheFlag) {
 
 INSTANTIATE_TEST_SUITE_P(
     OutOfRange, ProtocolErrors,
-    ::testing::Values(std::make_tuple("--phi-ini", 0.0), std::make_tuple("--phi-ini", 1.0),
+    ::testing::Values(std::make_tuple("--loading-fraction", 0.0), std::make_tuple("--loading-fraction", 1.5),
+                      std::make_tuple("--phi-ini", 0.0), std::make_tuple("--phi-ini", 1.0),
                       std::make_tuple("--phi0", 0.3), std::make_tuple("--phi0", 0.2), std::make_tuple("--phi0", 1.0),
                       std::make_tuple("--phimax", 1.0), std::make_tuple("--phimax", 0.25),
                       std::make_tuple("--phimax", 0.55), std::make_tuple("--period", 0.0),

@@ -144,6 +144,13 @@ double Protocol::scale(double k) const {
   return scale0_;
 }
 
+double Protocol::max_cycle_strain_per_step() const {
+  double m = 0.0;
+  const auto a = static_cast<double>(s_[3]), b = static_cast<double>(s_[5]);
+  for (int i = 1; i < 256; ++i) m = std::max(m, std::abs(rate(a + (b - a) * i / 256.0)) * dt_);
+  return m;
+}
+
 double Protocol::cycle_position(double k) const {
   const auto s = [this](int i) { return static_cast<double>(s_[i]); };
   if (s_[4] - s_[3] == s_[5] - s_[4]) return (k - s(3)) / (s(5) - s(3));  // the paper's cycle, as always

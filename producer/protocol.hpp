@@ -62,6 +62,14 @@ class Protocol {
   /// Loading/unloading frame targets: the k-th (k >= 1) phi of the loading branch is
   /// phi0 + k dphi, of the unloading branch phimax - k dphi; count excludes the end values.
   std::int64_t frame_targets() const { return targets_; }
+  /// The largest affine strain of the box in one step on loading or unloading, max |L'/L| dt
+  /// (dimensionless): how far apart neighbours are pushed per step, against overlaps of
+  /// ~1e-4 diameter near jamming.
+  double max_cycle_strain_per_step() const;
+  /// Above this the dynamics cannot follow the box (run refused); above the warning value
+  /// the results depend strongly on the rate (the file records a warning).
+  static constexpr double kMaxStrainPerStep = 1e-3;
+  static constexpr double kWarnStrainPerStep = 1e-4;
   /// Targets of the current branch reached at step k (0 outside loading/unloading).
   std::int64_t targets_reached(std::int64_t k) const;
   /// Whether step k writes a frame: a phase end, or a new phi target reached on loading or

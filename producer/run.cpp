@@ -75,7 +75,10 @@ void validate(const RunOptions& o) {
     if (!fs::exists(o.output, ec))
       throw std::invalid_argument(fmt::format("--resume: output {} does not exist", o.output));
     if (!fs::exists(checkpoint_path(o.output), ec))
-      throw std::invalid_argument(fmt::format("--resume: no checkpoint {}", checkpoint_path(o.output)));
+      throw std::invalid_argument(fmt::format(
+          "--resume: {} has no checkpoint {}: the run finished (its checkpoint is removed at the end) or was stopped "
+          "before writing one; use --force to start it again",
+          o.output, checkpoint_path(o.output)));
   } else if (fs::exists(o.output, ec) && !o.force) {
     throw std::invalid_argument(
         fmt::format("output {} exists: add --force to overwrite it or --resume to continue it", o.output));
@@ -245,7 +248,12 @@ void run(const RunOptions& o) {
     }
   };
 
-  if (!o.resume) record(0, false);
+  if (!o.resume) {
+    record(0, false);
+    write_checkpoint(0);  // from the start on, --resume has something to continue
+  }
+  if (!o.quiet && info.parameters.has("warnings"))
+    std::fprintf(stderr, "jamlines-produce: warning: %s\n", info.parameters.get_string("warnings")->c_str());
   const std::int64_t total = pr.total_steps();
   std::vector<Dynamics::StepBox> boxes;
   while (step < total) {
@@ -272,6 +280,10 @@ void run(const RunOptions& o) {
     step = k;  // = next: the steps before it neither record nor look at the clock
     const double kd = static_cast<double>(k);
     record(k, true);
+    if (k < total && k == pr.end(pr.phase_of(k))) {  // a phase end: a checkpoint to resume from
+      write_checkpoint(k);
+      t_ckpt = clock::now();
+    }
 
     if ((k & 63) == 0 || SignalGuard::caught() != 0 || k == total) {
       const auto now = clock::now();

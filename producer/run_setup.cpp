@@ -18,6 +18,15 @@ double skin_of(const RunOptions& o, const Scene& s) { return o.skin * smallest_d
 
 }  // namespace
 
+std::string protocol_warning(const Protocol& pr) {
+  const double strain = pr.max_cycle_strain_per_step();
+  if (strain <= Protocol::kWarnStrainPerStep) return {};
+  return fmt::format(
+      "fast protocol: the box strains by {:.3g} per step of the cycle (above {:g}): phi_J, phi~_J and Z~ depend "
+      "strongly on the rate here (bench/accuracy)",
+      strain, Protocol::kWarnStrainPerStep);
+}
+
 const char* to_string(ProtocolKind k) { return k == ProtocolKind::Quasistatic ? "quasistatic" : "dem"; }
 
 Setup make_setup(const RunOptions& o) {
@@ -43,6 +52,15 @@ Setup make_setup(const RunOptions& o) {
           o.threads));
   }
   Protocol protocol(o.protocol, scene, contact.dt);
+  if (o.protocol_kind == ProtocolKind::Dem && protocol.max_cycle_strain_per_step() > Protocol::kMaxStrainPerStep) {
+    ProtocolParams paper = o.protocol;  // the strain per step goes as 1 / time_scale once steps are many
+    paper.time_scale = 1.0;
+    const double need = Protocol(paper, scene, contact.dt).max_cycle_strain_per_step() / Protocol::kMaxStrainPerStep;
+    throw std::invalid_argument(fmt::format(
+        "--time-scale {}: the box strains by {:.3g} in one step of the cycle (at most {:g}; overlaps near jamming are "
+        "~1e-4 diameter): raise --time-scale to at least {:.2g}",
+        o.protocol.time_scale, protocol.max_cycle_strain_per_step(), Protocol::kMaxStrainPerStep, need));
+  }
   // The minimum image needs every box edge above twice the largest cutoff, at phimax.
   const double skin = skin_of(o, scene);
   double solid = static_cast<double>(scene.n_large) * std::pow(scene.r_large, 3) +
@@ -124,6 +142,7 @@ RunInfo make_info(const RunOptions& o, const Setup& s) {
     p.set("v_ini", o.v_ini);
     p.set("near_shell", s.near_shell);
     p.set("total_steps", s.protocol.total_steps());
+    if (const std::string w = protocol_warning(s.protocol); !w.empty()) p.set("warnings", w);
   }
   p.set("version", std::string(JAMLINES_VERSION));
   p.set("command_line", o.command_line);

@@ -31,6 +31,9 @@ Setup make_setup(const RunOptions& o);
 /// The file's run information: species, radii and every parameter that made it (the
 /// protocol's own keys only: a quasi-static file has no durations or time step).
 RunInfo make_info(const RunOptions& o, const Setup& s);
+/// A warning for a protocol so fast that the results depend strongly on its rate (empty:
+/// none); make_info() records it as the parameter "warnings".
+std::string protocol_warning(const Protocol& pr);
 /// Canonical text of the parameters that determine the trajectory (resume must match).
 std::string fingerprint(const Parameters& p);
 /// The first differing key of two fingerprints with both values, for the resume error.

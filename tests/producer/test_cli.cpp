@@ -313,3 +313,63 @@ TEST(Cli, ConfigFileSetsTheSameKeys) {
   EXPECT_NE(bad.status, 0);
   EXPECT_NE(bad.err.find("--delta"), std::string::npos) << bad.err;
 }
+
+TEST(Cli, AProtocolTooFastToFollowIsRefusedAndAFastOneRecordsAWarning) {
+  ASSERT_TRUE(produce_available()) << kProduce << " is not built";
+  TempDir dir;
+  const std::string out = dir.file("run.h5");
+  Result r = produce(scene_args(out, "1e-9"), dir.file("err0.txt"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("--time-scale"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("raise --time-scale to at least"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  std::vector<std::string> args = scene_args(out, "0.002");  // ~1.2e-4 strain per step
+  args.erase(std::find(args.begin(), args.end(), "--quiet"));
+  r = produce(args, dir.file("err1.txt"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: fast protocol"), std::string::npos) << r.err;
+  jamlines::H5mdReader reader(out);
+  const auto w = reader.info().parameters.get_string("warnings");
+  ASSERT_TRUE(w.has_value());
+  EXPECT_NE(w->find("strains by"), std::string::npos) << *w;
+}
+
+TEST(Cli, AResumeRightAfterTheStartContinuesFromTheFirstCheckpoint) {
+  // A checkpoint is written at the start and at every phase end, not only every
+  // --checkpoint-interval seconds: a run killed in its first second can be resumed.
+  ASSERT_TRUE(produce_available()) << kProduce << " is not built";
+  TempDir dir;
+  const std::string ref = dir.file("ref.h5"), out = dir.file("run.h5");
+  ASSERT_EQ(produce(scene_args(ref, "0.01"), dir.file("err0.txt")).status, 0);
+  const pid_t pid = spawn(scene_args(out, "0.01"), dir.file("err1.txt"));
+  ASSERT_GT(pid, 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!fs::exists(out + ".ckpt") && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  std::vector<std::string> args = scene_args(out, "0.01");
+  args.push_back("--resume");
+  const Result r = produce(args, dir.file("err2.txt"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  jamlines::H5mdReader a(ref), b(out);
+  ASSERT_EQ(a.frame_count(), b.frame_count());
+  EXPECT_EQ(a.read_frame(a.frame_count() - 1).position, b.read_frame(b.frame_count() - 1).position);
+}
+
+TEST(Cli, ResumeWithoutACheckpointSaysWhatToDo) {
+  ASSERT_TRUE(produce_available()) << kProduce << " is not built";
+  TempDir dir;
+  const std::string out = dir.file("run.h5");
+  ASSERT_EQ(produce(scene_args(out, "0.01"), dir.file("err0.txt")).status, 0);  // complete: no checkpoint left
+  std::vector<std::string> args = scene_args(out, "0.01");
+  args.push_back("--resume");
+  const Result r = produce(args, dir.file("err1.txt"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("the run finished"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--force"), std::string::npos) << r.err;
+}

@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # main_job: the default scene through the whole chain: produce -> series -> transitions ->
 # fits -> modulus, then a summary. Usage: bash scripts/main_job.sh [OUTDIR] [extra producer flags]
-# Defaults: N = 2000, delta = 0.41, X_S = 0.3, seed 1, protocol scaled by --time-scale 0.1
-# (T = 1200 t_u instead of the paper's 12000), all cores. Takes a few minutes on 2 cores.
+# Defaults: N = 2000, delta = 0.41, X_S = 0.3, seed 1, the paper's protocol (--time-scale 1:
+# a faster one biases phi~_J and Z~ low, bench/accuracy), all cores. About a minute on 2 cores.
+# The summary gives each number with the seed-to-seed spread measured at these settings
+# (data/accuracy/main_job_spread.tsv).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-out/default}
@@ -11,8 +13,8 @@ BIN=${JAMLINES_BIN:-build/bin}
 THREADS=${JAMLINES_THREADS:-$(nproc)}
 mkdir -p "$OUT"
 
-echo "== 1/5 produce: N=2000 delta=0.41 X_S=0.3 (scaled protocol, time-scale 0.1) -> $OUT/run.h5" >&2
-"$BIN/jamlines-produce" --n 2000 --delta 0.41 --xs 0.3 --seed 1 --time-scale 0.1 \
+echo "== 1/5 produce: N=2000 delta=0.41 X_S=0.3 (the paper's protocol, time-scale 1) -> $OUT/run.h5" >&2
+"$BIN/jamlines-produce" --n 2000 --delta 0.41 --xs 0.3 --seed 1 --time-scale 1 \
   --threads "$THREADS" -o "$OUT/run.h5" --force "$@"
 echo "== 2/5 series -> $OUT/series.tsv" >&2
 "$BIN/jamlines" series "$OUT/run.h5" -o "$OUT/series.tsv" --threads "$THREADS"
@@ -29,6 +31,6 @@ echo "== 5/5 modulus -> $OUT/modulus.{txt,json}" >&2
 "$BIN/jamlines" modulus "$OUT/series.tsv" >"$OUT/modulus.txt"
 "$BIN/jamlines" modulus "$OUT/series.tsv" --json >"$OUT/modulus.json"
 echo
-python3 scripts/summarize_run.py "$OUT"
+python3 scripts/summarize_run.py "$OUT" --spread
 echo "files: $OUT/{run.h5, series.tsv, transitions.*, fit_*.*, modulus.*}"
 echo "figures: /usr/bin/python3 scripts/figures.py --run $OUT --out $OUT/figures"

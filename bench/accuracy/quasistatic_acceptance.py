@@ -49,7 +49,8 @@ COLUMNS = [
     ("phi_J2", "second transition (NA: none found)", "dimensionless"),
     ("phi_last_jammed", "lowest-phi unloading frame with n_L > 0.5", "dimensionless"),
     ("Z_tilde_last_jammed", "Z~ of that frame", "dimensionless"),
-    ("a_near", "a of P = P0 (phi - phi_last_jammed)^a, phi_J fixed, phi <= phi_last_jammed + 0.01, relative residuals",
+    ("a_near", "a of P = P0 (phi - phi_last_jammed)^a, phi_J fixed, phi <= phi_last_jammed + 0.01, relative "
+               "residuals (quasistatic only)",
      "dimensionless"),
     ("a_near_err", "its standard error (covariance)", "dimensionless"),
 ]
@@ -95,7 +96,7 @@ def num(x):
         return float("nan")
 
 
-def analyse(bindir, d, produced):
+def analyse(bindir, d, produced, quasistatic):
     series = os.path.join(d, "series.tsv")
     log = os.path.join(d, "log.txt")
     jl = os.path.join(bindir, "jamlines")
@@ -114,7 +115,7 @@ def analyse(bindir, d, produced):
     jammed = [r for r in down if num(r["n_L"]) > 0.5]
     last = min(jammed, key=lambda r: num(r["phi"])) if jammed else None
     a = a_err = float("nan")
-    if last is not None:
+    if last is not None and quasistatic:  # a DEM branch's lowest jammed frame is not its unjamming point
         pj = num(last["phi"])
         try:
             # Relative residuals: the points span four decades of phi - phi_J (the bisection's
@@ -155,7 +156,7 @@ def main():
                 os.makedirs(d, exist_ok=True)
                 print(f"{scene} {proto} seed {seed}", file=sys.stderr, flush=True)
                 produced = produce(a.bin, d, sargs + pargs + ["--seed", str(seed), "--quiet"])
-                res = analyse(a.bin, d, produced)
+                res = analyse(a.bin, d, produced, proto == "quasistatic")
                 rows.append({"scene": scene, "protocol": proto, "seed": seed, "cpu_s": produced["cpu_s"],
                              "work": produced["work"], **res})
     commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], stdout=subprocess.PIPE,

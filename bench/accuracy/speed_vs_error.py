@@ -70,7 +70,7 @@ QUANTITIES = {
 # Core-seconds of one N = 2000 run at the base settings, by delta (measured on this
 # machine's kind, one thread; the model scales it by N, time-scale and dt-factor).
 BASE_COST = {1.0: 40.0, 0.41: 70.0, 0.15: 900.0}
-QS_COST = {1.0: 110.0, 0.41: 300.0, 0.15: 1800.0}  # a guess until measured
+QS_COST = {1.0: 100.0, 0.41: 200.0, 0.15: 350.0}  # bench/results/quasistatic_acceptance.tsv (0.41: a guess)
 
 
 def setting_of(knob, value):

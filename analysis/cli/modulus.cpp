@@ -23,7 +23,7 @@ namespace {
 struct Args {
   SeriesInputFlags input;
   std::string transition = "both";
-  std::optional<double> phi_j;
+  std::optional<double> phi_j, first_phi_j;
   double offset = 0.01;
   bool json = false, curve = false, relative = false;
 };
@@ -82,7 +82,13 @@ std::vector<Evaluated> evaluate(const Args& a, const SeriesBranch& branch, const
   };
   if (a.phi_j) {
     if (!std::isfinite(*a.phi_j)) throw std::invalid_argument(fmt::format("--phi-j {}: must be a finite volume fraction", *a.phi_j));
-    add("given", "--phi-j", {*a.phi_j, std::nullopt, "given"});
+    if (a.first_phi_j && !(std::isfinite(*a.first_phi_j) && *a.first_phi_j < *a.phi_j))
+      throw std::invalid_argument(
+          fmt::format("--first-phi-j {}: must be a finite volume fraction below --phi-j ({})", *a.first_phi_j, *a.phi_j));
+    if (a.first_phi_j)
+      add("second", "--phi-j (a second transition; the first at --first-phi-j)", {*a.phi_j, a.first_phi_j, "second"});
+    else
+      add("given", "--phi-j", {*a.phi_j, std::nullopt, "given"});
     return runs;
   }
   analysis::TransitionOptions to;
@@ -229,7 +235,10 @@ std::function<int()> setup(CLI::App& sub) {
   sub.add_option("--transition", a->transition, "which transition's phi_J: first, second or both (default)")
       ->check(CLI::IsMember({"first", "second", "both"}))
       ->default_val("both");
-  sub.add_option("--phi-j", a->phi_j, "use this phi_J instead of the transitions (a single site)");
+  auto* pj = sub.add_option("--phi-j", a->phi_j, "use this phi_J instead of the transitions (a single site)");
+  sub.add_option("--first-phi-j", a->first_phi_j,
+                 "with --phi-j: read it as a second transition whose first lies here (P_L's fit starts there)")
+      ->needs(pj);
   sub.add_option("--offset", a->offset, "K is read at phi_J + offset (inside the branch)")
       ->default_val(0.01)
       ->check(CLI::Range(1e-9, 1.0));

@@ -247,6 +247,13 @@ double table_value(const std::string& text, const std::string& section, const st
   }
 }
 
+std::string fmt_double(double v) {
+  std::ostringstream o;
+  o.precision(10);
+  o << v;
+  return o.str();
+}
+
 TEST_F(CliFit, FitErrorsCarryTheirFitRangePart) {
   const Result r = run("fit '" + series_ + "' --quantity P_LL");
   ASSERT_EQ(r.rc, 0) << r.err;
@@ -314,6 +321,12 @@ TEST_F(CliFit, ModulusSumsAndTheSecondTransition) {
   const double err = table_value(r.out, "\nsecond transition:", "K", 2), stat = table_value(r.out, "\nsecond transition:", "K", 3),
                sys = table_value(r.out, "\nsecond transition:", "K", 4);
   EXPECT_NEAR(err, std::hypot(stat, sys), 0.06 * err) << r.out;  // 2 printed digits
+  // The same site given by hand, as a second transition over the first.
+  const Result g = run("modulus '" + series_ + "' --phi-j " + fmt_double(number_after(r.out, "\nsecond transition: phi_J = ")) +
+                       " --first-phi-j " + fmt_double(number_after(r.out, "\nfirst transition: phi_J = ")));
+  ASSERT_EQ(g.rc, 0) << g.err;
+  EXPECT_NEAR(table_value(g.out, "\nsecond transition:", "K", 1), k2, 0.02 * k2) << g.out;
+  expect_one_line_error(run("modulus '" + series_ + "' --phi-j 0.8 --first-phi-j 0.9"), {"--first-phi-j 0.9", "below --phi-j"});
   const Result j = run("modulus '" + series_ + "' --json --curve");
   ASSERT_EQ(j.rc, 0) << j.err;
   expect_valid_json(j.out);

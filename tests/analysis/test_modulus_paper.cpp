@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -125,5 +126,56 @@ TEST_P(SecondTransition, KAsThePaperReadsIt) {
   ASSERT_TRUE(k.error.total());
 }
 INSTANTIATE_TEST_SUITE_P(Delta015Xs01, SecondTransition, ::testing::Values(1, 2, 3));
+
+// delta >= 0.41: one transition where both species jam together (Sec. V: K nearly constant
+// in X_S along the line); every part gives K.
+struct Scene {
+  const char* delta;
+  const char* xs;
+  int seed;
+};
+void PrintTo(const Scene& s, std::ostream* os) {
+  *os << "delta " << s.delta << ", X_S " << s.xs << ", seed " << s.seed;
+}
+class OneTransition : public ::testing::TestWithParam<Scene> {};
+
+TEST_P(OneTransition, EveryPartJammedAndSound) {
+  const auto& sc = GetParam();
+  const std::string name = std::string("delta") + sc.delta + "_xs" + sc.xs + "_seed" + std::to_string(sc.seed);
+  if (!have(name)) GTEST_SKIP() << kDir << " not in this checkout yet";
+  const auto b = load(name);
+  const double j1 = b.transitions.first.phi_j;
+  const auto r = compute_moduli(b.phi, b.parts, {j1, std::nullopt, "first"});
+  for (const char* n : {"K", "K_L", "K_S", "K_LL", "K_SS", "K_LS"}) {
+    const auto& p = part(r, n);
+    EXPECT_EQ(p.status, PartStatus::ok) << name << " " << n << ": " << p.reason;
+  }
+  if (part(r, "K").status != PartStatus::ok) return;
+  expect_sums(r);
+  for (const char* n : {"K_L", "K_S"}) {
+    const auto& p = part(r, n);
+    EXPECT_GE(p.fit->params->phi_j, j1 - 0.02) << name << " " << n;
+    EXPECT_LE(p.fit->params->phi_j, j1 + r.resolution) << name << " " << n;
+    EXPECT_LE(p.fit->phi_max, j1 + 0.03 + 1e-12) << name << " " << n;
+  }
+  const auto& k = part(r, "K");
+  ASSERT_TRUE(k.five_point_at_eval);
+  EXPECT_NEAR(k.k, *k.five_point_at_eval, 0.2 * *k.five_point_at_eval) << name;
+  ASSERT_TRUE(k.error.total());
+  EXPECT_GT(k.error.sys, 0.0) << name;
+}
+INSTANTIATE_TEST_SUITE_P(
+    DeltaLarge, OneTransition,
+    ::testing::Values(Scene{"0.41", "0.1", 1}, Scene{"0.41", "0.1", 2}, Scene{"0.41", "0.1", 3}, Scene{"0.41", "0.3", 1},
+                      Scene{"0.41", "0.3", 2}, Scene{"0.41", "0.3", 3}, Scene{"0.41", "0.5", 1}, Scene{"0.41", "0.5", 2},
+                      Scene{"0.41", "0.5", 3}, Scene{"0.73", "0.1", 1}, Scene{"0.73", "0.1", 2}, Scene{"0.73", "0.1", 3},
+                      Scene{"0.73", "0.3", 1}, Scene{"0.73", "0.3", 2}, Scene{"0.73", "0.3", 3}, Scene{"0.73", "0.5", 1},
+                      Scene{"0.73", "0.5", 2}, Scene{"0.73", "0.5", 3}),
+    [](const auto& tp) {
+      std::string n = std::string("delta") + tp.param.delta + "_xs" + tp.param.xs + "_seed" + std::to_string(tp.param.seed);
+      for (char& c : n)
+        if (c == '.') c = 'p';
+      return n;
+    });
 
 }  // namespace

@@ -57,11 +57,10 @@ UnloadingBranch load(const std::string& name) {
   return b;
 }
 
-// Skips while the kept series are not in this checkout yet; fails when one is missing.
-bool have(const std::string& name) {
-  if (!fs::is_directory(kDir)) return false;
-  EXPECT_TRUE(fs::exists(kDir / (name + ".tsv"))) << (kDir / (name + ".tsv")) << " is missing";
-  return fs::exists(kDir / (name + ".tsv"));
+// The kept series are absent from this checkout (then the tests skip); once the directory
+// is there, a missing series fails its test.
+bool kept_series_absent() {
+  return !fs::is_directory(kDir);
 }
 
 const ModulusPart& part(const ModulusReport& r, const std::string& name) {
@@ -80,7 +79,8 @@ class SecondTransition : public ::testing::TestWithParam<int> {};
 
 TEST_P(SecondTransition, KAsThePaperReadsIt) {
   const std::string name = "delta0.15_xs0.1_seed" + std::to_string(GetParam());
-  if (!have(name)) GTEST_SKIP() << kDir << " not in this checkout yet";
+  if (kept_series_absent()) GTEST_SKIP() << kDir << " not in this checkout yet";
+  ASSERT_TRUE(fs::exists(kDir / (name + ".tsv"))) << (kDir / (name + ".tsv")) << " is missing";
   const auto b = load(name);
   // The second transition's phi_J: from the criterion, or (where the criterion does not
   // separate it, as for seed 3 at the time of writing) the global maximum of dn_S/dphi.
@@ -142,7 +142,8 @@ class OneTransition : public ::testing::TestWithParam<Scene> {};
 TEST_P(OneTransition, EveryPartJammedAndSound) {
   const auto& sc = GetParam();
   const std::string name = std::string("delta") + sc.delta + "_xs" + sc.xs + "_seed" + std::to_string(sc.seed);
-  if (!have(name)) GTEST_SKIP() << kDir << " not in this checkout yet";
+  if (kept_series_absent()) GTEST_SKIP() << kDir << " not in this checkout yet";
+  ASSERT_TRUE(fs::exists(kDir / (name + ".tsv"))) << (kDir / (name + ".tsv")) << " is missing";
   const auto b = load(name);
   const double j1 = b.transitions.first.phi_j;
   const auto r = compute_moduli(b.phi, b.parts, {j1, std::nullopt, "first"});

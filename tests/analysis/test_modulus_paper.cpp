@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -56,11 +57,10 @@ UnloadingBranch load(const std::string& name) {
   return b;
 }
 
-// Skips while the kept series are not in this checkout yet; fails when one is missing.
-bool have(const std::string& name) {
-  if (!fs::is_directory(kDir)) return false;
-  EXPECT_TRUE(fs::exists(kDir / (name + ".tsv"))) << (kDir / (name + ".tsv")) << " is missing";
-  return fs::exists(kDir / (name + ".tsv"));
+// The kept series are absent from this checkout (then the tests skip); once the directory
+// is there, a missing series fails its test.
+bool kept_series_absent() {
+  return !fs::is_directory(kDir);
 }
 
 const ModulusPart& part(const ModulusReport& r, const std::string& name) {
@@ -79,10 +79,15 @@ class SecondTransition : public ::testing::TestWithParam<int> {};
 
 TEST_P(SecondTransition, KAsThePaperReadsIt) {
   const std::string name = "delta0.15_xs0.1_seed" + std::to_string(GetParam());
-  if (!have(name)) GTEST_SKIP() << kDir << " not in this checkout yet";
+  if (kept_series_absent()) GTEST_SKIP() << kDir << " not in this checkout yet";
+  ASSERT_TRUE(fs::exists(kDir / (name + ".tsv"))) << (kDir / (name + ".tsv")) << " is missing";
   const auto b = load(name);
-  ASSERT_TRUE(b.transitions.second) << b.transitions.second_verdict;
-  const double j1 = b.transitions.first.phi_j, j2 = b.transitions.second->phi_j;
+  // The second transition's phi_J: from the criterion, or (where the criterion does not
+  // separate it, as for seed 3 at the time of writing) the global maximum of dn_S/dphi.
+  const auto& tr = b.transitions;
+  ASSERT_TRUE(tr.second || tr.main_s) << tr.second_verdict;
+  const double j1 = tr.first.phi_j, j2 = tr.second ? tr.second->phi_j : tr.main_s->phi;
+  ASSERT_GT(j2, j1 + 0.05) << tr.second_verdict;
 
   const auto first = compute_moduli(b.phi, b.parts, {j1, std::nullopt, "first"});
   ASSERT_EQ(part(first, "K").status, PartStatus::ok) << part(first, "K").reason;
@@ -121,5 +126,57 @@ TEST_P(SecondTransition, KAsThePaperReadsIt) {
   ASSERT_TRUE(k.error.total());
 }
 INSTANTIATE_TEST_SUITE_P(Delta015Xs01, SecondTransition, ::testing::Values(1, 2, 3));
+
+// delta >= 0.41: one transition where both species jam together (Sec. V: K nearly constant
+// in X_S along the line); every part gives K.
+struct Scene {
+  const char* delta;
+  const char* xs;
+  int seed;
+};
+void PrintTo(const Scene& s, std::ostream* os) {
+  *os << "delta " << s.delta << ", X_S " << s.xs << ", seed " << s.seed;
+}
+class OneTransition : public ::testing::TestWithParam<Scene> {};
+
+TEST_P(OneTransition, EveryPartJammedAndSound) {
+  const auto& sc = GetParam();
+  const std::string name = std::string("delta") + sc.delta + "_xs" + sc.xs + "_seed" + std::to_string(sc.seed);
+  if (kept_series_absent()) GTEST_SKIP() << kDir << " not in this checkout yet";
+  ASSERT_TRUE(fs::exists(kDir / (name + ".tsv"))) << (kDir / (name + ".tsv")) << " is missing";
+  const auto b = load(name);
+  const double j1 = b.transitions.first.phi_j;
+  const auto r = compute_moduli(b.phi, b.parts, {j1, std::nullopt, "first"});
+  for (const char* n : {"K", "K_L", "K_S", "K_LL", "K_SS", "K_LS"}) {
+    const auto& p = part(r, n);
+    EXPECT_EQ(p.status, PartStatus::ok) << name << " " << n << ": " << p.reason;
+  }
+  if (part(r, "K").status != PartStatus::ok) return;
+  expect_sums(r);
+  for (const char* n : {"K_L", "K_S"}) {
+    const auto& p = part(r, n);
+    EXPECT_GE(p.fit->params->phi_j, j1 - 0.02) << name << " " << n;
+    EXPECT_LE(p.fit->params->phi_j, j1 + r.resolution) << name << " " << n;
+    EXPECT_LE(p.fit->phi_max, j1 + 0.03 + 1e-12) << name << " " << n;
+  }
+  const auto& k = part(r, "K");
+  ASSERT_TRUE(k.five_point_at_eval);
+  EXPECT_NEAR(k.k, *k.five_point_at_eval, 0.2 * *k.five_point_at_eval) << name;
+  ASSERT_TRUE(k.error.total());
+  EXPECT_GT(k.error.sys, 0.0) << name;
+}
+INSTANTIATE_TEST_SUITE_P(
+    DeltaLarge, OneTransition,
+    ::testing::Values(Scene{"0.41", "0.1", 1}, Scene{"0.41", "0.1", 2}, Scene{"0.41", "0.1", 3}, Scene{"0.41", "0.3", 1},
+                      Scene{"0.41", "0.3", 2}, Scene{"0.41", "0.3", 3}, Scene{"0.41", "0.5", 1}, Scene{"0.41", "0.5", 2},
+                      Scene{"0.41", "0.5", 3}, Scene{"0.73", "0.1", 1}, Scene{"0.73", "0.1", 2}, Scene{"0.73", "0.1", 3},
+                      Scene{"0.73", "0.3", 1}, Scene{"0.73", "0.3", 2}, Scene{"0.73", "0.3", 3}, Scene{"0.73", "0.5", 1},
+                      Scene{"0.73", "0.5", 2}, Scene{"0.73", "0.5", 3}),
+    [](const auto& tp) {
+      std::string n = std::string("delta") + tp.param.delta + "_xs" + tp.param.xs + "_seed" + std::to_string(tp.param.seed);
+      for (char& c : n)
+        if (c == '.') c = 'p';
+      return n;
+    });
 
 }  // namespace

@@ -130,7 +130,9 @@ TEST(QuasistaticCli, RefinementWritesJammedStatesBetweenTheGridPoints) {
   ASSERT_GT(b.phi_down.size(), 220u);  // the grid and at least one refined state
   std::size_t off_grid = 0, last_jammed = 0;
   for (std::size_t k = 0; k < b.phi_down.size(); ++k) {
-    if (k > 0) EXPECT_LT(b.phi_down[k], b.phi_down[k - 1]);  // still one way, as the analysis reads it
+    if (k > 0) {
+      EXPECT_LT(b.phi_down[k], b.phi_down[k - 1]);  // still one way, as the analysis reads it
+    }
     const double g = (0.82 - b.phi_down[k]) / 1e-3;
     off_grid += std::abs(g - std::round(g)) > 1e-6 ? 1u : 0u;
     if (b.e_down[k] >= FireOptions{}.energy_floor * 200) last_jammed = k;  // jammed: above the floor

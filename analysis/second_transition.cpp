@@ -20,7 +20,8 @@ void SecondTransitionOptions::validate() const {
   check(first_probe > 0.0, "first_probe", first_probe, "> 0");
   check(min_rise_share >= 0.0 && min_rise_share <= 1.0, "min_rise_share", min_rise_share, "in [0, 1]");
   check(top_probe > 0.0, "top_probe", top_probe, "> 0");
-  check(max_rise_before >= 0.0 && max_rise_before <= 1.0, "max_rise_before", max_rise_before, "in [0, 1]");
+  check(rise_window > 0.0, "rise_window", rise_window, "> 0");
+  check(max_rate_ratio >= 0.0, "max_rate_ratio", max_rate_ratio, ">= 0");
 }
 
 namespace {
@@ -70,32 +71,50 @@ void judge_small_at_first(SecondTransitionCandidate& c, const SecondTransitionIn
   c.small_rattlers_at_first = c.small_ratio_at_first <= o.max_small_ratio_at_first;
 }
 
-// Tests (4) and (5): how much of the rise of n_S after the first transition is done by
-// half-way to the peak, and how much from there to as far beyond it.
-void judge_rise(SecondTransitionCandidate& c, const SecondTransitionInput& in, double mid, double beyond,
+// Test (4): the rate at which small particles join just above the first transition against the
+// rate across the peak, over the same span.
+void judge_join_rates(SecondTransitionCandidate& c, const SecondTransitionInput& in, const SecondTransitionOptions& o) {
+  const double j1 = in.first.phi, s = c.peak.phi;
+  const double p = std::min(o.first_probe, 0.25 * (s - j1));
+  c.rate_first = (median_between(in.phi, in.n_s, j1 + p, j1 + 2 * p + 1e-12) -
+                  median_between(in.phi, in.n_s, j1, j1 + p + 1e-12)) / p;
+  const double q = o.first_probe;
+  c.rate_peak = (level_at(in.phi, in.n_s, s + q) - level_at(in.phi, in.n_s, s - q)) / (2 * q);
+  c.rate_ratio = c.rate_peak > 0.0 ? c.rate_first / c.rate_peak : INFINITY;
+  c.joins_late = c.rate_ratio <= o.max_rate_ratio;
+}
+
+// Tests (5) and (1): how much of the rise of n_S after the first transition the peak carries
+// across phi_S +- rise_window (from no lower than half-way), whether it is the steepest point
+// there (no point steeper by more than the peak's noise), and whether that rise stands out
+// from the noise.
+void judge_rise(SecondTransitionCandidate& c, const SecondTransitionInput& in, double mid,
                 const SecondTransitionOptions& o) {
+  const double from = std::max(c.peak.phi - o.rise_window, mid);
+  const double to = std::min(c.peak.phi + o.rise_window, in.phi.back());
   const double top = median_between(in.phi, in.n_s, in.phi.back() - o.top_probe, INFINITY);
-  const double at_mid = level_at(in.phi, in.n_s, mid);
   c.rise_after_first = top - c.n_s_at_first;
-  c.rise = level_at(in.phi, in.n_s, beyond) - at_mid;
-  const bool later_rise = c.rise_after_first > 0.0;
-  c.rise_before_share = later_rise ? (at_mid - c.n_s_at_first) / c.rise_after_first : 0.0;
-  c.rise_share = later_rise ? c.rise / c.rise_after_first : 0.0;
-  c.rattlers_half_way = later_rise && c.rise_before_share <= o.max_rise_before;
-  c.carries_rise = later_rise && c.rise_share >= o.min_rise_share;
+  c.rise = level_at(in.phi, in.n_s, to) - level_at(in.phi, in.n_s, from);
+  c.rise_share = c.rise_after_first > 0.0 ? c.rise / c.rise_after_first : 0.0;
+  c.steepest = true;
+  for (std::size_t i = 0; i < in.phi.size(); ++i)
+    if (in.phi[i] >= from && in.phi[i] <= to && in.dn_s[i] > c.peak.height + c.peak.noise) c.steepest = false;
+  c.carries_rise = c.rise_after_first > 0.0 && c.rise_share >= o.min_rise_share && c.steepest;
+  // The difference of two medians of three frames of white noise: sqrt(2) x 0.67 sigma.
+  const double sigma = std::sqrt(2.0) * 0.67 * c.peak.noise_n;
+  c.rise_significance = sigma > 0.0 ? c.rise / sigma : 0.0;
+  c.significant = c.rise_significance >= in.significance;
 }
 
 SecondTransitionCandidate evaluate(const SecondTransitionInput& in, const DerivativePeak& p,
                                    const SecondTransitionOptions& o) {
   SecondTransitionCandidate c;
   c.peak = p;
-  c.significant = p.significance >= in.significance;  // test (1)
   judge_resolution(c, in.first, o);
-  // Half-way from the first transition to this peak, and as far beyond it.
-  const double half = 0.5 * (p.phi - in.first.phi);
-  const double mid = in.first.phi + half, beyond = std::min(p.phi + half, in.phi.back());
+  const double mid = 0.5 * (in.first.phi + p.phi);  // half-way from the first transition
   judge_small_at_first(c, in, mid, o);
-  judge_rise(c, in, mid, beyond, o);
+  judge_join_rates(c, in, o);
+  judge_rise(c, in, mid, o);
   return c;
 }
 
@@ -105,9 +124,9 @@ SecondTransitionCandidate evaluate(const SecondTransitionInput& in, const Deriva
 std::optional<SecondTransitionCandidate> choose(const std::vector<SecondTransitionCandidate>& all) {
   auto rank = [](const SecondTransitionCandidate& c) {
     const int passed = int{c.significant} + int{c.resolved} + int{c.small_rattlers_at_first} +
-                       int{c.rattlers_half_way} + int{c.carries_rise};
+                       int{c.joins_late} + int{c.carries_rise};
     return std::tuple<bool, bool, int, double>(c.accepted(), c.resolved, passed,
-                                               c.accepted() ? c.peak.prominence : c.peak.significance);
+                                               c.accepted() ? c.peak.prominence : c.rise_significance);
   };
   const SecondTransitionCandidate* best = nullptr;
   for (const auto& c : all)
@@ -119,38 +138,41 @@ std::optional<SecondTransitionCandidate> choose(const std::vector<SecondTransiti
 std::string failed_tests(const SecondTransitionCandidate& c, const SecondTransitionOptions& o, double sig) {
   std::string s;
   auto add = [&](const std::string& t) { s += (s.empty() ? "" : "; ") + t; };
-  if (!c.significant) add(fmt::format("{:.3g} sigma < {}", c.peak.significance, sig));
+  if (!c.significant) add(fmt::format("its rise {:.3g} sigma < {}", c.rise_significance, sig));
   if (!c.resolved) add(fmt::format("not resolved from the first transition ({:.3g} half-widths)", c.separation_ratio));
   if (!c.small_rattlers_at_first)
     add(fmt::format("small particles already jammed at the first transition (n_S/n_L = {:.3g} > {})",
                     c.small_ratio_at_first, o.max_small_ratio_at_first));
-  if (!c.rattlers_half_way)
-    add(fmt::format("n_S rose by {:.3g} of its later rise half-way to the peak > {}", c.rise_before_share,
-                    o.max_rise_before));
+  if (!c.joins_late)
+    add(fmt::format("small particles join {:.3g} x as fast just above the first transition as at the peak > {}",
+                    c.rate_ratio, o.max_rate_ratio));
   if (!c.carries_rise)
-    add(fmt::format("carries {:.3g} of the later rise of n_S < {}", c.rise_share, o.min_rise_share));
+    add(c.steepest ? fmt::format("carries {:.3g} of the later rise of n_S < {}", c.rise_share, o.min_rise_share)
+                   : std::string("another point within +-rise_window is steeper by more than the noise"));
   return s;
 }
 
 std::string rule_text(const SecondTransitionOptions& o, double sig) {
   return fmt::format(
       "criterion: small particles jamming onto the large particles' structure, i.e. an n_S derivative peak "
-      "at phi_S above phi_J1 with (1) prominence >= {} sigma of the noise around it, (2) separated from the n_L "
-      "peak by >= {} x (its right + the n_S peak's left half-width) and >= {} grid points, (3) n_S/n_L <= {} "
-      "over phi_J1 < phi <= phi_J1 + {} (most small particles rattlers at the first transition), (4) n_S risen "
-      "by <= {} of its later rise (from there to the top of the branch) half-way from phi_J1 to phi_S (still "
-      "rattlers while the large particles alone carry the packing), (5) n_S rising by >= {} of its later rise "
-      "from half-way to as far beyond phi_S (the peak carries most of it)",
-      sig, o.separation, o.min_separation_points, o.max_small_ratio_at_first, o.first_probe, o.max_rise_before,
-      o.min_rise_share);
+      "at phi_S above phi_J1 with (1) the rise of n_S it carries (5) >= {} sigma of the noise of n_S around it, "
+      "(2) separated from the n_L peak by >= {} x (its right + the n_S peak's left half-width) and >= {} grid "
+      "points, (3) n_S/n_L <= {} over phi_J1 < phi <= phi_J1 + {} (most small particles rattlers at the first "
+      "transition), (4) n_S rising just above phi_J1 at <= {} x its rate across phi_S +- {} (still rattlers "
+      "while the large particles alone carry the packing), (5) n_S rising across phi_S +- {} (not below half-way "
+      "from phi_J1) by >= {} of its later rise (from just above phi_J1 to the top of the branch), the peak the "
+      "steepest point there (the peak carries most of it)",
+      sig, o.separation, o.min_separation_points, o.max_small_ratio_at_first, o.first_probe, o.max_rate_ratio,
+      o.first_probe, o.rise_window, o.min_rise_share);
 }
 
 }  // namespace
 
 SecondTransitionCheck judge_second_transition(const SecondTransitionInput& in, const SecondTransitionOptions& o) {
   o.validate();
-  if (in.n_l.size() != in.phi.size() || in.n_s.size() != in.phi.size() || in.phi.empty())
-    throw std::invalid_argument("second transition: phi, n_L and n_S must have the same non-zero length");
+  if (in.n_l.size() != in.phi.size() || in.n_s.size() != in.phi.size() || in.dn_s.size() != in.phi.size() ||
+      in.phi.empty())
+    throw std::invalid_argument("second transition: phi, n_L, n_S and dn_S/dphi must have the same non-zero length");
   SecondTransitionCheck r;
   for (const auto& p : in.candidates) r.candidates.push_back(evaluate(in, p, o));
   r.candidate = choose(r.candidates);
@@ -159,9 +181,11 @@ SecondTransitionCheck judge_second_transition(const SecondTransitionInput& in, c
   if (r.found) {
     const auto& c = *r.candidate;
     r.verdict = fmt::format(
-        "second transition at phi = {:.5f}: n_S peak {:.3g} sigma, {:.4f} above the first; n_S/n_L = {:.3g} "
-        "just above the first; the peak carries {:.3g} of the later rise of n_S; {}",
-        c.peak.phi, c.peak.significance, c.peak.phi - in.first.phi, c.small_ratio_at_first, c.rise_share, rule);
+        "second transition at phi = {:.5f}, {:.4f} above the first: n_S/n_L = {:.3g} just above the first, "
+        "n_S rising there at {:.3g} x its rate at the peak, which carries {:.3g} of the later rise of n_S ({:.3g} "
+        "sigma); {}",
+        c.peak.phi, c.peak.phi - in.first.phi, c.small_ratio_at_first, c.rate_ratio, c.rise_share,
+        c.rise_significance, rule);
   } else if (r.candidate) {
     r.verdict = fmt::format("no second transition (nearest: the n_S peak at phi = {:.5f}: {}); {}",
                             r.candidate->peak.phi, failed_tests(*r.candidate, o, in.significance), rule);

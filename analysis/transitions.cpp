@@ -201,7 +201,7 @@ Transition make_transition(const SortedBranch& b, const std::string& species, co
 SecondTransitionCheck second_transition(const std::vector<double>& phi, const SpeciesCurve& cl,
                                         const SpeciesCurve& cs, const DerivativePeak& first,
                                         const TransitionOptions& o) {
-  SecondTransitionInput in{phi, cl.n, cs.n, first, {}, o.significance};
+  SecondTransitionInput in{phi, cl.n, cs.n, cs.d, first, {}, o.significance};
   for (std::size_t i : local_maxima(cs.d))
     if (phi[i] > first.phi) in.candidates.push_back(assessed_peak(phi, cs, i, o.prominence_window));
   return judge_second_transition(in, o.second);

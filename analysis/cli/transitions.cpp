@@ -47,7 +47,8 @@ void json_second_criterion(JsonWriter& j, const analysis::SecondTransitionCheck&
   j.field("min_separation_points", static_cast<std::uint64_t>(o.second.min_separation_points));
   j.field("max_small_ratio_at_first", o.second.max_small_ratio_at_first);
   j.field("first_probe", o.second.first_probe).field("min_rise_share", o.second.min_rise_share);
-  j.field("max_rise_before", o.second.max_rise_before).field("top_probe", o.second.top_probe).end();
+  j.field("max_rate_ratio", o.second.max_rate_ratio).field("rise_window", o.second.rise_window);
+  j.field("top_probe", o.second.top_probe).end();
   j.key("candidate");
   if (!c.candidate) {
     j.null().end();
@@ -60,11 +61,12 @@ void json_second_criterion(JsonWriter& j, const analysis::SecondTransitionCheck&
   j.field("separation_ratio", k.separation_ratio);
   j.field("n_L_at_first", k.n_l_at_first).field("n_S_at_first", k.n_s_at_first);
   j.field("small_ratio_at_first", k.small_ratio_at_first);
-  j.field("rise_after_first", k.rise_after_first).field("rise_before_share", k.rise_before_share);
-  j.field("rise", k.rise).field("rise_share", k.rise_share);
+  j.field("rate_first", k.rate_first).field("rate_peak", k.rate_peak).field("rate_ratio", k.rate_ratio);
+  j.field("rise_after_first", k.rise_after_first).field("rise", k.rise).field("rise_share", k.rise_share);
+  j.field("rise_significance", k.rise_significance).field("steepest", k.steepest);
   j.key("passed").begin_object();
   j.field("significant", k.significant).field("resolved", k.resolved);
-  j.field("small_rattlers_at_first", k.small_rattlers_at_first).field("rattlers_half_way", k.rattlers_half_way);
+  j.field("small_rattlers_at_first", k.small_rattlers_at_first).field("joins_late", k.joins_late);
   j.field("carries_rise", k.carries_rise).end();
   j.end();
   j.end();
@@ -75,13 +77,15 @@ void print_second_criterion(const analysis::SecondTransitionCheck& c) {
   const auto& k = *c.candidate;
   auto mark = [](bool ok) { return ok ? "pass" : "FAIL"; };
   fmt::print("second-transition tests on the n_S peak at phi = {:.5f}:\n", k.peak.phi);
-  fmt::print("  (1) significance {:.3g} sigma: {}\n", k.peak.significance, mark(k.significant));
+  fmt::print("  (1) rise carried {:.3g} sigma (the derivative peak {:.3g} sigma): {}\n", k.rise_significance,
+             k.peak.significance, mark(k.significant));
   fmt::print("  (2) separation {:.3g} half-widths: {}\n", k.separation_ratio, mark(k.resolved));
   fmt::print("  (3) n_S/n_L just above the first {:.3g} (n_S {:.3g}, n_L {:.3g}): {}\n", k.small_ratio_at_first,
              k.n_s_at_first, k.n_l_at_first, mark(k.small_rattlers_at_first));
-  fmt::print("  (4) share of the later rise of n_S ({:.3g}) reached half-way to the peak {:.3g}: {}\n",
-             k.rise_after_first, k.rise_before_share, mark(k.rattlers_half_way));
-  fmt::print("  (5) share carried by the peak {:.3g}: {}\n", k.rise_share, mark(k.carries_rise));
+  fmt::print("  (4) n_S rate just above the first / at the peak {:.3g} ({:.3g} / {:.3g}): {}\n", k.rate_ratio,
+             k.rate_first, k.rate_peak, mark(k.joins_late));
+  fmt::print("  (5) share of the later rise of n_S ({:.3g}) carried by the peak {:.3g}: {}\n", k.rise_after_first,
+             k.rise_share, mark(k.carries_rise));
 }
 
 void json_transition(JsonWriter& j, const analysis::Transition& t) {
@@ -245,7 +249,8 @@ std::function<int()> setup(CLI::App& sub) {
   const analysis::TransitionOptions d;
   sub.add_option("--significance", a->opt.significance,
                  "a derivative peak counts when its prominence is at least this many standard deviations of "
-                 "the noise around it (5: false alarms well below 1 in 400 pure-noise branches)")
+                 "the noise around it (5: false alarms well below 1 in 400 pure-noise branches); for a second "
+                 "transition, the rise of n_S its peak carries must be as significant")
       ->default_val(d.significance)
       ->check(CLI::Range(0.1, 1000.0));
   // The second-transition criterion: small particles jamming onto the large particles' structure.
@@ -267,16 +272,21 @@ std::function<int()> setup(CLI::App& sub) {
       ->check(CLI::Range(1e-6, 1.0));
   sub.add_option("--min-rise-share", s.min_rise_share,
                  "second transition: the n_S peak carries at least this share of the rise of n_S after the first "
-                 "transition, from half-way to as far beyond the peak (a jump of the small particles, not one "
-                 "step of a gradual filling in)")
+                 "transition, across phi_S +- --rise-window, and is the steepest point there (a jump of the small "
+                 "particles, not one step of a gradual filling in)")
       ->default_val(d.second.min_rise_share)
       ->check(CLI::Range(0.0, 1.0));
-  sub.add_option("--max-rise-before", s.max_rise_before,
-                 "second transition: at most this share of the rise of n_S after the first transition may have "
-                 "happened half-way from it to the n_S peak (small particles stay rattlers while the large ones "
+  sub.add_option("--rise-window", s.rise_window,
+                 "second transition: half the span over which the rise an n_S peak carries is measured (fixed: "
+                 "a rise made of many rearrangements is broad and ragged)")
+      ->default_val(d.second.rise_window)
+      ->check(CLI::Range(1e-6, 1.0));
+  sub.add_option("--max-rate-ratio", s.max_rate_ratio,
+                 "second transition: just above the first transition n_S rises at most this fraction of its rate "
+                 "at the n_S peak, both over --first-probe (small particles stay rattlers while the large ones "
                  "alone carry the packing)")
-      ->default_val(d.second.max_rise_before)
-      ->check(CLI::Range(0.0, 1.0));
+      ->default_val(d.second.max_rate_ratio)
+      ->check(CLI::Range(0.0, 100.0));
   sub.add_option("--top-probe", s.top_probe,
                  "second transition: the top of the branch's n_S = its median over phi >= phi_max - this")
       ->default_val(d.second.top_probe)

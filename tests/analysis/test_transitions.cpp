@@ -277,9 +277,10 @@ TEST(Transitions, PureNoiseGivesNoSecondTransition) {
 // criterion but one, which fails; relaxing that one threshold finds the second transition.
 namespace {
 
-// n_L jumps to ~1 at phi = 0.70; n_S(phi) as given; Gaussian noise; phi 0.60 .. 0.95 every 1e-3.
+// n_L jumps to ~1 at phi = 0.70; n_S(phi) as given; Gaussian noise (on n_S only above
+// noise_from); phi 0.60 .. 0.95 every 1e-3.
 template <class Ns>
-TransitionInput criterion_case(Ns ns, double noise, unsigned seed) {
+TransitionInput criterion_case(Ns ns, double noise, unsigned seed, double noise_from = 0.0) {
   TransitionInput in;
   std::mt19937 rng(seed);
   std::normal_distribution<double> g(0.0, noise);
@@ -287,7 +288,8 @@ TransitionInput criterion_case(Ns ns, double noise, unsigned seed) {
     const double phi = 0.60 + 1e-3 * k;
     in.phi.push_back(phi);
     in.n_l.push_back(std::clamp(0.97 * logistic(phi, 0.70, 8e-4) + 0.02 * (phi > 0.70) + g(rng), 0.0, 1.0));
-    in.n_s.push_back(std::clamp(ns(phi) + g(rng), 0.0, 1.0));
+    const double e = g(rng);
+    in.n_s.push_back(std::clamp(ns(phi) + (phi > noise_from ? e : 0.0), 0.0, 1.0));
   }
   return in;
 }
@@ -299,40 +301,40 @@ const SecondTransitionCandidate& candidate(const TransitionResult& r) {
 
 }  // namespace
 
-TEST(SecondCriterion, TooSmallAPeakIsNotSignificant) {
-  // A small, broad n_S jump (0.1 over ~0.015, noise 0.005) long after the first: the small
-  // particles stay rattlers until it and it is all of their later rise, but its derivative
-  // does not stand out from the noise.
-  auto ns = [](double phi) { return 0.1 * logistic(phi, 0.85, 4e-3); };
-  const auto r = find_transitions(criterion_case(ns, 0.005, 2));
-  ASSERT_TRUE(r.second_check.candidate) << r.second_verdict;
-  const auto& c = candidate(r);
-  EXPECT_FALSE(c.significant) << c.peak.significance;
-  EXPECT_TRUE(c.resolved && c.small_rattlers_at_first && c.rattlers_half_way && c.carries_rise)
-      << c.peak.phi << ": " << r.second_verdict;
+TEST(SecondCriterion, TooSmallARiseIsNotSignificant) {
+  // A small, sharp n_S jump (0.015, noise 0.005 above phi = 0.8) long after the first: the small
+  // particles stay rattlers until it, it is all of their later rise and the steepest point of
+  // n_S around it, but its rise does not stand out from the noise.
+  auto ns = [](double phi) { return 0.015 * logistic(phi, 0.85, 2e-4); };
+  const auto r = find_transitions(criterion_case(ns, 0.005, 2, 0.8));
+  const auto near = std::find_if(r.second_check.candidates.begin(), r.second_check.candidates.end(),
+                                 [](const auto& k) { return std::abs(k.peak.phi - 0.85) < 3e-3; });
+  ASSERT_NE(near, r.second_check.candidates.end()) << r.second_verdict;
+  const auto& c = *near;
+  EXPECT_LT(c.rise_significance, 5.0);
+  EXPECT_FALSE(c.significant);
+  EXPECT_TRUE(c.resolved && c.small_rattlers_at_first && c.joins_late && c.carries_rise) << r.second_verdict;
   EXPECT_FALSE(r.second) << r.second_verdict;
   // The same jump with 10 x less noise is one.
-  const auto quiet = find_transitions(criterion_case(ns, 0.0005, 2));
+  const auto quiet = find_transitions(criterion_case(ns, 0.0005, 2, 0.8));
   ASSERT_TRUE(quiet.second) << quiet.second_verdict;
-  EXPECT_NEAR(quiet.second->phi_j, 0.85, 2e-3);
+  EXPECT_NEAR(quiet.second->phi_j, 0.85, 3e-3);
 }
 
 TEST(SecondCriterion, APeakWithinTheFirstJumpIsNotResolved) {
-  // n_S jumps 8 frames after n_L, but both jumps are ~10 frames wide (half-widths 5.3 frames):
-  // one jump seen in both species.
-  auto ns = [](double phi) { return 0.95 * logistic(phi, 0.708, 3e-3); };
+  // A sharp n_S jump 0.010 after a broad n_L jump (half-widths 0.0106 and 0.0009): inside the
+  // first jump, though the small particles had not joined before it.
+  auto ns = [](double phi) { return 0.95 * logistic(phi, 0.710, 5e-4); };
   auto in = criterion_case(ns, 0.002, 3);
-  for (std::size_t i = 0; i < in.phi.size(); ++i)
-    in.n_l[i] = 0.99 * logistic(in.phi[i], 0.70, 3e-3);
+  for (std::size_t i = 0; i < in.phi.size(); ++i) in.n_l[i] = 0.99 * logistic(in.phi[i], 0.70, 6e-3);
   const auto r = find_transitions(in);
   const auto near = std::find_if(r.second_check.candidates.begin(), r.second_check.candidates.end(),
-                                 [](const auto& k) { return std::abs(k.peak.phi - 0.708) < 2e-3; });
+                                 [](const auto& k) { return std::abs(k.peak.phi - 0.710) < 2e-3; });
   ASSERT_NE(near, r.second_check.candidates.end()) << r.second_verdict;
   const auto& c = *near;
   EXPECT_FALSE(c.resolved) << c.separation_ratio;
-  EXPECT_NEAR(c.separation_ratio, 0.008 / (2 * 1.7627 * 3e-3), 0.15);
-  EXPECT_TRUE(c.significant && c.small_rattlers_at_first && c.rattlers_half_way && c.carries_rise)
-      << r.second_verdict;
+  EXPECT_NEAR(c.separation_ratio, 0.010 / (1.7627 * 6.5e-3), 0.15);
+  EXPECT_TRUE(c.significant && c.small_rattlers_at_first && c.joins_late && c.carries_rise) << r.second_verdict;
   EXPECT_FALSE(r.second) << r.second_verdict;
   TransitionOptions any_gap;
   any_gap.second.separation = 0.0;
@@ -350,53 +352,54 @@ TEST(SecondCriterion, SmallParticlesJammedAtTheFirstTransitionMakeNoSecond) {
   EXPECT_NEAR(c.peak.phi, 0.80, 2e-3);
   EXPECT_NEAR(c.small_ratio_at_first, 0.70 / 0.99, 0.03);
   EXPECT_FALSE(c.small_rattlers_at_first);
-  EXPECT_TRUE(c.significant && c.resolved && c.rattlers_half_way && c.carries_rise) << r.second_verdict;
+  EXPECT_TRUE(c.significant && c.resolved && c.joins_late && c.carries_rise) << r.second_verdict;
   EXPECT_FALSE(r.second) << r.second_verdict;
   TransitionOptions lax;
   lax.second.max_small_ratio_at_first = 0.8;
   EXPECT_TRUE(find_transitions(criterion_case(ns, 0.003, 4), lax).second);
 }
 
-TEST(SecondCriterion, AStepOfAFillingInFromTheFirstTransitionOnIsNoSecond) {
-  // Rattlers join from the first transition on (n_S 0.15 there, then 0.72 more by 0.85, as at
-  // delta = 0.41, X_S = 0.1 at a fast protocol), with a clear late step of 0.08 at 0.82: half of
-  // the later rise is done half-way to it, though it and its surroundings carry most of the rest.
+TEST(SecondCriterion, SmallParticlesJoiningFromTheFirstTransitionOnMakeNoSecond) {
+  // Rattlers join from the first transition on (n_S 0.15 there, then 0.25 more by 0.73, as at
+  // delta = 0.41, X_S = 0.1) before a broad rise of 0.6 at 0.80 that carries most of the rest:
+  // just above the first transition n_S rises at 0.4 of the rate across that rise.
   auto ns = [](double phi) {
-    return 0.15 * logistic(phi, 0.70, 8e-4) + 0.72 * std::clamp((phi - 0.70) / 0.15, 0.0, 1.0) +
-           0.08 * logistic(phi, 0.82, 5e-4);
+    return 0.15 * logistic(phi, 0.70, 8e-4) + 0.25 * std::clamp((phi - 0.70) / 0.03, 0.0, 1.0) +
+           0.6 * logistic(phi, 0.80, 6e-3);
   };
   const auto r = find_transitions(criterion_case(ns, 0.002, 5));
-  const auto& c = candidate(r);
-  ASSERT_TRUE(r.second_check.candidate) << r.second_verdict;
-  EXPECT_NEAR(c.peak.phi, 0.82, 2e-3);
-  // Half-way (0.76): 0.72 x 0.4 = 0.29 of the later rise of ~0.78 done.
-  EXPECT_NEAR(c.rise_before_share, 0.29 / 0.78, 0.05);
-  EXPECT_FALSE(c.rattlers_half_way);
+  const auto near = std::find_if(r.second_check.candidates.begin(), r.second_check.candidates.end(),
+                                 [](const auto& k) { return std::abs(k.peak.phi - 0.80) < 3e-3; });
+  ASSERT_NE(near, r.second_check.candidates.end()) << r.second_verdict;
+  const auto& c = *near;
+  // 0.25 / 0.03 just above the first; 0.6 x (L(5/3) - L(-5/3)) / 0.02 across the rise.
+  EXPECT_NEAR(c.rate_ratio, (0.25 / 0.03) / (0.6 * 0.682 / 0.02), 0.08);
+  EXPECT_FALSE(c.joins_late);
   EXPECT_TRUE(c.significant && c.resolved && c.small_rattlers_at_first && c.carries_rise) << r.second_verdict;
   EXPECT_FALSE(r.second) << r.second_verdict;
   TransitionOptions lax;
-  lax.second.max_rise_before = 0.5;
+  lax.second.max_rate_ratio = 0.8;
   EXPECT_TRUE(find_transitions(criterion_case(ns, 0.002, 5), lax).second);
 }
 
 TEST(SecondCriterion, AnEarlyStepOfAGradualFillingInCarriesTooLittle) {
-  // n_S rises gradually from 0 to 0.9 over 0.70 .. 0.90 with a step of 0.1 at 0.73: little had
-  // risen half-way to it, but the step and its surroundings carry only a quarter of the rise.
+  // n_S stays 0 until 0.72, then rises gradually to 0.9 by 0.92, with a step of 0.1 at 0.74:
+  // the small particles join late, but the step and its surroundings carry little of the rise.
   auto ns = [](double phi) {
-    return 0.9 * std::clamp((phi - 0.70) / 0.20, 0.0, 1.0) + 0.1 * logistic(phi, 0.73, 5e-4);
+    return 0.9 * std::clamp((phi - 0.72) / 0.20, 0.0, 1.0) + 0.1 * logistic(phi, 0.74, 5e-4);
   };
   const auto r = find_transitions(criterion_case(ns, 0.002, 7));
-  const auto& c = candidate(r);
-  ASSERT_TRUE(r.second_check.candidate) << r.second_verdict;
-  EXPECT_NEAR(c.peak.phi, 0.73, 2e-3);
-  // From 0.715 to 0.745: 0.9 x 0.03 / 0.2 + 0.1 = 0.235 of ~1.0.
-  EXPECT_NEAR(c.rise_share, 0.235, 0.04);
+  const auto near = std::find_if(r.second_check.candidates.begin(), r.second_check.candidates.end(),
+                                 [](const auto& k) { return std::abs(k.peak.phi - 0.74) < 2e-3; });
+  ASSERT_NE(near, r.second_check.candidates.end()) << r.second_verdict;
+  const auto& c = *near;
+  // From 0.72 (half-way) to 0.77: 0.9 x 0.05 / 0.2 + 0.1 = 0.325 of ~1.0.
+  EXPECT_NEAR(c.rise_share, 0.325, 0.04);
   EXPECT_FALSE(c.carries_rise);
-  EXPECT_TRUE(c.significant && c.resolved && c.small_rattlers_at_first && c.rattlers_half_way)
-      << r.second_verdict;
+  EXPECT_TRUE(c.significant && c.resolved && c.small_rattlers_at_first && c.joins_late) << r.second_verdict;
   EXPECT_FALSE(r.second) << r.second_verdict;
   TransitionOptions lax;
-  lax.second.min_rise_share = 0.2;
+  lax.second.min_rise_share = 0.25;
   EXPECT_TRUE(find_transitions(criterion_case(ns, 0.002, 7), lax).second);
 }
 
@@ -412,9 +415,9 @@ TEST(SecondCriterion, AllTestsPassForAJumpOfRattlersIntoTheNetwork) {
   EXPECT_TRUE(c.accepted());
   EXPECT_NEAR(r.second->phi_j, 0.88, 2e-3);
   EXPECT_NEAR(c.n_s_at_first, 0.05, 0.02);
-  // Half-way (0.79): the smooth rise has done 0.25 x 0.07 / 0.14 of the later 0.9.
-  EXPECT_NEAR(c.rise_before_share, 0.125 / 0.9, 0.04);
-  EXPECT_GT(c.rise_share, 0.8);
+  // Just above the first transition n_S is flat; across the jump it rises at ~0.65 / 0.02.
+  EXPECT_LT(c.rate_ratio, 0.1);
+  EXPECT_GT(c.rise_share, 0.7);  // 0.65 of the later 0.9 within +-0.03, and a little smooth rise
   EXPECT_TRUE(r.second_check.found);
 }
 
@@ -426,8 +429,94 @@ TEST(SecondCriterion, BadOptionsAreRejected) {
   o.second.max_small_ratio_at_first = 0.0;
   EXPECT_THROW(o.validate(), std::invalid_argument);
   o = {};
-  o.second.max_rise_before = -0.01;
+  o.second.max_rate_ratio = -0.01;
   EXPECT_THROW(o.validate(), std::invalid_argument);
+}
+
+// ------------------------------------------------------------------------------------
+// The series kept from runs at the paper's protocol (N = 2000, 3 seeds a point): each has the
+// number of transitions the paper's diagram has there (data/paper/transition_expected.tsv).
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kPaper = fs::path(JAMLINES_DATA_DIR) / "paper";
+
+std::vector<std::string> kept_series() {
+  std::vector<std::string> v;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(kPaper / "series", ec))
+    if (e.path().extension() == ".tsv") v.push_back(e.path().stem().string());
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
+// (delta, X_S) of a point named delta<d>_xs<x>_seed<s>.
+std::pair<double, double> point_of(const std::string& name) {
+  const auto d = name.find("delta"), x = name.find("_xs"), s = name.find("_seed");
+  if (d != 0 || x == std::string::npos || s == std::string::npos) return {NAN, NAN};
+  return {std::stod(name.substr(5, x - 5)), std::stod(name.substr(x + 3, s - x - 3))};
+}
+
+std::map<std::pair<long, long>, int> expected_transitions() {
+  const auto t = read_series_tsv((kPaper / "transition_expected.tsv").string());
+  std::map<std::pair<long, long>, int> m;
+  for (std::size_t r = 0; r < t.size(); ++r)
+    m[{std::lround(1e4 * t.at(r, "delta")), std::lround(1e4 * t.at(r, "xs"))}] =
+        static_cast<int>(t.at(r, "transitions"));
+  return m;
+}
+
+std::optional<int> expected_for(const std::string& name) {
+  const auto [delta, xs] = point_of(name);
+  const auto m = expected_transitions();
+  const auto it = m.find({std::lround(1e4 * delta), std::lround(1e4 * xs)});
+  if (!std::isfinite(delta) || it == m.end()) return std::nullopt;
+  return it->second;
+}
+
+// The unloading branch of a series.tsv as `jamlines transitions` reads it: n_L, n_S, and the
+// quantisation floors 1/(N sqrt 12) of each fraction.
+std::pair<TransitionInput, TransitionOptions> unloading_input(const std::string& path) {
+  const auto t = read_series_tsv(path);
+  TransitionInput in;
+  TransitionOptions opt;
+  for (std::size_t r = 0; r < t.size(); ++r) {
+    if (t.phase[r] != "unloading") continue;
+    in.phi.push_back(t.at(r, "phi"));
+    in.n_l.push_back(t.at(r, "n_L"));
+    in.n_s.push_back(t.at(r, "n_S"));
+    opt.noise_floor_l = 1.0 / (t.at(r, "N_L") * std::sqrt(12.0));
+    opt.noise_floor_s = 1.0 / (t.at(r, "N_S") * std::sqrt(12.0));
+  }
+  return {in, opt};
+}
+
+}  // namespace
+
+// Every series in the directory (read when the test runs, so newly kept series count without
+// a rebuild).
+TEST(KeptSeries, EachHasTheTransitionsOfThePapersDiagram) {
+  const auto names = kept_series();
+  ASSERT_FALSE(names.empty()) << (kPaper / "series") << " holds no series";
+  std::map<int, int> by_count;
+  for (const auto& name : names) {
+    SCOPED_TRACE(name);
+    const auto expected = expected_for(name);
+    ASSERT_TRUE(expected) << name << ": no entry in transition_expected.tsv";
+    ++by_count[*expected];
+    const auto [in, opt] = unloading_input((kPaper / "series" / (name + ".tsv")).string());
+    const auto r = find_transitions(in, opt);
+    EXPECT_EQ(r.second ? 2 : 1, *expected) << r.second_verdict;
+    if (*expected == 2 && r.second) {
+      // The second transition lies well above the first, towards the Furnas limit 0.87 (Fig. 5).
+      EXPECT_GT(r.second->phi_j - r.first.phi_j, 0.05);
+      EXPECT_LT(r.second_check.candidate->small_ratio_at_first, 0.5);
+    }
+  }
+  // The check needs both kinds of point: one transition and two.
+  EXPECT_GT(by_count[1], 0) << "no kept series with one transition";
+  EXPECT_GT(by_count[2], 0) << "no kept series with two transitions";
 }
 
 // ------------------------------------------------------------------------------------

@@ -1,6 +1,8 @@
 // box: validation of the edges; the hot members are inline in box.hpp.
 #include "formats/box.hpp"
 
+#include <fmt/core.h>
+
 #include <stdexcept>
 #include <string>
 
@@ -13,6 +15,12 @@ Box::Box(const Vec3& edges) : edges_(edges) {
                                   std::to_string(edges[a]));
     inv_[a] = 1.0 / edges[a];
   }
+}
+
+std::string far_outside_message(const Box& box, const Vec3& x) {
+  return fmt::format("position ({:g}, {:g}, {:g}) lies {:.3g} box edges outside the box (more than {:g}): a broken "
+                     "coordinate, not a periodic image",
+                     x[0], x[1], x[2], box.edges_away(x), Box::kMaxEdgesAway);
 }
 
 }  // namespace jamlines

@@ -1,8 +1,10 @@
 // box: the periodic orthorhombic simulation box shared by producer and analysis.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <string>
 
 namespace jamlines {
 
@@ -11,6 +13,10 @@ using Vec3 = std::array<double, 3>;
 /// Periodic cuboid [0, L_x) x [0, L_y) x [0, L_z), double precision throughout
 /// (near phi_J overlaps are ~1e-6 of a diameter). Edges in units of 2 r_L.
 /// Readers of foreign dumps shift their origin to 0.
+class Box;
+/// For the readers' error: "position (x, y, z) lies A box edges outside the box ...".
+std::string far_outside_message(const Box& box, const std::array<double, 3>& x);
+
 class Box {
  public:
   Box() = default;
@@ -38,6 +44,21 @@ class Box {
       if (x[a] < 0.0) x[a] = 0.0;
     }
     return x;
+  }
+  /// Readers refuse a position more than this many edges away from the box: wrapping it
+  /// would leave an error above ~2e-10 of an edge (ulp of 1e6 edges), and such a value is a
+  /// broken coordinate (1e300), not a periodic image.
+  static constexpr double kMaxEdgesAway = 1e6;
+  /// The largest distance of `x` from the box along an axis, in units of that axis' edge
+  /// (0 inside [0, L)); +inf for a non-finite coordinate.
+  double edges_away(const Vec3& x) const {
+    double worst = 0.0;
+    for (std::size_t a = 0; a < 3; ++a) {
+      if (!std::isfinite(x[a])) return HUGE_VAL;
+      const double away = x[a] < 0.0 ? -x[a] : x[a] - edges_[a];
+      worst = std::max(worst, away * inv_[a]);
+    }
+    return worst;
   }
   /// The same box with every edge multiplied by `factor` (> 0).
   Box scaled(double factor) const { return Box({edges_[0] * factor, edges_[1] * factor, edges_[2] * factor}); }

@@ -14,6 +14,7 @@
 #include "formats/error.hpp"
 #include "formats/hdf5_handle.hpp"
 #include "formats/journal_driver.hpp"
+#include "formats/read_options.hpp"
 
 namespace jamlines {
 namespace {
@@ -206,6 +207,20 @@ std::optional<std::vector<T>> read_per_particle(hid_t group, const std::string& 
 
 }  // namespace
 
+/// Why HDF5 cannot open a file that has its signature: cut short (its superblock says how
+/// long it should be), or broken.
+std::string unopenable_file(const std::string& path, const std::string& hdf5_error) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  const auto declared = hdf5::superblock_file_size(path);
+  const std::string why = hdf5_error.empty() ? "" : " (HDF5: " + hdf5_error + ")";
+  if (!ec && declared && size < *declared)
+    return "truncated HDF5 file: it has " + std::to_string(size) + " bytes, its superblock says " +
+           std::to_string(*declared) + " (a copy or transfer cut short?)" + why;
+  if (!declared) return "not a readable HDF5 file: an HDF5 signature but no valid superblock after it" + why;
+  return "cannot open the HDF5 file: its metadata is damaged" + why;
+}
+
 struct H5mdReader::Impl {
   std::string path;
   File file;
@@ -215,6 +230,7 @@ struct H5mdReader::Impl {
   RunInfo info;
   std::size_t frames = 0;
   Element position;
+  bool position_float32 = false;  ///< stored as float32: positions carry its rounding
   std::optional<Element> velocity;
   std::vector<std::ptrdiff_t> velocity_index;
   // Box: one for the run, or per frame from a time-dependent edges element.
@@ -254,7 +270,7 @@ void H5mdReader::Impl::open_file() {
     file = File(hdf5::open_swmr_read(path));
     if (!file) {
       hdf5::last_error();
-      throw FormatError(path, "cannot open HDF5 file (HDF5: " + first + ")");
+      throw FormatError(path, unopenable_file(path, first));
     }
     warnings.push_back("file was not closed by its writer (killed, or still writing): reading the frames it completed");
   }
@@ -372,6 +388,12 @@ void H5mdReader::Impl::read_species_radius(hid_t pg, std::size_t n) {
   info.species.assign(n, Species::Large);
   if (species) {
     for (std::size_t i = 0; i < n; ++i) info.species[i] = (*species)[i] == 1 ? Species::Small : Species::Large;
+    if (const auto bad = species_size_conflict(info.radius, info.species))
+      throw FormatError(path, where + "/species makes small particles larger than large ones (particle " +
+                                  std::to_string(bad->first) + ", small, has radius " +
+                                  std::to_string(info.radius[bad->first]) + "; particle " + std::to_string(bad->second) +
+                                  ", large, has " + std::to_string(info.radius[bad->second]) +
+                                  "): jamlines' codes are 0 large, 1 small");
     return;
   }
   // Species from the radii: two distinct radii, the larger is Large; one radius, all Large.
@@ -443,6 +465,10 @@ void H5mdReader::Impl::read_particles() {
   position = std::move(*pos);
   if (position.dims.size() != 3 || position.dims[2] != 3)
     throw FormatError(path, where + "/position/value must be [T][N][3], is " + shape(position.dims));
+  {
+    const hdf5::Datatype t(H5Dget_type(position.value.get()));
+    position_float32 = t && H5Tget_class(t.get()) == H5T_FLOAT && H5Tget_size(t.get()) <= 4;
+  }
   frames = position.length;
   if (position.dims[0] != frames)
     warnings.push_back(where + "/position has " + std::to_string(position.dims[0]) + " values but " +
@@ -572,6 +598,7 @@ Frame H5mdReader::read_frame(std::size_t k) {
     fr.box = make_box(edges_from(v, r.edges_matrix, r.path, fk), r.path, fk);
   }
   fr.position.resize(n);
+  double largest = 0.0;  // largest |coordinate| outside the box, for the float32 resolution
   read_row(r.position.value.get(), r.position.dims, k, H5T_NATIVE_DOUBLE, fr.position.data(), r.path, "position", fk);
   for (std::size_t i = 0; i < n; ++i) {
     Vec3& x = fr.position[i];
@@ -579,8 +606,17 @@ Frame H5mdReader::read_frame(std::size_t k) {
       throw FormatError(r.path, "particle " + std::to_string(i) + ": position is not finite", fk);
     // Other writers may store unwrapped images or a box centred on 0.
     if (x[0] < 0.0 || x[1] < 0.0 || x[2] < 0.0 || x[0] >= fr.box.edge(0) || x[1] >= fr.box.edge(1) ||
-        x[2] >= fr.box.edge(2))
+        x[2] >= fr.box.edge(2)) {
+      if (fr.box.edges_away(x) > Box::kMaxEdgesAway)
+        throw FormatError(r.path, "particle " + std::to_string(i) + ": " + far_outside_message(fr.box, x), fk);
+      largest = std::max({largest, std::fabs(x[0]), std::fabs(x[1]), std::fabs(x[2])});
       x = fr.box.wrap(x);
+    }
+  }
+  // float32 positions are rounded to their ulp at the largest coordinate.
+  if (r.position_float32) {
+    for (const auto& e : fr.box.edges()) largest = std::max(largest, e);
+    fr.position_resolution = std::ldexp(1.0, std::ilogb(largest) - 23);
   }
   if (r.velocity && r.velocity_index[k] >= 0) {
     fr.velocity.resize(n);

@@ -4,6 +4,7 @@
 #include "formats/journal_driver.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 
 namespace jamlines::hdf5 {
@@ -36,6 +37,34 @@ hid_t open_swmr_read(const std::string& path) {
   if (!fapl || !use_journal_driver(fapl.get()) || H5Pset_metadata_read_attempts(fapl.get(), 16) < 0)
     return H5I_INVALID_HID;
   return H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl.get());
+}
+
+std::optional<std::uint64_t> superblock_file_size(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) return std::nullopt;
+  static constexpr unsigned char kSignature[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+  unsigned char sb[64];
+  std::optional<std::uint64_t> size;
+  // The superblock is at 0 or after a user block of 512, 1024, 2048, ... bytes.
+  for (long at = 0; at <= (1L << 30) && !size; at = at == 0 ? 512 : at * 2) {
+    if (std::fseek(f, at, SEEK_SET) != 0 || std::fread(sb, 1, sizeof sb, f) < 24) break;
+    if (std::memcmp(sb, kSignature, 8) != 0) continue;
+    const unsigned version = sb[8];
+    // Versions 0 and 1: byte 13 the size of offsets, addresses from 24 (v0) or 28 (v1):
+    // base, free space, end of file. Versions 2 and 3: byte 9, addresses from 12: base,
+    // superblock extension, end of file.
+    const std::size_t width = version <= 1 ? sb[13] : sb[9];
+    const std::size_t first = version == 0 ? 24 : version == 1 ? 28 : 12;
+    if (version > 3 || (width != 4 && width != 8) || first + 3 * width > sizeof sb) break;
+    const auto address = [&](std::size_t k) {
+      std::uint64_t v = 0;
+      for (std::size_t b = width; b-- > 0;) v = (v << 8) | sb[first + k * width + b];  // little endian
+      return v;
+    };
+    size = address(0) + address(2);
+  }
+  std::fclose(f);
+  return size;
 }
 
 bool exists(hid_t loc, const std::string& path) {

@@ -67,6 +67,11 @@ hid_t open_read(const std::string& path);
 /// test); 16 attempts sleep at most ~65 us, enough for a writer that is mid-flush.
 hid_t open_swmr_read(const std::string& path);
 
+/// The size in bytes the file's superblock says it has (base address + end-of-file
+/// address, superblock versions 0-3), read without the HDF5 library, so that a file HDF5
+/// cannot open can be called truncated; nullopt when no superblock is found.
+std::optional<std::uint64_t> superblock_file_size(const std::string& path);
+
 /// True when `path` (relative to `loc`, "a/b/c") names an existing object; checks every
 /// component so that a missing intermediate group is not an HDF5 failure.
 bool exists(hid_t loc, const std::string& path);

@@ -10,6 +10,7 @@
 #include <numeric>
 #include <optional>
 #include <stdexcept>
+#include <unordered_map>
 
 #include "formats/error.hpp"
 #include "formats/read_options.hpp"
@@ -140,6 +141,39 @@ std::optional<std::string_view> next_nonblank(Src& src) {
   }
 }
 
+/// The last white-space separated field of a line.
+std::string_view last_token(std::string_view line) {
+  line = text::trim(line);
+  std::size_t b = line.size();
+  while (b > 0 && !text::is_space(line[b - 1])) --b;
+  return line.substr(b);
+}
+
+/// A warning when the steps repeat or go back: several dumps concatenated, or a run
+/// restarted into the same file; the frames stay readable by index.
+std::optional<std::string> step_order_warning(const std::vector<std::int64_t>& steps) {
+  std::unordered_map<std::int64_t, std::size_t> first;
+  std::size_t repeated = 0;
+  std::optional<std::pair<std::size_t, std::size_t>> example;
+  std::optional<std::size_t> back;
+  for (std::size_t k = 0; k < steps.size(); ++k) {
+    const auto [it, fresh] = first.emplace(steps[k], k);
+    if (!fresh) {
+      ++repeated;
+      if (!example) example = {it->second, k};
+    }
+    if (k > 0 && steps[k] < steps[k - 1] && !back) back = k;
+  }
+  if (example)
+    return fmt::format("{} frame(s) repeat the step of an earlier frame (step {} is frames {} and {}): several "
+                       "dumps concatenated? --step refuses a repeated step; select frames by index (--frame)",
+                       repeated, steps[example->second], example->first, example->second);
+  if (back)
+    return fmt::format("the steps go back at frame {} (step {} after {}): several dumps concatenated?", *back,
+                       steps[*back], steps[*back - 1]);
+  return std::nullopt;
+}
+
 enum class PositionKind { Plain, Unwrapped, Scaled, ScaledUnwrapped };
 
 /// Where each needed column is (-1 = absent).
@@ -195,6 +229,7 @@ struct LammpsDumpReader::Parsed {
   std::vector<double> radius;
   std::vector<Vec3> position;  // wrapped into [0, L)
   std::vector<Vec3> velocity;
+  double position_resolution = 0.0;  // from the digits written (text::DecimalResolution)
 };
 
 bool LammpsDumpReader::looks_like(std::string_view head) {
@@ -260,6 +295,17 @@ void LammpsDumpReader::build_index() {
     if (h.flags_missing && frame == 0)
       warnings_.push_back(path_ + ": ITEM: BOX BOUNDS has no boundary flags: the box is taken as periodic");
     const std::size_t ncols = h.columns.size();
+    const std::uint64_t atoms_offset = lr.end_offset();
+    const std::int64_t atoms_line = lr.line_number() + 1;
+    // A short frame at the end is a truncation only if the lines that are there are atom lines.
+    const auto refuse_garbage = [&] {
+      if (const auto m = text::first_misfit_line(path_, atoms_offset, lr.end_offset() - atoms_offset, atoms_line, ncols))
+        throw FormatError(path_,
+                          fmt::format("expected {} columns ({}), got {}: not an atom line, so the frame is not merely "
+                                      "cut short",
+                                      ncols, fmt::join(h.columns, " "), m->fields),
+                          frame, m->line);
+    };
     std::int64_t got = 0;
     std::string_view last;
     while (got < *h.n) {
@@ -272,18 +318,37 @@ void LammpsDumpReader::build_index() {
       ++got;
     }
     if (got < *h.n) {
+      refuse_garbage();
       truncated(fmt::format("{} of {} atom lines", got, *h.n));
       break;
     }
-    // A last line without '\n' and with too few fields was cut while being written.
+    // A last line without '\n' was cut while being written: with too few fields plainly,
+    // with all of them possibly inside its last number (-7.56 of -7.56546). LAMMPS ends every
+    // line with '\n', so such a frame is dropped; a file of that one frame is kept, saying so.
     if (!lr.had_newline() && text::count_fields(last) < ncols) {
+      refuse_garbage();
       truncated(fmt::format("its last atom line, line {}, is cut", lr.line_number()));
       break;
     }
+    if (!lr.had_newline() && frame > 0) {
+      truncated(fmt::format("its last atom line, line {}, has no final newline: cut inside its last number?",
+                            lr.line_number()));
+      break;
+    }
+    if (!lr.had_newline())
+      warnings_.push_back(FormatError(path_,
+                                      fmt::format("the file ends without a newline: the last number of line {}, {}, "
+                                                  "is taken as complete",
+                                                  lr.line_number(), quoted(last_token(last))),
+                                      frame)
+                              .what());
     fi.size = lr.end_offset() - fi.offset;
     fi.step = *h.step;
     index_.push_back(fi);
   }
+  std::vector<std::int64_t> steps(index_.size());
+  for (std::size_t k = 0; k < index_.size(); ++k) steps[k] = index_[k].step;
+  if (auto w = step_order_warning(steps)) warnings_.push_back(path_ + ": " + *w);
   if (!any_content) throw FormatError(path_, "empty file");
   if (index_.empty()) throw FormatError(path_, "no complete frame: " + warnings_.back());
 }
@@ -341,6 +406,9 @@ void LammpsDumpReader::parse(std::size_t k, Parsed& out) {
     return *v;
   };
   const Vec3& L = out.box.edges();
+  // Scaled coordinates are fractions of the edge measured from lo; the others are absolute.
+  const bool scaled = c.kind == PositionKind::Scaled || c.kind == PositionKind::ScaledUnwrapped;
+  text::DecimalResolution digits;
   for (std::size_t i = 0; i < n; ++i) {
     const auto l = cur.next();
     const std::int64_t line = cur.line_number();
@@ -362,14 +430,16 @@ void LammpsDumpReader::parse(std::size_t k, Parsed& out) {
     Vec3 p{};
     for (std::size_t a = 0; a < 3; ++a) {
       const double v = number(static_cast<std::size_t>(c.pos[a]), line);
-      // Scaled coordinates are fractions of the edge measured from lo; the others are absolute.
-      const bool scaled = c.kind == PositionKind::Scaled || c.kind == PositionKind::ScaledUnwrapped;
+      digits.add(tok[static_cast<std::size_t>(c.pos[a])]);
       p[a] = scaled ? v * L[a] : v - h.lo[a];
     }
+    if (out.box.edges_away(p) > Box::kMaxEdgesAway)
+      throw fail(line, fmt::format("atom id {}: {}", out.id[i], far_outside_message(out.box, p)));
     out.position[i] = out.box.wrap(p);
     if (out.has_velocity)
       for (std::size_t a = 0; a < 3; ++a) out.velocity[i][a] = number(static_cast<std::size_t>(c.vel[a]), line);
   }
+  out.position_resolution = digits.resolution() * (scaled ? *std::max_element(L.begin(), L.end()) : 1.0);
 }
 
 void LammpsDumpReader::init_run_info(const Parsed& f) {
@@ -421,6 +491,13 @@ void LammpsDumpReader::init_run_info(const Parsed& f) {
         throw FormatError(path_, fmt::format("atom type {} is not in the type map", types_[i]), 0, row_line(i));
       info_.species[i] = it->second;
     }
+    if (const auto bad = species_size_conflict(info_.radius, info_.species))
+      throw FormatError(path_,
+                        fmt::format("the type map makes small particles larger than large ones (type {} = S has "
+                                    "radius {:g}, type {} = L has {:g}: delta = {:.3g} > 1): swap L and S in the map",
+                                    types_[bad->first], info_.radius[bad->first], types_[bad->second],
+                                    info_.radius[bad->second], info_.radius[bad->first] / info_.radius[bad->second]),
+                        0);
   } else {
     try {
       info_.species = species_from_radius(info_.radius);
@@ -446,6 +523,7 @@ Frame LammpsDumpReader::read_frame(std::size_t k) {
   out.step = *f.header.step;
   out.time = f.header.time ? *f.header.time : static_cast<double>(out.step) * options_.dt;
   out.box = f.box;
+  out.position_resolution = f.position_resolution;
   out.position.resize(n);
   if (f.has_velocity) out.velocity.resize(n);
   std::vector<char> seen(n, 0);

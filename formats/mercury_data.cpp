@@ -103,6 +103,30 @@ MercuryDataReader::MercuryDataReader(const std::string& path, const ReadOptions&
   if (options_.dt > 0.0) info_.parameters.set("dt", options_.dt);
 }
 
+/// A header line among the particle lines of frame k means its N is larger than its lines:
+/// the next header was counted as a particle (a frame with more lines than N fails at the
+/// next header instead, and parse_header says so).
+void MercuryDataReader::refuse_swallowed_header(const FrameIndex& fi, std::int64_t k, std::int64_t n) const {
+  const auto m = text::first_misfit_line(path_, fi.body, fi.offset + fi.size - fi.body, fi.first_line + 1, kParticleFields);
+  if (m && m->fields == kHeaderFields)
+    throw FormatError(path_,
+                      fmt::format("read as a particle of frame {}, this line has the 8 fields of a header: frame {} has "
+                                  "fewer particle lines than its N = {}",
+                                  k, k, n),
+                      k, m->line);
+}
+
+/// A frame cut short at the end of the file is a truncation only if the lines that are
+/// there, up to byte `end` of the frame, are particle lines.
+void MercuryDataReader::refuse_garbage(const FrameIndex& fi, std::int64_t k, std::uint64_t end) const {
+  if (const auto m = text::first_misfit_line(path_, fi.body, fi.offset + end - fi.body, fi.first_line + 1, kParticleFields))
+    throw FormatError(path_,
+                      fmt::format("expected 14 columns (x y z vx vy vz r ax ay az wx wy wz info), got {}: not a "
+                                  "particle line, so the frame is not merely cut short",
+                                  m->fields),
+                      k, m->line);
+}
+
 void MercuryDataReader::build_index() {
   text::LineReader lr(path_);
   std::optional<std::int64_t> n0;
@@ -122,11 +146,13 @@ void MercuryDataReader::build_index() {
     try {
       h = parse_header(*line, path_, frame, lr.line_number());
     } catch (const FormatError&) {
+      if (frame > 0) refuse_swallowed_header(index_.back(), frame - 1, *n0);
       if (!header_cut || frame == 0) throw;
       // A header line cut at the end of the file: the frame never began.
       warnings_.push_back(FormatError(path_, "truncated last frame ignored (its header line is cut)", frame).what());
       break;
     }
+    fi.body = lr.end_offset();
     if (!n0) n0 = h.n;
     if (h.n != *n0)
       throw FormatError(path_, fmt::format("the particle count N changes from {} (frame 0) to {}", *n0, h.n), frame,
@@ -140,18 +166,32 @@ void MercuryDataReader::build_index() {
       ++got;
     }
     if (got < h.n) {
+      refuse_garbage(fi, frame, lr.end_offset() - fi.offset);
       warnings_.push_back(
           FormatError(path_, fmt::format("truncated last frame ignored ({} of {} particle lines)", got, h.n), frame).what());
       break;
     }
-    if (!lr.had_newline() && text::count_fields(last) < kParticleFields) {
+    // A last line without '\n' was cut while being written, perhaps inside its last number
+    // (as in the LAMMPS reader): dropped, unless it is the only frame (kept, saying so).
+    if (!lr.had_newline() && (text::count_fields(last) < kParticleFields || frame > 0)) {
+      refuse_garbage(fi, frame, lr.end_offset() - fi.offset);
       warnings_.push_back(FormatError(path_,
-                                      fmt::format("truncated last frame ignored (its last line, line {}, is cut)",
-                                                  lr.line_number()),
+                                      fmt::format("truncated last frame ignored (its last line, line {}, is cut{})",
+                                                  lr.line_number(),
+                                                  text::count_fields(last) < kParticleFields
+                                                      ? ""
+                                                      : ": it has no final newline"),
                                       frame)
                               .what());
       break;
     }
+    if (!lr.had_newline())
+      warnings_.push_back(FormatError(path_,
+                                      fmt::format("the file ends without a newline: the last number of line {} is "
+                                                  "taken as complete",
+                                                  lr.line_number()),
+                                      frame)
+                              .what());
     fi.size = lr.end_offset() - fi.offset;
     index_.push_back(fi);
   }
@@ -179,6 +219,7 @@ void MercuryDataReader::parse(std::size_t k, Parsed& out) {
   out.position.resize(n);
   out.velocity.resize(n);
   std::array<std::string_view, kParticleFields + 1> tok;
+  text::DecimalResolution digits;
   for (std::size_t i = 0; i < n; ++i) {
     const auto l = cur.next();
     const std::int64_t ln = cur.line_number();
@@ -197,7 +238,11 @@ void MercuryDataReader::parse(std::size_t k, Parsed& out) {
       v[c] = *d;
     }
     if (!(v[6] > 0.0)) throw fail(ln, fmt::format("the radius must be > 0, got {:g}", v[6]));
-    out.position[i] = out.box.wrap({v[0] - h.lo[0], v[1] - h.lo[1], v[2] - h.lo[2]});
+    const Vec3 p{v[0] - h.lo[0], v[1] - h.lo[1], v[2] - h.lo[2]};
+    for (std::size_t c = 0; c < 3; ++c) digits.add(tok[c]);
+    if (out.box.edges_away(p) > Box::kMaxEdgesAway)
+      throw fail(ln, fmt::format("particle {}: {}", i, far_outside_message(out.box, p)));
+    out.position[i] = out.box.wrap(p);
     out.velocity[i] = {v[3], v[4], v[5]};
     out.radius[i] = v[6];
     if (!info_.radius.empty() && v[6] != info_.radius[i])
@@ -205,6 +250,7 @@ void MercuryDataReader::parse(std::size_t k, Parsed& out) {
                                  "must keep their order)",
                                  i, info_.radius[i], v[6]));
   }
+  out.position_resolution = digits.resolution();
 }
 
 Frame MercuryDataReader::read_frame(std::size_t k) {
@@ -216,6 +262,7 @@ Frame MercuryDataReader::read_frame(std::size_t k) {
   out.time = f.time;
   out.step = options_.dt > 0.0 ? static_cast<std::int64_t>(std::llround(f.time / options_.dt)) : static_cast<std::int64_t>(k);
   out.box = f.box;
+  out.position_resolution = f.position_resolution;
   out.position = std::move(f.position);
   out.velocity = std::move(f.velocity);
   return out;

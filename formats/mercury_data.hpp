@@ -57,14 +57,18 @@ class MercuryDataReader : public TrajectoryReader {
   struct FrameIndex {
     std::uint64_t offset = 0, size = 0;  ///< byte range of the frame in the file
     std::int64_t first_line = 0;         ///< 1-based line number of its header
+    std::uint64_t body = 0;              ///< byte offset of its first particle line
   };
   struct Parsed {
     double time = 0.0;
+    double position_resolution = 0.0;  ///< from the digits written (text::DecimalResolution)
     Box box;
     std::vector<double> radius;
     std::vector<Vec3> position, velocity;
   };
   void build_index();
+  void refuse_swallowed_header(const FrameIndex& fi, std::int64_t k, std::int64_t n) const;
+  void refuse_garbage(const FrameIndex& fi, std::int64_t k, std::uint64_t end) const;
   void parse(std::size_t k, Parsed& out);
 
   std::string path_;

@@ -91,4 +91,16 @@ std::vector<Species> species_from_radius(const std::vector<double>& radius) {
   return s;
 }
 
+std::optional<std::pair<std::size_t, std::size_t>> species_size_conflict(const std::vector<double>& radius,
+                                                                        const std::vector<Species>& species) {
+  std::optional<std::size_t> small, large;
+  for (std::size_t i = 0; i < radius.size() && i < species.size(); ++i) {
+    auto& pick = species[i] == Species::Small ? small : large;
+    const bool better = species[i] == Species::Small ? !pick || radius[i] > radius[*pick] : !pick || radius[i] < radius[*pick];
+    if (better) pick = i;
+  }
+  if (small && large && radius[*small] > radius[*large]) return std::pair{*small, *large};
+  return std::nullopt;
+}
+
 }  // namespace jamlines

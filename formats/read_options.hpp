@@ -3,6 +3,8 @@
 #pragma once
 
 #include <map>
+#include <optional>
+#include <utility>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -29,5 +31,12 @@ void validate(const ReadOptions& options);
 /// all Large; more than two -> std::invalid_argument (the caller names the file), since
 /// a polydisperse packing has no two species to compare without a map.
 std::vector<Species> species_from_radius(const std::vector<double>& radius);
+
+/// A small particle larger than a large one (delta = r_S / r_L > 1) means the species were
+/// named the wrong way round (a type map 1:S,2:L for types of radius 0.5 and 0.2): returns
+/// the indices (small, large) of the largest small and the smallest large particle when
+/// r_small > r_large, for the reader's error; nullopt when the species are consistent.
+std::optional<std::pair<std::size_t, std::size_t>> species_size_conflict(const std::vector<double>& radius,
+                                                                        const std::vector<Species>& species);
 
 }  // namespace jamlines

@@ -84,6 +84,10 @@ struct Frame {
   std::vector<Vec3> position;  ///< units of 2 r_L, wrapped into [0, L)
   std::vector<Vec3> velocity;  ///< units of 2 r_L / t_u; empty if absent
   std::map<std::string, double> observables;
+  /// The step in which the source writes a coordinate, in the frame's length unit, as the
+  /// reader estimates it (text dumps: from the digits written; float32 H5MD: its ulp at the
+  /// largest coordinate); 0 = exact doubles (jamlines' own files).
+  double position_resolution = 0.0;
 
   /// phi = solid volume / V.
   double volume_fraction(const RunInfo& info) const { return info.solid_volume() / box.volume(); }

@@ -3,7 +3,9 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <charconv>
 #include <cstring>
 #include <filesystem>
@@ -94,6 +96,24 @@ void read_range(const std::string& path, std::uint64_t offset, std::uint64_t siz
   if (got != size) throw FormatError(path, "file became shorter since it was opened");
 }
 
+std::optional<MisfitLine> first_misfit_line(const std::string& path, std::uint64_t offset, std::uint64_t size,
+                                            std::int64_t first_line, std::size_t fields) {
+  std::string block;
+  read_range(path, offset, size, block);
+  // A last line without '\n' was cut while being written: it may have fewer fields.
+  const std::int64_t cut_line =
+      !block.empty() && block.back() != '\n'
+          ? first_line + static_cast<std::int64_t>(std::count(block.begin(), block.end(), '\n'))
+          : -1;
+  LineCursor cur(block, first_line);
+  for (auto l = cur.next(); l; l = cur.next()) {
+    const std::size_t n = count_fields(*l);
+    if (n == fields || (cur.line_number() == cut_line && n < fields)) continue;
+    return MisfitLine{cur.line_number(), n};
+  }
+  return std::nullopt;
+}
+
 std::string_view trim(std::string_view s) {
   std::size_t b = 0, e = s.size();
   while (b < e && is_space(s[b])) ++b;
@@ -159,6 +179,42 @@ std::optional<std::int64_t> to_int(std::string_view t) {
   const auto res = std::from_chars(t.data(), t.data() + t.size(), v);
   if (res.ec != std::errc() || res.ptr != t.data() + t.size()) return std::nullopt;
   return v;
+}
+
+void DecimalResolution::add(std::string_view t) {
+  std::size_t i = 0;
+  if (i < t.size() && (t[i] == '+' || t[i] == '-')) ++i;
+  int before_point = 0, digits = 0, first_nonzero = -1;
+  bool point = false;
+  for (; i < t.size(); ++i) {
+    const char c = t[i];
+    if (c == '.' && !point) {
+      point = true;
+    } else if (c >= '0' && c <= '9') {
+      if (first_nonzero < 0 && c != '0') first_nonzero = digits;
+      ++digits;
+      if (!point) ++before_point;
+    } else {
+      break;
+    }
+  }
+  if (first_nonzero < 0) return;  // zero, or no digits: says nothing about the precision
+  int exponent = 0;
+  if (i < t.size()) {
+    if (t[i] != 'e' && t[i] != 'E') return;
+    const auto e = to_int(t.substr(i + 1));
+    if (!e || *e < -400 || *e > 400) return;
+    exponent = static_cast<int>(*e);
+  }
+  const int significant = digits - first_nonzero;
+  const int lead = before_point - 1 - first_nonzero + exponent;
+  max_significant_ = any_ ? std::max(max_significant_, significant) : significant;
+  max_lead_ = any_ ? std::max(max_lead_, lead) : lead;
+  any_ = true;
+}
+
+double DecimalResolution::resolution() const {
+  return any_ ? std::pow(10.0, max_lead_ + 1 - max_significant_) : 0.0;
 }
 
 std::string quoted(std::string_view token) {

@@ -51,6 +51,18 @@ class LineReader {
 /// when the file has become shorter.
 void read_range(const std::string& path, std::uint64_t offset, std::uint64_t size, std::string& out);
 
+/// A frame that ends early at the end of a file is a truncation only when every line of it
+/// that is there has the `fields` columns of a record (the last one may have fewer: cut).
+/// Returns the 1-based number and field count of the first line in bytes [offset,
+/// offset + size) of `path` that does not (the block's first line is file line
+/// `first_line`), so that garbage is reported as such; nullopt when the lines fit.
+struct MisfitLine {
+  std::int64_t line = 0;
+  std::size_t fields = 0;
+};
+std::optional<MisfitLine> first_misfit_line(const std::string& path, std::uint64_t offset, std::uint64_t size,
+                                            std::int64_t first_line, std::size_t fields);
+
 /// Splits a block of text into lines in place: each call to next() returns the next line
 /// (no '\n', no trailing '\r'). `first_line` is the file's number of the block's first line.
 class LineCursor {
@@ -98,6 +110,24 @@ std::size_t split_exact(std::string_view line, std::string_view* out, std::size_
 std::optional<double> to_double(std::string_view token);
 /// Parses the whole token as a base-10 integer (a leading '+' allowed).
 std::optional<std::int64_t> to_int(std::string_view token);
+
+/// How finely a text dump writes its numbers, estimated from the digits present: a writer
+/// with P significant digits (LAMMPS's default %g: 6) rounds a number whose leading digit
+/// is at 10^e to a step of 10^(e + 1 - P). Fed every coordinate of a frame, it returns the
+/// step of the largest ones: the frame's coordinate resolution.
+class DecimalResolution {
+ public:
+  /// Counts the token's significant digits (leading zeros excluded, trailing zeros
+  /// included) and the exponent of its leading digit; zeros and non-decimals are skipped.
+  void add(std::string_view token);
+  /// 10^(largest leading exponent + 1 - most significant digits); 0 before any add().
+  double resolution() const;
+
+ private:
+  int max_significant_ = 0;
+  int max_lead_ = 0;
+  bool any_ = false;
+};
 
 /// For messages: the token in quotes, cut to a readable length.
 std::string quoted(std::string_view token);

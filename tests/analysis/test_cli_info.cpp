@@ -149,11 +149,14 @@ TEST_F(CliInfo, BadFileGivesOneLineAndExit1) {
   expect_one_line_error(run("info --type-radius 1:-2 '" + kData + "/sample.lammpstrj'"), {"--type-radius", "> 0"});
 }
 
-TEST_F(CliInfo, TypeMapOverridesRadiusRule) {
-  const Result r = run("info --type-map 1:S,2:L --json '" + kData + "/sample.lammpstrj'");
+TEST_F(CliInfo, TypeMapOverridesRadiusRuleButNeverMakesSmallLarger) {
+  // Both types large: the map wins over the radius rule (two radii, larger = L).
+  const Result r = run("info --type-map 1:L,2:L --json '" + kData + "/sample.lammpstrj'");
   ASSERT_EQ(r.rc, 0) << r.err;
-  // Type 1 (radius 0.5) named small: r_S > r_L and delta = 0.5 / 0.2.
-  EXPECT_NE(r.out.find("\"delta\": 2.5"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"n_small\": 0"), std::string::npos) << r.out;
+  // Type 1 (radius 0.5) named small, type 2 (0.2) large: delta would be 2.5.
+  expect_one_line_error(run("info --type-map 1:S,2:L '" + kData + "/sample.lammpstrj'"),
+                        {"sample.lammpstrj", "type 1 = S has radius 0.5", "type 2 = L has 0.2", "swap L and S"});
 }
 
 }  // namespace

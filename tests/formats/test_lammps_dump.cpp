@@ -8,6 +8,7 @@
 
 #include "formats/error.hpp"
 #include "formats/read_options.hpp"
+#include "formats/text_scan.hpp"
 #include "tests/formats/text_dump_fixtures.hpp"
 
 namespace jamlines {
@@ -236,6 +237,9 @@ INSTANTIATE_TEST_SUITE_P(
     Cuts, LammpsTruncated,
     ::testing::Values(TruncCase{"missing_atom_line", 1, 0, "5 of 6 atom lines"},
                       TruncCase{"cut_inside_last_line", 0, 40, "line 45, is cut"},
+                      // The last vz, 17 digits, loses its final digits and its '\n': still 9 fields.
+                      TruncCase{"cut_inside_last_number", 0, 4, "line 45, has no final newline"},
+                      TruncCase{"no_final_newline", 0, 1, "line 45, has no final newline"},
                       TruncCase{"cut_two_lines_and_more", 2, 30, "4 of 6 atom lines"},  // the cut line counts
                       TruncCase{"only_atoms_item_left", 6, 0, "0 of 6 atom lines"},
                       TruncCase{"cut_inside_box_bounds", 10, 5, "header: line 35 is cut"},
@@ -339,9 +343,112 @@ INSTANTIATE_TEST_SUITE_P(
                 {"frame 0", "line 6", "not finite"}},
         BadCase{"atoms_before_box", "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n2\n" + kCols + kAtoms,
                 {"frame 0", "line 5", "without ITEM: BOX BOUNDS"}},
+        BadCase{"far_outside_the_box", header(0, 2) + kCols + "1 1 0.5 1e300 0.5 0.5\n2 2 0.2 1.5 1.5 1.5\n",
+                {"frame 0", "line 10", "atom id 1", "(1e+300, 0.5, 0.5)", "box edges outside the box"}},
+        BadCase{"far_outside_in_frame_1", kGood + header(10, 2) + kCols + "1 1 0.5 0.5 0.5 0.5\n2 2 0.2 1.5 -3e7 1.5\n",
+                {"frame 1", "line 22", "atom id 2", "1.5e+07 box edges outside"}},
+        BadCase{"garbage_in_a_short_last_frame", kGood + header(10, 2) + kCols + "hello world\n",
+                {"frame 1", "line 21", "got 2", "not an atom line"}},
+        BadCase{"garbage_before_a_cut_line", kGood + header(10, 2) + kCols + "hello\n1 1 0.5",
+                {"frame 1", "line 21", "got 1", "not an atom line"}},
         BadCase{"only_truncated_frame", header(0, 2) + kCols + "1 1 0.5 0.5 0.5 0.5\n",
                 {"no complete frame", "1 of 2 atom lines"}}),
     [](const auto& p) { return std::string(p.param.name); });
+
+TEST(LammpsDump, AOneFrameFileWithoutFinalNewlineIsKeptSayingSo) {
+  TempDir dir;
+  const std::string path = dir.write("one.lammpstrj", kGood.substr(0, kGood.size() - 1));
+  LammpsDumpReader r(path);
+  ASSERT_EQ(r.frame_count(), 1u);
+  ASSERT_FALSE(r.warnings().empty());
+  EXPECT_TRUE(contains_all(r.warnings().front(), {path, "frame 0", "without a newline", "line 11", "'1.5'",
+                                                  "taken as complete"}));
+  EXPECT_EQ(r.read_frame(0).position[1][2], 1.5);
+}
+
+TEST(LammpsDump, FarOutsideButRecoverableImagesAreWrapped) {
+  // 1e5 edges away is a long unwrapped trajectory, not a broken coordinate: wrapped exactly
+  // enough (the box edge is 2, the image 0.5 + 2e5).
+  TempDir dir;
+  const std::string path =
+      dir.write("far.lammpstrj", header(0, 2) + kCols + "1 1 0.5 200000.5 0.5 0.5\n2 2 0.2 1.5 1.5 1.5\n");
+  LammpsDumpReader r(path);
+  EXPECT_NEAR(r.read_frame(0).position[0][0], 0.5, 1e-9);
+}
+
+TEST(LammpsDump, TypeMapThatMakesSmallParticlesLargerIsAnError) {
+  const Scene s = make_scene(6, 1);  // type 1 radius 0.5, type 2 radius 0.2
+  TempDir dir;
+  const std::string path = dir.write("d.lammpstrj", lammps_dump(s));
+  ReadOptions opt;
+  opt.type_species = parse_type_species("1:S,2:L");
+  try {
+    LammpsDumpReader r(path, opt);
+    FAIL() << "no error";
+  } catch (const FormatError& e) {
+    EXPECT_TRUE(contains_all(e.what(), {path, "type 1 = S has radius 0.5", "type 2 = L has 0.2", "delta = 2.5",
+                                        "swap L and S"}));
+  }
+  opt.type_species = parse_type_species("1:L,2:S");
+  EXPECT_DOUBLE_EQ(LammpsDumpReader(path, opt).info().size_ratio(), 0.4);
+}
+
+TEST(LammpsDump, RepeatedStepsWarnNamingTheFrames) {
+  const Scene s = make_scene(6, 2);  // steps 0 and 1000
+  TempDir dir;
+  DumpStyle style;
+  style.time_item = true;  // no warning about the time: the step warning is the only one
+  const std::string once = lammps_dump(s, style);
+  const std::string path = dir.write("twice.lammpstrj", once + once);
+  LammpsDumpReader r(path);
+  ASSERT_EQ(r.frame_count(), 4u);
+  ASSERT_EQ(r.warnings().size(), 1u);
+  EXPECT_TRUE(contains_all(r.warnings()[0], {path, "2 frame(s) repeat the step", "step 0 is frames 0 and 2",
+                                             "--frame"}));
+  // Steps that only go back (a restart from an earlier step) warn too.
+  Scene back = s;
+  back.frames[1].step = -5;
+  LammpsDumpReader r2(dir.write("back.lammpstrj", lammps_dump(back, style)));
+  ASSERT_EQ(r2.warnings().size(), 1u);
+  EXPECT_TRUE(contains_all(r2.warnings()[0], {"steps go back at frame 1", "step -5 after 0"}));
+  EXPECT_TRUE(LammpsDumpReader(dir.write("once.lammpstrj", once)).warnings().empty());
+}
+
+TEST(LammpsDump, PositionResolutionFromTheDigitsWritten) {
+  // %g (6 significant digits) in a box of edge 20: the largest coordinates step by 1e-4.
+  TempDir dir;
+  const std::string g6 = "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n3\nITEM: BOX BOUNDS pp pp pp\n0 20\n0 20\n0 20\n" +
+                         kCols + "1 1 0.5 12.3457 0.5 0.123457\n2 2 0.2 1.5 19.9876 1.23457e-05\n3 1 0.5 0 7 8.1\n";
+  EXPECT_DOUBLE_EQ(LammpsDumpReader(dir.write("g6.lammpstrj", g6)).read_frame(0).position_resolution, 1e-4);
+  // %.17g: about 1e-15 of 10.
+  const Scene s = make_scene(6, 1);
+  const double q = LammpsDumpReader(dir.write("g17.lammpstrj", lammps_dump(s))).read_frame(0).position_resolution;
+  EXPECT_GT(q, 0.0);
+  EXPECT_LT(q, 1e-14);
+  // Scaled coordinates: the step of the fraction times the edge.
+  const std::string xs = "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n2\nITEM: BOX BOUNDS pp pp pp\n0 20\n0 20\n0 20\n"
+                         "ITEM: ATOMS id type radius xs ys zs\n1 1 0.5 0.123 0.5 0.5\n2 2 0.2 0.75 0.25 0.625\n";
+  EXPECT_DOUBLE_EQ(LammpsDumpReader(dir.write("xs.lammpstrj", xs)).read_frame(0).position_resolution, 20e-3);
+}
+
+TEST(DecimalResolution, StepOfTheLastDigitOfTheLargestNumbers) {
+  const auto of = [](std::initializer_list<const char*> tokens) {
+    text::DecimalResolution d;
+    for (const char* t : tokens) d.add(t);
+    return d.resolution();
+  };
+  EXPECT_EQ(of({}), 0.0);
+  EXPECT_EQ(of({"0", "-0.000"}), 0.0);  // zeros say nothing
+  EXPECT_DOUBLE_EQ(of({"12.3456"}), 1e-4);
+  EXPECT_DOUBLE_EQ(of({"-7.56546"}), 1e-5);
+  EXPECT_DOUBLE_EQ(of({"1.23456e-05"}), 1e-10);
+  EXPECT_DOUBLE_EQ(of({"1.5E+02"}), 10.0);
+  EXPECT_DOUBLE_EQ(of({"0.00123"}), 1e-5);
+  EXPECT_DOUBLE_EQ(of({"+42"}), 1.0);
+  // %g drops trailing zeros: 1.5 among 6-digit numbers is still a 6-digit writer.
+  EXPECT_DOUBLE_EQ(of({"1.5", "3.14159", "19.9876"}), 1e-4);
+  EXPECT_EQ(of({"abc", "1.2.3"}), 0.0);
+}
 
 TEST(LammpsDump, DirectoryAndMissingFile) {
   TempDir dir;

@@ -82,9 +82,10 @@ TEST(OpenAny, PassesOptionsOnAndValidatesThem) {
   TempDir dir;
   const std::string p = dir.write("d", lammps_dump(s));
   ReadOptions opt;
-  opt.type_species = {{1, Species::Small}, {2, Species::Large}};  // the reverse of the radius rule
+  opt.type_species = {{1, Species::Large}, {2, Species::Large}};  // the radius rule would make type 2 small
   const auto r = open_any(p, opt);
-  EXPECT_EQ(r->info().species[0], Species::Small);
+  EXPECT_EQ(r->info().count(Species::Small), 0u);
+  EXPECT_EQ(r->info().count(Species::Large), 5u);
   opt.dt = -1.0;
   EXPECT_THROW(open_any(p, opt), std::invalid_argument);
 }

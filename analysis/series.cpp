@@ -76,11 +76,20 @@ void check_frame_index(const TrajectoryReader& reader, std::size_t frame) {
 std::size_t find_frame_by_step(TrajectoryReader& reader, std::int64_t step) {
   const std::size_t n = reader.frame_count();
   std::int64_t lo = 0, hi = 0;
+  std::vector<std::size_t> matches;
   for (std::size_t k = 0; k < n; ++k) {
     const std::int64_t s = reader.read_frame(k).step;
-    if (s == step) return k;
+    if (s == step) matches.push_back(k);
     lo = k ? std::min(lo, s) : s;
     hi = k ? std::max(hi, s) : s;
+  }
+  if (matches.size() == 1) return matches.front();
+  if (matches.size() > 1) {
+    std::string frames;
+    for (const std::size_t k : matches) frames += (frames.empty() ? "" : ", ") + std::to_string(k);
+    throw FormatError(reader.info().path, "step " + std::to_string(step) + " is on " + std::to_string(matches.size()) +
+                                              " frames (" + frames +
+                                              "): the file repeats steps (dumps concatenated?); choose one with --frame");
   }
   throw FormatError(reader.info().path, "no frame with step " + std::to_string(step) +
                                             (n ? " (steps run from " + std::to_string(lo) + " to " +
@@ -160,6 +169,7 @@ std::vector<SnapshotRow> compute_series(TrajectoryReader& reader, const SeriesOp
           row.time = f.time;
           row.phase = f.phase;
           row.q = an.analyze(info, f);
+          row.position_resolution = f.position_resolution / row.q.length_unit;
           errors[uk] = nullptr;
         } catch (...) {
           errors[uk] = std::current_exception();

@@ -31,7 +31,7 @@ struct FrameRange {
 };
 
 /// Index of the frame whose step is `step`. Throws FormatError naming the file and the range
-/// of steps it holds when no frame has that step.
+/// of steps it holds when no frame has that step, and naming the frames when several have it.
 std::size_t find_frame_by_step(TrajectoryReader& reader, std::int64_t step);
 
 /// Checks a frame index against the file: FormatError naming the file and the valid range.
@@ -62,6 +62,7 @@ struct SnapshotRow {
   double time = 0.0;
   Phase phase = Phase::Unknown;
   SnapshotQuantities q;
+  double position_resolution = 0.0;  ///< Frame::position_resolution, units of 2 r_L (0 = exact)
 };
 
 struct SeriesOptions {

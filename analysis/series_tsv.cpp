@@ -9,10 +9,6 @@
 
 #include <fmt/core.h>
 #include <fmt/format.h>
-#include <unistd.h>
-
-#include <cstdio>
-#include <filesystem>
 
 #include "analysis/series.hpp"
 #include "formats/error.hpp"
@@ -177,27 +173,10 @@ void write_series_row(std::ostream& out, const SnapshotRow& row, bool damping) {
   out << line;
 }
 
-void write_series_tsv(const std::string& path, const std::vector<SnapshotRow>& rows, bool damping,
+void write_series_tsv(std::ostream& out, const std::vector<SnapshotRow>& rows, bool damping,
                       const std::vector<std::string>& extra_comments) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw FormatError(path, "cannot open '" + tmp + "' for writing");
-    write_series_header(out, damping, extra_comments);
-    for (const auto& r : rows) write_series_row(out, r, damping);
-    out.flush();
-    if (!out) {
-      out.close();
-      std::remove(tmp.c_str());
-      throw FormatError(path, "write failed (disk full?)");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw FormatError(path, "cannot rename the temporary file into place: " + ec.message());
-  }
+  write_series_header(out, damping, extra_comments);
+  for (const auto& r : rows) write_series_row(out, r, damping);
 }
 
 // ---------------------------------------------------------------- reader
@@ -232,6 +211,10 @@ std::string_view trim(std::string_view s) {
 SeriesTable read_series_tsv(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw FormatError(path, "cannot open file for reading");
+  return read_series_tsv(in, path);
+}
+
+SeriesTable read_series_tsv(std::istream& in, const std::string& path) {
   SeriesTable t;
   t.path = path;
   std::string line;

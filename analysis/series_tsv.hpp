@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <limits>
 #include <optional>
+#include <istream>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -62,6 +63,8 @@ struct SeriesTable {
 /// header, a duplicate column name, a row with the wrong number of fields, or a field that
 /// is neither a number nor NA.
 SeriesTable read_series_tsv(const std::string& path);
+/// The same from a stream; `path` names the source in the table and in messages.
+SeriesTable read_series_tsv(std::istream& in, const std::string& path);
 
 /// Writes the '#' comment block (one line per column: name, meaning, unit, plus the notes
 /// on the pressure convention) and the header row.
@@ -70,10 +73,9 @@ void write_series_header(std::ostream& out, bool damping, const std::vector<std:
 /// digits so that reading back is exact).
 void write_series_row(std::ostream& out, const SnapshotRow& row, bool damping);
 
-/// Writes header and rows to `path` atomically: to "<path>.tmp.<pid>" first, renamed over
-/// `path` only once everything is written, so a failure never leaves a half file.
-/// Throws FormatError naming the file when it cannot be written.
-void write_series_tsv(const std::string& path, const std::vector<SnapshotRow>& rows, bool damping,
+/// Writes header and rows (the whole file) to `out`; the command line writes it to a file
+/// through cli/output_file.hpp (atomically, never onto an input).
+void write_series_tsv(std::ostream& out, const std::vector<SnapshotRow>& rows, bool damping,
                       const std::vector<std::string>& extra_comments = {});
 
 }  // namespace jamlines::analysis

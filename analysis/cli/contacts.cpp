@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 
+#include "analysis/cli/integer_flag.hpp"
 #include "analysis/cli/read_flags.hpp"
 #include "analysis/cli/subcommand.hpp"
 #include "analysis/series.hpp"
@@ -137,13 +138,13 @@ void print_text(const TrajectoryReader& reader, const analysis::SnapshotRow& row
 std::function<int()> setup(CLI::App& sub) {
   auto a = std::make_shared<ContactsArgs>();
   sub.add_option("FILE", a->file, "trajectory: H5MD, LAMMPS dump or MercuryDPM .data")->required();
-  auto* fr = sub.add_option("--frame", a->frame, "frame index (0-based; default 0)");
+  auto* fr = sub.add_option("--frame", a->frame, "frame index (0-based; default 0)")->check(integer_in(0));
   auto* st = sub.add_option("--step", a->step, "the frame with this simulation step");
   fr->excludes(st);
   st->excludes(fr);
   sub.add_option("--k", a->k, "rattlers: particles with fewer than k contacts are removed recursively")
       ->default_val(4)
-      ->check(CLI::PositiveNumber);
+      ->check(integer_in(1, INT32_MAX));
   sub.add_flag("--json", a->json, "print JSON instead of text");
   sub.add_flag("--damping", a->damping, "also the dashpot part of the stress (needs velocities and gamma_n)");
   sub.add_option("--kappa-n", a->kappa_n, "normal stiffness when the file does not store kappa_n (default 1)");

@@ -1,13 +1,11 @@
 // rattlers: `jamlines rattlers FILE --frame K -o out.tsv`: per particle its species, contact
 // number, k-core number and rattler flag (for pictures and checks).
 #include <fmt/core.h>
-#include <unistd.h>
-
-#include <cstdio>
-#include <filesystem>
 #include <optional>
 #include <string>
 
+#include "analysis/cli/output_file.hpp"
+#include "analysis/cli/integer_flag.hpp"
 #include "analysis/cli/read_flags.hpp"
 #include "analysis/cli/subcommand.hpp"
 #include "analysis/series.hpp"
@@ -28,19 +26,20 @@ struct RattlersArgs {
 std::function<int()> setup(CLI::App& sub) {
   auto a = std::make_shared<RattlersArgs>();
   sub.add_option("FILE", a->file, "trajectory: H5MD, LAMMPS dump or MercuryDPM .data")->required();
-  auto* fr = sub.add_option("--frame", a->frame, "frame index (0-based)");
+  auto* fr = sub.add_option("--frame", a->frame, "frame index (0-based)")->check(integer_in(0));
   auto* st = sub.add_option("--step", a->step, "the frame with this simulation step");
   fr->excludes(st);
   st->excludes(fr);
   sub.add_option("-o,--output", a->output, "TSV to write, one row per particle ('-' for stdout)")->required();
   sub.add_option("--k", a->k, "rattlers: particles with fewer than k contacts are removed recursively")
       ->default_val(4)
-      ->check(CLI::PositiveNumber);
+      ->check(integer_in(1, INT32_MAX));
   a->read.add_to(sub);
   return [a] {
     if (!a->frame && !a->step) throw std::invalid_argument("give --frame K or --step S");
     analysis::RattlerOptions ro{a->k};
     ro.validate();
+    if (a->output != "-") refuse_overwriting_input("-o", a->output, {a->file});
     auto reader = open_any(a->file, a->read.options());
     for (const auto& w : reader->warnings()) fmt::print(stderr, "jamlines rattlers: warning: {}\n", w);
     const std::size_t k = a->step ? analysis::find_frame_by_step(*reader, *a->step) : *a->frame;
@@ -76,21 +75,7 @@ std::function<int()> setup(CLI::App& sub) {
       fmt::print("{}", text);
       return 0;
     }
-    // Atomic output: a temporary file renamed into place.
-    const std::string tmp = a->output + ".tmp." + std::to_string(::getpid());
-    std::FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (!f) throw FormatError(a->output, "cannot open '" + tmp + "' for writing");
-    const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-    if (std::fclose(f) != 0 || !ok) {
-      std::remove(tmp.c_str());
-      throw FormatError(a->output, "write failed (disk full?)");
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp, a->output, ec);
-    if (ec) {
-      std::remove(tmp.c_str());
-      throw FormatError(a->output, "cannot rename the temporary file into place: " + ec.message());
-    }
+    write_output("-o", a->output, {a->file}, [&](std::ostream& out) { out << text; });
     fmt::print(stderr, "jamlines rattlers: {} particles, {} rattlers (k = {}) -> {}\n", info.size(),
                info.size() - rat.non_rattler_count(), a->k, a->output);
     return 0;

@@ -8,8 +8,11 @@
 #include <optional>
 #include <string>
 
+#include "analysis/cli/output_file.hpp"
+#include "analysis/cli/integer_flag.hpp"
 #include "analysis/cli/read_flags.hpp"
 #include "analysis/cli/subcommand.hpp"
+#include "analysis/position_resolution.hpp"
 #include "analysis/series.hpp"
 #include "analysis/series_tsv.hpp"
 
@@ -64,10 +67,10 @@ std::function<int()> setup(CLI::App& sub) {
   sub.add_option("--frames", a->frames, "frames A:B[:S], Python slice style, B exclusive (default all)");
   sub.add_option("--k", a->k, "rattlers: particles with fewer than k contacts are removed recursively")
       ->default_val(4)
-      ->check(CLI::PositiveNumber);
+      ->check(integer_in(1, INT32_MAX));
   sub.add_flag("--damping", a->damping, "add the column P_damp, the dashpot part of the pressure");
   sub.add_option("--threads", a->threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(integer_in(0, 4096));
   sub.add_option("--kappa-n", a->kappa_n, "normal stiffness when the file does not store kappa_n (default 1)");
   sub.add_option("--gamma-n", a->gamma_n, "normal damping when the file does not store gamma_n (for --damping)");
   sub.add_flag("-q,--quiet", a->quiet, "no progress line");
@@ -86,6 +89,7 @@ std::function<int()> setup(CLI::App& sub) {
       throw std::invalid_argument(std::string("--frames: ") + e.what());
     }
     o.threads = a->threads;
+    refuse_overwriting_input("-o", a->output, {a->file});
     auto reader = open_any(a->file, a->read.options());
     for (const auto& w : reader->warnings()) fmt::print(stderr, "jamlines series: warning: {}\n", w);
     Progress progress(a->quiet);
@@ -103,7 +107,12 @@ std::function<int()> setup(CLI::App& sub) {
                     info.parameters.has("kappa_n") ? "from the file" : "from --kappa-n / default",
                     rows.empty() ? 1.0 : rows.front().q.length_unit)};
     if (a->damping) notes.push_back(fmt::format("gamma_n = {} (P_damp uses the frame's velocities)", *used.gamma_n));
-    analysis::write_series_tsv(a->output, rows, a->damping, notes);
+    const auto resolution = analysis::check_resolution(rows);
+    notes.push_back(analysis::resolution_note(resolution));
+    if (resolution.too_coarse())
+      fmt::print(stderr, "jamlines series: warning: {}\n", analysis::resolution_warning(resolution, rows));
+    write_output("-o", a->output, {a->file},
+                 [&](std::ostream& out) { analysis::write_series_tsv(out, rows, a->damping, notes); });
     progress.finish(rows.size(), a->output);
     return 0;
   };

@@ -12,11 +12,14 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "analysis/cli/output_file.hpp"
 #include "analysis/cli/read_flags.hpp"
+#include "analysis/position_resolution.hpp"
 #include "analysis/series.hpp"
 #include "analysis/series_tsv.hpp"
 #include "analysis/transitions.hpp"
@@ -38,7 +41,15 @@ struct SeriesInputFlags {
            "whose series is computed first")
         ->required();
     sub.add_option("--phase", phase,
-                   "branch to analyse: unloading (default), loading, ..., or all (every frame)");
+                   "branch to analyse: unloading (default), loading, ..., or all (every frame)")
+        ->check(CLI::Validator(
+            [](std::string& p) -> std::string {
+              const auto code = phase_from_string(p);
+              if (p == "all" || (code && p == to_string(*code))) return {};  // names, not codes
+              return "'" + p + "' is not a phase: use initial, compression, relaxation, loading, unloading, "
+                     "unknown or all";
+            },
+            "PHASE"));
     sub.add_option("--save-series", save_series,
                    "with a trajectory: also write the computed series.tsv here");
     read.add_to(sub);
@@ -140,6 +151,7 @@ inline SeriesBranch load_series_branch(const SeriesInputFlags& f, const char* co
     if (!f.save_series.empty()) throw std::invalid_argument("--save-series: FILE is already a series.tsv");
     b.table = analysis::read_series_tsv(f.file);
   } else {
+    if (!f.save_series.empty()) refuse_overwriting_input("--save-series", f.save_series, {f.file});
     auto reader = open_any(f.file, f.read.options());
     for (const auto& w : reader->warnings()) fmt::print(stderr, "jamlines {}: warning: {}\n", command, w);
     analysis::SeriesOptions o;
@@ -152,23 +164,19 @@ inline SeriesBranch load_series_branch(const SeriesInputFlags& f, const char* co
     const auto rows = analysis::compute_series(*reader, o);
     if (tty) fmt::print(stderr, "\r\033[K");
     const RunInfo& info = reader->info();
+    const auto resolution = analysis::check_resolution(rows);
+    if (resolution.too_coarse())
+      fmt::print(stderr, "jamlines {}: warning: {}\n", command, analysis::resolution_warning(resolution, rows));
     const std::vector<std::string> notes = {
         fmt::format("source: {} ({}), computed by `jamlines {}` with the default series options", info.path,
-                    info.format, command)};
-    std::string out = f.save_series;
-    std::string tmp;
-    if (out.empty()) {
-      tmp = (fs::temp_directory_path() / fmt::format("jamlines-{}-{}.tsv", command, ::getpid())).string();
-      out = tmp;
-    }
-    analysis::write_series_tsv(out, rows, false, notes);
-    try {
-      b.table = analysis::read_series_tsv(out);
-    } catch (...) {
-      if (!tmp.empty()) std::remove(tmp.c_str());
-      throw;
-    }
-    if (!tmp.empty()) std::remove(tmp.c_str());
+                    info.format, command),
+        analysis::resolution_note(resolution)};
+    std::ostringstream text;
+    analysis::write_series_tsv(text, rows, false, notes);
+    if (!f.save_series.empty())
+      write_output("--save-series", f.save_series, {f.file}, [&](std::ostream& out) { out << text.str(); });
+    std::istringstream back(text.str());
+    b.table = analysis::read_series_tsv(back, f.file);
     b.table.path = f.file;
   }
   b.table.require(f.phase == "all" ? std::vector<std::string>{"phi"}

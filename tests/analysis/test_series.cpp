@@ -257,7 +257,10 @@ TEST(SeriesTsv, RoundTripIsExactAndKeepsNA) {
     if (damping)
       for (auto& r : rows) r.q.P_damp = r.q.P * 0.25;
     const std::string path = temp_path(damping ? "damp.tsv" : "plain.tsv");
-    ja::write_series_tsv(path, rows, damping, {"source: memory"});
+    {
+      std::ofstream out(path);
+      ja::write_series_tsv(out, rows, damping, {"source: memory"});
+    }
     const ja::SeriesTable t = ja::read_series_tsv(path);
     std::vector<std::string> names;
     for (const auto& c : ja::series_columns(damping)) names.push_back(c.name);
@@ -293,25 +296,6 @@ TEST(SeriesTsv, RoundTripIsExactAndKeepsNA) {
     EXPECT_TRUE(documented);
     fs::remove(path);
   }
-}
-
-TEST(SeriesTsv, WriteIsAtomic) {
-  const std::string dir = temp_path("atomic_dir");
-  fs::create_directories(dir);
-  const std::string path = dir + "/series.tsv";
-  {
-    std::ofstream(path) << "old content\n";
-  }
-  MemoryReader run = make_run(50, 2);
-  const auto rows = ja::compute_series(run, {});
-  ja::write_series_tsv(path, rows, false);
-  EXPECT_EQ(ja::read_series_tsv(path).size(), 2u);
-  // Every file in the directory is the result: no temporary left behind.
-  std::size_t files = 0;
-  for (const auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
-  EXPECT_EQ(files, 1u);
-  EXPECT_THROW(ja::write_series_tsv(dir + "/missing/dir/series.tsv", rows, false), FormatError);
-  fs::remove_all(dir);
 }
 
 TEST(SeriesTsv, ReaderErrorsNameFileAndLine) {

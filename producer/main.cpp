@@ -2,9 +2,12 @@
 // validates every option once before any work).
 #include <CLI/CLI.hpp>
 
+#include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <exception>
+#include <fstream>
 #include <string>
 
 #include "formats/error.hpp"
@@ -23,6 +26,46 @@ std::string join_command_line(int argc, char** argv) {
   return s;
 }
 
+/// The seed is stored as an int64 attribute: 0 .. 2^63 - 1. CLI11 alone would wrap "-1" and
+/// saturate "99999999999999999999999" into 2^64 - 1, stored as -1.
+CLI::Validator seed_range() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        std::int64_t v = 0;
+        const char* end = text.data() + text.size();
+        const auto res = std::from_chars(text.data(), end, v);
+        if (text.empty() || res.ec != std::errc() || res.ptr != end || v < 0)
+          return "must be an integer in [0, 9223372036854775807], got '" + text + "'";
+        return {};
+      },
+      "0..2^63-1");
+}
+
+/// "--config FILE: line L: unknown key 'K'" for CLI11's "INI was not able to parse K": the
+/// line is found by reading the file again (CLI11 does not keep it).
+std::string unknown_config_key(const CLI::App& app, const std::string& what) {
+  const std::string prefix = "INI was not able to parse ";
+  if (what.rfind(prefix, 0) != 0) return what;
+  std::string key = what.substr(prefix.size());
+  const bool section = key.size() > 3 && key.compare(key.size() - 3, 3, ".++") == 0;  // CLI11's "[name]" marker
+  if (section) key.resize(key.size() - 3);
+  const std::string name = section ? "[" + key + "]" : key.substr(key.rfind('.') == std::string::npos ? 0 : key.rfind('.') + 1);
+  const std::string file = app.get_config_ptr() ? app.get_config_ptr()->as<std::string>() : std::string();
+  std::ifstream in(file);
+  std::string line;
+  int number = 0, found = 0;
+  while (!found && std::getline(in, line)) {
+    ++number;
+    const auto b = line.find_first_not_of(" \t\"'");
+    if (b != std::string::npos && line.compare(b, name.size(), name) == 0 &&
+        (section || line.find_first_of("=:", b + name.size()) != std::string::npos))
+      found = number;
+  }
+  const std::string where = "--config " + file + ": " + (found ? "line " + std::to_string(found) + ": " : "");
+  if (section) return where + "section " + name + " holds no options: write the keys without a section";
+  return where + "unknown key '" + key + "' (the keys are the long option names without dashes)";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -36,11 +79,13 @@ int main(int argc, char** argv) {
       "the long option names without dashes)."};
   app.option_defaults()->always_capture_default();
   app.set_config("--config", "", "read options from this TOML/INI file (keys: the long option names)");
+  app.allow_config_extras(CLI::config_extras_mode::error);  // a misspelt key is an error, not ignored
+  app.set_version_flag("--version", std::string("jamlines-produce ") + JAMLINES_VERSION);
 
   app.add_option("--n", o.scene.n, "number of particles N = N_L + N_S (>= 2)");
   app.add_option("--delta", o.scene.delta, "size ratio r_S / r_L, in (0, 1]");
   app.add_option("--xs", o.scene.x_s, "volume concentration of small particles X_S, in [0, 1]");
-  app.add_option("--seed", o.seed, "random seed of the initial placement and velocities");
+  app.add_option("--seed", o.seed, "random seed of the initial placement and velocities")->check(seed_range());
   app.add_option("-o,--output", o.output, "output H5MD file (its checkpoint is OUTPUT.ckpt)")->required();
 
   app.add_option("--phi-ini", o.protocol.phi_ini, "volume fraction of the random start, in (0, 1)");
@@ -91,7 +136,7 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);
-    std::fprintf(stderr, "jamlines-produce: error: %s (see --help)\n", e.what());
+    std::fprintf(stderr, "jamlines-produce: error: %s (see --help)\n", unknown_config_key(app, e.what()).c_str());
     return 2;
   }
   // NaN stands for "the default" in RunOptions (phi0, phimax by delta; gamma_b = gamma_n):

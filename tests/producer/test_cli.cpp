@@ -145,6 +145,43 @@ INSTANTIATE_TEST_SUITE_P(
                       std::make_tuple(std::vector<std::string>{"--near-shell", "nan"}, "--near-shell"),
                       std::make_tuple(std::vector<std::string>{"--resume"}, "--resume")));
 
+// Seeds are stored as int64: CLI11 alone wrapped -1 and saturated a huge one into 2^64 - 1.
+INSTANTIATE_TEST_SUITE_P(
+    Seeds, BadParameters,
+    ::testing::Values(std::make_tuple(std::vector<std::string>{"--seed", "-1"}, "--seed: must be an integer in [0, "),
+                      std::make_tuple(std::vector<std::string>{"--seed", "99999999999999999999999"}, "got '9999"),
+                      std::make_tuple(std::vector<std::string>{"--seed", "9223372036854775808"}, "--seed"),
+                      std::make_tuple(std::vector<std::string>{"--seed", ""}, "--seed")));
+
+TEST(Cli, ConfigFileWithAnUnknownKeyOrSectionIsAnErrorNamingTheLine) {
+  ASSERT_TRUE(produce_available()) << kProduce << " is not built";
+  TempDir dir;
+  const std::string cfg = dir.file("scene.toml"), out = dir.file("run.h5");
+  const auto run_with = [&](const std::string& text) {
+    std::ofstream(cfg) << text;
+    return produce({"--config", cfg, "-o", out, "--quiet"}, dir.file("err.txt"));
+  };
+  Result r = run_with("n = 300\n# a comment\n\ndleta = 0.3\n");
+  EXPECT_NE(r.status, 0);
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("--config " + cfg + ": line 4: unknown key 'dleta'"), std::string::npos) << r.err;
+  r = run_with("[scene]\nn = 300\n");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.err.find("line 1: section [scene] holds no options"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Cli, VersionFlag) {
+  ASSERT_TRUE(produce_available()) << kProduce << " is not built";
+  TempDir dir;
+  const std::string cmd = kProduce + " --version > '" + dir.file("out.txt") + "'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::ifstream f(dir.file("out.txt"));
+  std::string line;
+  std::getline(f, line);
+  EXPECT_EQ(line, std::string("jamlines-produce ") + JAMLINES_VERSION);
+}
+
 TEST(Cli, ExistingOutputNeedsForce) {
   ASSERT_TRUE(produce_available()) << kProduce << " is not built";
   TempDir dir;

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -288,6 +289,109 @@ TEST_F(Cli, ProducerPressureEqualsAnalysis) {
   ASSERT_EQ(t.size(), rows.size());
   for (std::size_t k = 0; k < rows.size(); ++k) EXPECT_EQ(t.at(k, "P"), rows[k].q.P);
   EXPECT_EQ(t.phase.back(), "unloading");
+}
+
+// ---- hardening: no output onto an input, flags checked in one line, coarse coordinates ----
+
+TEST_F(Cli, NoSubcommandWritesOntoItsInput) {
+  const std::string h5 = path("X.h5"), dump = path("X.lammpstrj");
+  fs::copy_file(std::string(JAMLINES_DATA_DIR) + "/sample_small.h5", h5);
+  fs::copy_file(kDump, dump);
+  fs::create_symlink(h5, path("alias.h5"));
+  const std::string h5_bytes = slurp(h5), dump_bytes = slurp(dump);
+  expect_one_line_error(jamlines("series '" + h5 + "' -o '" + h5 + "'"), {"-o", "is the input file"});
+  expect_one_line_error(jamlines("series '" + path("alias.h5") + "' -o '" + h5 + "'"), {"-o", "is the input file"});
+  expect_one_line_error(jamlines("rattlers '" + dump + "' --frame 0 -o '" + dump + "'"), {"-o", "is the input file"});
+  expect_one_line_error(jamlines("fit '" + h5 + "' --phase all --save-series '" + path("./X.h5") + "'"),
+                        {"--save-series", "is the input file"});
+  EXPECT_EQ(slurp(h5), h5_bytes);
+  EXPECT_EQ(slurp(dump), dump_bytes);
+  // --save-series elsewhere writes the series the command analysed.
+  const Result r = jamlines("transitions '" + h5 + "' --phase all --save-series '" + path("saved.tsv") + "'");
+  EXPECT_TRUE(fs::exists(path("saved.tsv"))) << r.err;
+  EXPECT_EQ(ja::read_series_tsv(path("saved.tsv")).size(), jamlines::H5mdReader(h5).frame_count());
+}
+
+TEST_F(Cli, IntegerFlagsAreCheckedInOneShortLine) {
+  const struct {
+    std::string args, says;
+  } cases[] = {
+      {"contacts '" + kDump + "' --frame ''", "--frame: must be an integer >= 0, got ''"},
+      {"contacts '" + kDump + "' --frame -1", "--frame: must be an integer >= 0, got '-1'"},
+      {"rattlers '" + kDump + "' --frame -1 -o " + path("r.tsv"), "--frame: must be an integer >= 0"},
+      {"contacts '" + kDump + "' --k 0", "--k: must be an integer in [1, "},
+      {"series '" + kDump + "' -o " + path("s.tsv") + " --threads -1", "--threads: must be an integer in [0, 4096]"},
+      {"series '" + kDump + "' -o " + path("s.tsv") + " --k 1.5", "--k: must be an integer"},
+  };
+  for (const auto& c : cases) {
+    const Result r = jamlines(c.args);
+    expect_one_line_error(r, {c.says});
+    EXPECT_LT(r.err.size(), 200u) << r.err;  // no 309-digit bound
+  }
+  EXPECT_EQ(files_in_dir(), 0u);
+}
+
+TEST_F(Cli, UnknownSubcommandAndPhaseListTheValidOnes) {
+  expect_one_line_error(jamlines("bogus"), {"unknown subcommand 'bogus'", "contacts", "series", "transitions"});
+  expect_one_line_error(jamlines("transitions '" + kDump + "' --phase bogus"),
+                        {"--phase", "'bogus' is not a phase", "unloading", "all"});
+}
+
+TEST_F(Cli, StepOnSeveralFramesOfAConcatenatedDumpIsRefused) {
+  const std::string twice = path("twice.lammpstrj");
+  std::ofstream(twice) << slurp(kDump) << slurp(kDump);
+  const Result r = jamlines("contacts --dt 1 '" + twice + "' --step 0");
+  EXPECT_NE(r.rc, 0);
+  EXPECT_NE(r.err.find("warning: " + twice + ": 6 frame(s) repeat the step"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("error: " + twice + ": step 0 is on 2 frames (0, 6)"), std::string::npos) << r.err;
+  EXPECT_EQ(jamlines("contacts --dt 1 '" + twice + "' --frame 6").rc, 0);
+}
+
+/// A simple cubic packing of 6^3 large spheres whose neighbours overlap by 1e-5 diameters,
+/// as a LAMMPS dump with coordinates printed by `format` (%g: LAMMPS's default, 6 digits).
+std::string lattice_dump(const std::string& file, const char* format) {
+  const int m = 6;
+  const double s = 1.0 - 1e-5, edge = m * s;
+  std::string text = "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n" + std::to_string(m * m * m) +
+                     "\nITEM: BOX BOUNDS pp pp pp\n";
+  char buf[128];
+  for (int a = 0; a < 3; ++a) {
+    std::snprintf(buf, sizeof buf, "0 %.17g\n", edge);
+    text += buf;
+  }
+  text += "ITEM: ATOMS id radius x y z\n";
+  int id = 0;
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < m; ++j)
+      for (int k = 0; k < m; ++k) {
+        const std::string line = std::string("%d 0.5 ") + format + " " + format + " " + format + "\n";
+        std::snprintf(buf, sizeof buf, line.c_str(), ++id, (i + 0.5) * s, (j + 0.5) * s, (k + 0.5) * s);
+        text += buf;
+      }
+  std::ofstream(file) << text;
+  return file;
+}
+
+TEST_F(Cli, CoarseCoordinatesAreWarnedAboutAndRecordedInTheHeader) {
+  const std::string g6 = lattice_dump(path("g6.lammpstrj"), "%g"), g17 = lattice_dump(path("g17.lammpstrj"), "%.17g");
+  Result r = jamlines("series --dt 1 -q '" + g6 + "' -o " + path("g6.tsv"));
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_NE(r.err.find("jamlines series: warning: coordinates written with a resolution of 1e-05"), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("dump_modify ID format float %.17g"), std::string::npos) << r.err;
+  const auto t6 = ja::read_series_tsv(path("g6.tsv"));
+  bool noted = false;
+  for (const auto& c : t6.comments) noted = noted || c.find("coordinate resolution: 1e-05") != std::string::npos;
+  EXPECT_TRUE(noted);
+  r = jamlines("series --dt 1 -q '" + g17 + "' -o " + path("g17.tsv"));
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  const auto t17 = ja::read_series_tsv(path("g17.tsv"));
+  EXPECT_EQ(t17.at(0, "Z"), 6.0);  // every neighbour touches: the check is not vacuous
+  // fit, transitions and modulus warn too when they compute the series themselves.
+  r = jamlines("transitions --dt 1 '" + g6 + "' --phase all");
+  EXPECT_NE(r.err.find("jamlines transitions: warning: coordinates written with a resolution"), std::string::npos)
+      << r.err;
 }
 
 }  // namespace

@@ -283,6 +283,17 @@ INSTANTIATE_TEST_SUITE_P(
         ForeignCase{"species_codes_not_jamlines", [](Foreign& s) { s.species_codes = {1, 1, 2, 1, 2, 2}; }}),
     [](const auto& p) { return std::string(p.param.name); });
 
+TEST(H5mdForeignDetails, Float32PositionsCarryTheirResolution) {
+  TempDir tmp;
+  Foreign spec;
+  write_foreign(tmp.file("f64.h5"), spec);
+  spec.real = H5T_IEEE_F32LE;
+  write_foreign(tmp.file("f32.h5"), spec);
+  EXPECT_EQ(H5mdReader(tmp.file("f64.h5")).read_frame(0).position_resolution, 0.0);
+  // Frame 3: edges up to 8.5 and coordinates up to 11.5: float32 steps by 2^(3 - 23) there.
+  EXPECT_EQ(H5mdReader(tmp.file("f32.h5")).read_frame(3).position_resolution, std::ldexp(1.0, -20));
+}
+
 TEST(H5mdForeignDetails, OneRadiusMeansAllLarge) {
   TempDir tmp;
   const std::string path = tmp.file("mono.h5");
@@ -480,9 +491,19 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"missing_file", [](const std::string&) {}, "no such file", {}},
         BadCase{"hdf5_signature_then_garbage",
                 [](const std::string& p) { text_file(p, std::string("\x89HDF\r\n\x1a\n", 8) + std::string(600, 'x')); },
-                "HDF5", {}},
-        BadCase{"truncated_jamlines_file_half", [](const std::string& p) { truncated_jamlines(p, 0.5); }, "HDF5", {}},
-        BadCase{"truncated_jamlines_file_90pc", [](const std::string& p) { truncated_jamlines(p, 0.9); }, "HDF5", {}},
+                "an HDF5 signature but no valid superblock", {}},
+        BadCase{"truncated_jamlines_file_half", [](const std::string& p) { truncated_jamlines(p, 0.5); },
+                "truncated HDF5 file: it has", {}},
+        BadCase{"truncated_jamlines_file_90pc", [](const std::string& p) { truncated_jamlines(p, 0.9); },
+                "bytes, its superblock says", {}},
+        BadCase{"position_far_outside_frame_1",
+                [](const std::string& p) {
+                  write_foreign(p, Foreign{});
+                  set_one(p, "/particles/all/position/value", {1, 3, 0}, 1e300);
+                },
+                "particle 3: position (1e+300", 1},
+        BadCase{"species_make_small_larger", foreign_with([](Foreign& s) { s.species_codes = {1, 1, 0, 1, 0, 0}; }),
+                "species makes small particles larger than large ones", {}},
         BadCase{"no_particles",
                 [](const std::string& p) {
                   Builder b(p);

@@ -101,6 +101,7 @@ TEST_P(MercuryTruncated, WarnsAndKeepsCompleteFrames) {
 INSTANTIATE_TEST_SUITE_P(Cuts, MercuryTruncated,
                          ::testing::Values(TruncCase{"missing_line", 1, 0, "4 of 5 particle lines"},
                                            TruncCase{"cut_line", 0, 30, "line 18, is cut"},
+                                           TruncCase{"no_final_newline", 0, 1, "line 18, is cut: it has no final newline"},
                                            TruncCase{"header_only", 5, 0, "0 of 5 particle lines"},
                                            TruncCase{"cut_header", 5, 25, "header line is cut"}),
                          [](const auto& p) { return std::string(p.param.name); });
@@ -158,6 +159,14 @@ INSTANTIATE_TEST_SUITE_P(
                 {"frame 1", "line 5", "radius of particle 0 changes"}},
         BadCase{"three_radii", "3 0 0 0 0 2 2 2\n" + kLines + "1 1 1 0 0 0 0.3 0 0 0 0 0 0 0\n",
                 {"frame 0", "more than two distinct radii"}},
+        // N = 3 in frame 0 with 2 particle lines: the next header is read as a particle.
+        BadCase{"fewer_lines_than_n", "3 0 0 0 0 2 2 2\n" + kLines + "3 1 0 0 0 2 2 2\n" + kLines + kLines,
+                {"frame 0", "line 4", "8 fields of a header", "fewer particle lines than its N = 3"}},
+        BadCase{"far_outside_the_box", kHeader + "0.5 -1e300 0.5 0 0 0 0.5 0 0 0 0 0 0 0\n" +
+                                           kLines.substr(kLines.find('\n') + 1),
+                {"frame 0", "line 2", "particle 0", "box edges outside the box"}},
+        BadCase{"garbage_in_a_short_last_frame", kGood + kHeader + "garbage here\n",
+                {"frame 1", "line 5", "got 2", "not a particle line"}},
         BadCase{"only_truncated_frame", kHeader + kLines.substr(0, kLines.find('\n') + 1),
                 {"no complete frame", "1 of 2 particle lines"}}),
     [](const auto& p) { return std::string(p.param.name); });

@@ -16,6 +16,21 @@ endif()
 option(JAMLINES_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(JAMLINES_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(JAMLINES_WERROR "Treat warnings in jamlines' own code as errors" OFF)
+option(JAMLINES_SANITIZE "Build everything with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(JAMLINES_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; implies the sanitizers)" OFF)
+
+# Sanitizers on every target (the project's own and the tests), so that a test run is a
+# sanitizer run; UBSan stops at the first report, as a test must fail on it.
+if(JAMLINES_SANITIZE OR JAMLINES_FUZZ)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(JAMLINES_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "JAMLINES_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -47,6 +62,9 @@ if(JAMLINES_BUILD_TESTS)
   include(GoogleTest)
   add_subdirectory(tests)
 endif()
+# The fuzz targets: libFuzzer executables with JAMLINES_FUZZ, and with the tests a replay of
+# their seeds and of every input a fuzzer once crashed on (tests/fuzz/).
+add_subdirectory(fuzz)
 if(JAMLINES_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
   add_subdirectory(bench)
 endif()

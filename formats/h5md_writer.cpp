@@ -550,8 +550,9 @@ H5mdWriter::H5mdWriter(const std::string& path, const RunInfo& info, const H5mdW
   // /parameters: one attribute per run parameter, plus jamlines' schema version.
   {
     Group params = create_group(f, "parameters", path);
-    for (const auto& [key, v] : info.parameters.all()) {
-      const bool ok = std::visit([&](const auto& x) { return hdf5::write_attribute(params.get(), key, x); }, v);
+    for (const auto& entry : info.parameters.all()) {
+      const std::string& key = entry.first;  // not a structured binding: clang 14 cannot capture one
+      const bool ok = std::visit([&](const auto& x) { return hdf5::write_attribute(params.get(), key, x); }, entry.second);
       if (!ok) fail(path, "cannot write parameter " + key);
     }
     if (!hdf5::write_attribute(params.get(), "jamlines_schema_version", std::int32_t{kH5mdSchemaVersion}))

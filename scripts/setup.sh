@@ -11,6 +11,7 @@ PACKAGES=(
   libgtest-dev libcli11-dev libomp-dev
   python3-numpy python3-scipy python3-h5py python3-matplotlib python3-mdanalysis
   lammps time
+  clang libclang-rt-dev  # libFuzzer and the sanitizers of scripts/fuzz.sh
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -173,7 +173,10 @@ std::optional<std::vector<std::string>> read_string_attribute(hid_t obj, const s
     H5Tset_size(mtype.get(), H5T_VARIABLE);
     H5Tset_cset(mtype.get(), H5Tget_cset(ftype.get()));
     std::vector<char*> ptrs(*n, nullptr);
-    if (*n > 0 && H5Aread(a.get(), mtype.get(), ptrs.data()) < 0) return std::nullopt;
+    if (*n > 0 && H5Aread(a.get(), mtype.get(), ptrs.data()) < 0) {
+      for (char* p : ptrs) H5free_memory(p);  // a read that fails part-way has allocated some strings
+      return std::nullopt;
+    }
     for (char* p : ptrs) out.emplace_back(p != nullptr ? p : "");
     const Dataspace space(H5Aget_space(a.get()));
     H5Dvlen_reclaim(mtype.get(), space.get(), H5P_DEFAULT, ptrs.data());

@@ -2,6 +2,7 @@
 #include "formats/text_scan.hpp"
 
 #include <fmt/core.h>
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -40,7 +41,12 @@ std::uint64_t check_regular_file(const std::string& path) {
   return size;
 }
 
-LineReader::LineReader(const std::string& path) : path_(path), file_(open_file(path)), buf_(kChunk) {}
+LineReader::LineReader(const std::string& path) : path_(path), file_(open_file(path)) {
+  // A small file needs no 1 MiB buffer (a long line grows it in refill()).
+  struct stat st{};
+  const bool sized = ::fstat(fileno(file_.get()), &st) == 0 && st.st_size >= 0;
+  buf_.resize(sized ? std::clamp<std::size_t>(static_cast<std::size_t>(st.st_size) + 1, 4096, kChunk) : kChunk);
+}
 
 bool LineReader::refill() {
   if (eof_) return false;

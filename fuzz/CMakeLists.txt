@@ -23,7 +23,8 @@ foreach(name IN LISTS JAMLINES_FUZZ_TARGETS)
     target_link_libraries(replay_${name} PRIVATE ${lib} jamlines_warnings)
     add_test(NAME fuzz_replay_${name}
              COMMAND replay_${name} ${seeds_${name}} ${PROJECT_SOURCE_DIR}/tests/fuzz/${name})
-    set_tests_properties(fuzz_replay_${name} PROPERTIES LABELS fuzz)
+    set_tests_properties(fuzz_replay_${name} PROPERTIES LABELS fuzz
+                         ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
   endif()
 endforeach()
 # The seeds of each target, one per line, for scripts/fuzz.sh.

@@ -32,6 +32,8 @@ if ! cmake --build "$BUILD" -j "$(nproc)" "${build_targets[@]}" >"$BUILD/build.l
   exit 1
 fi
 
+# Leaks inside libhdf5 on corrupt files are not jamlines' (fuzz/lsan.supp says which).
+export LSAN_OPTIONS="suppressions=$PWD/fuzz/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
 status=0
 for t in "${TARGETS[@]}"; do
   corpus="$BUILD/corpus/$t" crashes="$BUILD/crashes/$t"
@@ -42,7 +44,10 @@ for t in "${TARGETS[@]}"; do
   done <"$BUILD/fuzz_seeds.txt"
   find "tests/fuzz/$t" -maxdepth 1 -type f ! -name README.md -exec cp -n {} "$corpus/" \;
   log="$BUILD/fuzz_$t.log"
-  if "$BUILD/bin/fuzz_$t" -max_total_time="$SECS" -print_final_stats=1 -timeout=20 -rss_limit_mb=2048 \
+  # Mutants no longer than a small file (the big samples in data/ are cut): more executions.
+  max_len=8192
+  [ "$t" = h5md ] && max_len=32768
+  if "$BUILD/bin/fuzz_$t" -max_total_time="$SECS" -max_len=$max_len -print_final_stats=1 -timeout=20 -rss_limit_mb=2048 \
       -artifact_prefix="$crashes/" "$corpus" >"$log" 2>&1; then
     execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
     echo "fuzz: $t: ${execs:-?} executions in $SECS s, $(find "$corpus" -type f | wc -l) corpus inputs, no crash"

@@ -67,7 +67,7 @@ class In {
     const auto n = pod<std::uint64_t>();
     if (n > (d_.size() - at_) / sizeof(T)) fail();
     std::vector<T> v(n);
-    std::memcpy(v.data(), d_.data() + at_, n * sizeof(T));
+    if (n > 0) std::memcpy(v.data(), d_.data() + at_, n * sizeof(T));  // data() of an empty vector may be null
     at_ += n * sizeof(T);
     return v;
   }

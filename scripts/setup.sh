@@ -2,6 +2,8 @@
 # setup: install what is missing from Debian's packages (idempotent, quiet when all is
 # there), then configure and build a Release build in ./build with warnings on.
 # Usage: bash scripts/setup.sh [--no-build]
+# Environment: JAMLINES_BUILD_DIR (default build), JAMLINES_BUILD_TYPE (default Release),
+# JAMLINES_CMAKE_ARGS (more -D options, e.g. -DJAMLINES_SANITIZE=ON for .ci/run's second suite).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -28,7 +30,9 @@ fi
 [ "${1:-}" = "--no-build" ] && exit 0
 BUILD_DIR=${JAMLINES_BUILD_DIR:-build}
 mkdir -p "$BUILD_DIR"
-if ! cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release >"$BUILD_DIR/configure.log" 2>&1; then
+# shellcheck disable=SC2086  # JAMLINES_CMAKE_ARGS is a list of options
+if ! cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE="${JAMLINES_BUILD_TYPE:-Release}" ${JAMLINES_CMAKE_ARGS:-} \
+    >"$BUILD_DIR/configure.log" 2>&1; then
   cat "$BUILD_DIR/configure.log" >&2
   echo "setup: configure failed" >&2
   exit 1

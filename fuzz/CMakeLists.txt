@@ -12,6 +12,8 @@ foreach(name IN LISTS JAMLINES_FUZZ_TARGETS)
   set(lib jamlines::formats)
   if(name STREQUAL "series_tsv")
     set(lib jamlines::analysis)
+  elseif(name STREQUAL "h5md")
+    set(lib jamlines::formats jamlines_hdf5)  # the target counts the HDF5 objects left open
   endif()
   if(JAMLINES_FUZZ)
     add_executable(fuzz_${name} fuzz_${name}.cpp)

@@ -45,9 +45,12 @@ for t in "${TARGETS[@]}"; do
   find "tests/fuzz/$t" -maxdepth 1 -type f ! -name README.md -exec cp -n {} "$corpus/" \;
   log="$BUILD/fuzz_$t.log"
   # Mutants no longer than a small file (the big samples in data/ are cut): more executions.
-  max_len=8192
-  [ "$t" = h5md ] && max_len=32768
-  if "$BUILD/bin/fuzz_$t" -max_total_time="$SECS" -max_len=$max_len -print_final_stats=1 -timeout=20 -rss_limit_mb=2048 \
+  max_len=8192 leaks=1
+  # H5MD: libhdf5 itself leaks on many corrupt files (docs/hardening.md), which would stop
+  # every run within seconds; the replay tests under ASan still check jamlines' own leaks.
+  [ "$t" = h5md ] && max_len=32768 leaks=0
+  if ASAN_OPTIONS="detect_leaks=$leaks${ASAN_OPTIONS:+:$ASAN_OPTIONS}" "$BUILD/bin/fuzz_$t" -max_total_time="$SECS" -max_len=$max_len -detect_leaks=$leaks -print_final_stats=1 \
+      -timeout=20 -rss_limit_mb=2048 \
       -artifact_prefix="$crashes/" "$corpus" >"$log" 2>&1; then
     execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
     echo "fuzz: $t: ${execs:-?} executions in $SECS s, $(find "$corpus" -type f | wc -l) corpus inputs, no crash"

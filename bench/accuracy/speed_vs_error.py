@@ -324,6 +324,15 @@ def table(a):
     return 0
 
 
+def _setting_name(r):
+    """The reference_from text of the setting of table row r."""
+    if r[1] == "protocol" and r[2] == "quasistatic":
+        return "quasistatic"
+    if r[1] == "time_scale" and r[2] == 3.0:
+        return "dem --time-scale 3"
+    return None
+
+
 def plot(a, rows):
     import matplotlib
     matplotlib.use("Agg")
@@ -334,26 +343,36 @@ def plot(a, rows):
         if not mine:
             continue
         fig, axes = plt.subplots(2, 4, figsize=(16, 7))
+        floor = 1e-6  # |error| below this is drawn at it (log axis)
         for ax, q in zip(axes.flat, qs):
-            pts = [r for r in mine if r[6] == q]
+            # The reference setting itself (error 0 by definition) is not drawn.
+            pts = [r for r in mine if r[6] == q and r[10] != _setting_name(r)]
+            if not pts:
+                ax.axis("off")
+                continue
             for knob in KNOBS:
                 kp = [r for r in pts if r[1] == knob]
                 if kp:
-                    ax.errorbar([r[5] for r in kp], [abs(r[12]) for r in kp],
-                                yerr=[r[9] or 0.0 for r in kp], fmt="o", label=knob, capsize=2)
+                    y = [max(abs(r[12]), floor) for r in kp]
+                    lo = [min(r[9] or 0.0, yi - floor) for r, yi in zip(kp, y)]
+                    hi = [r[9] or 0.0 for r in kp]
+                    ax.errorbar([r[5] for r in kp], y, yerr=[lo, hi], fmt="o", label=knob, capsize=2)
             front, best = [], float("inf")
             for r in sorted(pts, key=lambda r: r[5]):
                 if abs(r[12]) < best:
                     best = abs(r[12])
-                    front.append((r[5], best))
+                    front.append((r[5], max(best, floor)))
             if front:
                 ax.step([f[0] for f in front], [f[1] for f in front], where="post", color="k", lw=0.8, label="Pareto")
             ax.set_xscale("log")
-            ax.set_yscale("symlog", linthresh=1e-4)
-            ax.set_title(q)
+            ax.set_yscale("log")
+            ax.set_title(f"{q} (reference: {pts[0][10]})", fontsize=9)
             ax.set_xlabel("CPU s per run")
             ax.set_ylabel("|mean - reference|")
-        axes.flat[0].legend(fontsize=7)
+        for ax in axes.flat:
+            if ax.axison:
+                ax.legend(fontsize=7)
+                break
         for ax in list(axes.flat)[len(qs):]:
             ax.axis("off")
         fig.suptitle(f"{scene}: systematic error against cost (error bars: seed-to-seed sem)")

@@ -97,9 +97,9 @@ def main():
 
     for t in mod.get("transitions", []):
         parts = {p["name"]: p for p in t.get("parts", [])}
-        line = ", ".join(k_text(parts[n]) for n in ("K", "K_L", "K_S") if n in parts)
-        if t["transition"] == "first" and "K" in parts:
-            line += spread_text(spread, "K", ".3f")
+        sp = spread if t["transition"] == "first" else {}
+        line = ", ".join(k_text(parts[n]) + (spread_text(sp, "K", ".3f") if n == "K" else "")
+                         for n in ("K", "K_L", "K_S") if n in parts)
         print(f"  {t['transition']} transition: at phi = {fmt(t.get('phi_eval'))} (phi_J + 0.01): {line}")
     print("  paper (N = 6000, full protocol): phi_J^mono ~ 0.64, phi~_J^mono ~ 0.61, Z_iso = 6, "
           "a_mono ~ 1.25, K_mono ~ 0.76 (see README 'How close a default run comes')")

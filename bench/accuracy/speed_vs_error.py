@@ -34,7 +34,10 @@ import sys
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, os.path.join(ROOT, "scripts"))
+from jamlines_py.pipeline import RunFiles, StageError, analyse  # noqa: E402
+from jamlines_py.sweeprow import columns, row as sweep_row  # noqa: E402
 from jamlines_py.tables import read_table, write_table  # noqa: E402
+from jamlines_py.tools import Tools  # noqa: E402
 
 SCENES = {  # name: (delta, X_S, seeds)
     "mono": (1.0, 0.0, 5),
@@ -196,37 +199,38 @@ def series_rows(path):
     return t
 
 
-def thinned_values(point_dir, step, bindir):
-    """Transitions of the base run's series with every `step`-th unloading frame kept
-    (the snapshot spacing step * dphi): phi_J_1, phi_J_2, phi_tilde_1, Z_tilde_1."""
-    src = os.path.join(point_dir, "series.tsv")
-    dst = os.path.join(point_dir, f"series_thin{step}.tsv")
-    if not os.path.exists(dst):
-        lines = open(src).read().splitlines(True)
-        head = [l for l in lines if l.startswith("#")]
-        body = [l for l in lines if not l.startswith("#")]
-        cols = body[0].rstrip("\n").split("\t")
-        ip = cols.index("phase")
-        kept, k = [body[0]], 0
-        for l in body[1:]:
-            if l.split("\t")[ip] == "unloading":
-                k += 1
-                if k % step:
-                    continue
-            kept.append(l)
-        with open(dst + ".tmp", "w") as f:
-            f.writelines(head + kept)
-        os.replace(dst + ".tmp", dst)
-    import json
-    out = subprocess.run([os.path.join(bindir, "jamlines"), "transitions", dst, "--json"], stdout=subprocess.PIPE,
-                         stderr=subprocess.DEVNULL, text=True)
-    if out.returncode != 0:
-        return {}
-    tr = json.loads(out.stdout)
-    first, second = tr.get("first") or {}, tr.get("second") or {}
-    at = first.get("at_transition") or {}
-    return {"phi_J_1": first.get("phi_J"), "phi_J_2": second.get("phi_J") if second else None,
-            "phi_tilde_1": (at.get("phi_tilde") or {}).get("value"), "Z_tilde_1": (at.get("Z_tilde") or {}).get("value")}
+def thin_series(src, dst, step):
+    """Writes src with every `step`-th unloading frame kept (snapshot spacing step * dphi)."""
+    lines = open(src).read().splitlines(True)
+    head = [l for l in lines if l.startswith("#")]
+    body = [l for l in lines if not l.startswith("#")]
+    ip = body[0].rstrip("\n").split("\t").index("phase")
+    kept, k = [body[0]], 0
+    for l in body[1:]:
+        if l.split("\t")[ip] == "unloading":
+            k += 1
+            if k % step:
+                continue
+        kept.append(l)
+    os.makedirs(os.path.dirname(dst), exist_ok=True)
+    with open(dst + ".tmp", "w") as f:
+        f.writelines(head + kept)
+    os.replace(dst + ".tmp", dst)
+
+
+def thinned_point(point_dir, step, bindir, info):
+    """The whole analysis (transitions, fits, moduli) of the base run's series thinned to
+    every `step`-th unloading frame, in point_dir/thin<step>/; returns (row dict, its dir)."""
+    d = os.path.join(point_dir, f"thin{step}")
+    files = RunFiles(d)
+    if not os.path.exists(files.series):
+        thin_series(os.path.join(point_dir, "series.tsv"), files.series, step)
+    try:
+        analyse(files, Tools(bindir), need_trace=False)
+    except StageError as e:
+        print(f"speed_vs_error.py: {d}: {e}", file=sys.stderr)
+    names = [c[0] for c in columns()]
+    return dict(zip(names, sweep_row(d, files, info))), d
 
 
 def pressure_at(point_dir, phi):
@@ -256,7 +260,10 @@ def per_seed(a, scene, knob, value, s):
         pd = os.path.join(d, point)
         row = {c: t[c][i] for c in t.names}
         if knob == "dphi" and value != BASE["dphi"]:
-            row.update(thinned_values(pd, int(round(value / BASE["dphi"])), a.bin))
+            # Every quantity from the thinned frames; the cost stays the base run's.
+            thin, pd = thinned_point(pd, int(round(value / BASE["dphi"])), a.bin, row)
+            thin["cpu_s"] = row.get("cpu_s")
+            row = thin
         for q, (col, _, _) in QUANTITIES.items():
             v = row.get(col) if col else (pressure_at(pd, row["phi_J_1"] + 0.02) if _finite(row.get("phi_J_1")) else None)
             if _finite(v):

@@ -290,54 +290,147 @@ def mean_sem(v):
     return m, math.sqrt(var / len(v))
 
 
-def table(a):
+REFERENCES = (("quasistatic", ("protocol", "quasistatic")), ("dem --time-scale 3", ("time_scale", 3.0)))
+TOLERANCE_QUANTITIES = ("phi_J", "phi_J2", "phi_tilde_J", "Z_tilde_J", "K")
+
+
+def scene_stats(a, scene):
+    """{(knob, value): (values by quantity, cpu seconds, setting)} of one scene."""
+    stats = {}
+    for _, knob, v, s in (x for x in settings() if x[0] == scene):
+        vals, cpu = per_seed(a, scene, knob, v, s)
+        stats[(knob, v)] = (vals, cpu, s)
+    return stats
+
+
+def reference_means(stats):
+    """{reference name: {quantity: (mean, sem)}} for the references that have run."""
+    refs = {}
+    for name, key in REFERENCES:
+        if key in stats and any(stats[key][0][q] for q in QUANTITIES):
+            refs[name] = {q: mean_sem(stats[key][0][q]) for q in QUANTITIES}
+    return refs
+
+
+def table_rows(a):
+    """One dict per (scene, knob, value, quantity); the primary reference is the
+    quasi-static protocol (the zero-rate limit), the second the slowest DEM setting."""
     rows = []
     for scene in SCENES:
-        stats = {}
-        for _, knob, v, s in (x for x in settings() if x[0] == scene):
-            vals, cpu = per_seed(a, scene, knob, v, s)
-            stats[(knob, v)] = (vals, cpu, s)
-        ref_key = ("protocol", "quasistatic")
-        ref_name = "quasistatic"
-        if ref_key not in stats or not any(stats[ref_key][0][q] for q in QUANTITIES):
-            ref_key, ref_name = ("time_scale", 3.0), "dem --time-scale 3"
-        if ref_key not in stats:
+        stats = scene_stats(a, scene)
+        refs = reference_means(stats)
+        if not refs:
             continue
+        primary = next(iter(refs))
         for (knob, v), (vals, cpu, s) in stats.items():
             for q, (_, unit, _) in QUANTITIES.items():
                 m, e = mean_sem(vals[q])
-                r, _ = mean_sem(stats[ref_key][0][q])
-                rows.append([scene, knob, v, s["protocol"], len(vals[q]), mean_sem(cpu)[0], q, unit, m, e,
-                             ref_name, r, (m - r) if m is not None and r is not None else None])
-    cols = [("scene", "-", "scene: mono, d<delta>_xs<X_S>"),
-            ("knob", "-", "the setting changed from the paper's (time_scale, dt_factor, n, dphi, protocol)"),
-            ("value", "-", "its value"), ("protocol", "-", "dem or quasistatic"),
-            ("n_seeds", "-", "runs averaged"), ("cpu_s", "s", "mean producer CPU seconds per run (NA: not measured)"),
-            ("quantity", "-", "phi_J, phi_J2, phi_tilde_J, Z_tilde_J (first transition), a (fit of P), "
-                              "K (at phi_J + 0.01), P_002 (P at phi_J + 0.02)"),
-            ("unit", "-", "unit of mean, sem, reference and error"),
-            ("mean", "see unit", "mean over seeds"), ("sem", "see unit", "standard error of the mean over seeds"),
-            ("reference_from", "-", "setting that gives the reference"),
-            ("reference", "see unit", "the reference's mean"), ("error", "see unit", "mean - reference (systematic)")]
+                r, re = refs[primary][q]
+                rd = refs.get("dem --time-scale 3", {}).get(q, (None, None))[0]
+                rows.append({"scene": scene, "knob": knob, "value": v, "protocol": s["protocol"],
+                             "n_seeds": len(vals[q]), "cpu_s": mean_sem(cpu)[0], "quantity": q, "unit": unit,
+                             "mean": m, "sem": e, "reference_from": primary, "reference": r, "reference_sem": re,
+                             "error": _diff(m, r), "reference_dem": rd, "error_dem": _diff(m, rd)})
+    return rows
+
+
+def _diff(m, r):
+    return m - r if m is not None and r is not None else None
+
+
+def _tolerance(q, reference):
+    tol = QUANTITIES[q][2]
+    if isinstance(tol, str):  # a percentage of the reference
+        return abs(reference) * float(tol.rstrip("%")) / 100.0 if reference is not None else None
+    return tol
+
+
+def cheapest_rows(rows):
+    """Per scene, reference and setting (cheapest first): each tolerance quantity's error
+    and whether all stay within the tolerances (the README's per-scene choice)."""
+    out = []
+    for scene in SCENES:
+        for ref, err_key, ref_key in (("quasistatic", "error", "reference"),
+                                      ("dem --time-scale 3", "error_dem", "reference_dem")):
+            mine = [r for r in rows if r["scene"] == scene and (ref == r["reference_from"] or err_key == "error_dem")]
+            settings_seen = {}
+            for r in mine:
+                settings_seen.setdefault((r["knob"], r["value"]), {})[r["quantity"]] = r
+            base_seen = False
+            for (knob, v), by_q in settings_seen.items():
+                if knob in BASE and v == BASE[knob]:
+                    if base_seen:
+                        continue  # the paper's settings, listed once as "base"
+                    base_seen, knob, v = True, "base", "paper's"
+                cpu = next(iter(by_q.values()))["cpu_s"]
+                if cpu is None:
+                    continue
+                errs, failing, missing = {}, [], []
+                for q in TOLERANCE_QUANTITIES:
+                    r = by_q.get(q)
+                    if q == "phi_J2" and (r is None or r[ref_key] is None):
+                        continue  # a scene with one transition
+                    if r is None or r[err_key] is None or r["n_seeds"] < 2:
+                        missing.append(q)
+                        continue
+                    errs[q] = r[err_key]
+                    if abs(r[err_key]) > _tolerance(q, r[ref_key]):
+                        failing.append(q)
+                if not errs:
+                    continue
+                verdict = "within" if not failing and not missing else \
+                    ("outside: " + ",".join(failing) if failing else "incomplete: " + ",".join(missing))
+                out.append([scene, ref, knob, v, cpu] + [errs.get(q) for q in TOLERANCE_QUANTITIES] + [verdict])
+    out.sort(key=lambda r: (list(SCENES).index(r[0]), r[1], r[4]))
+    return out
+
+
+def commit_of_root():
+    return subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], stdout=subprocess.PIPE,
+                          text=True).stdout.strip()
+
+
+LONG_COLUMNS = [
+    ("scene", "-", "scene: mono, d<delta>_xs<X_S>"),
+    ("knob", "-", "the setting changed from the paper's (time_scale, dt_factor, n, dphi, protocol, loading_fraction)"),
+    ("value", "-", "its value"), ("protocol", "-", "dem or quasistatic"),
+    ("n_seeds", "-", "runs averaged"), ("cpu_s", "s", "mean producer CPU seconds per run (NA: not measured)"),
+    ("quantity", "-", "phi_J, phi_J2 (second transition), phi_tilde_J, Z_tilde_J (first transition), a (fit of P), "
+                      "K (at phi_J + 0.01), P_002 (P at phi_J + 0.02)"),
+    ("unit", "-", "unit of mean, sem, reference and error"),
+    ("mean", "see unit", "mean over seeds"), ("sem", "see unit", "standard error of the mean over seeds"),
+    ("reference_from", "-", "setting that gives the reference: quasistatic (the zero-rate limit) where it has run"),
+    ("reference", "see unit", "the reference's mean"),
+    ("reference_sem", "see unit", "the reference's standard error over seeds"),
+    ("error", "see unit", "mean - reference (systematic)"),
+    ("reference_dem", "see unit", "the slowest DEM setting's mean (--time-scale 3; NA until it has run)"),
+    ("error_dem", "see unit", "mean - reference_dem")]
+
+
+def table(a):
+    rows = table_rows(a)
     os.makedirs(os.path.dirname(a.out), exist_ok=True)
-    commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], stdout=subprocess.PIPE,
-                            text=True).stdout.strip()
-    write_table(a.out, "speed against error of the protocol's settings, one knob at a time from the paper's", cols, rows,
-                [f"made by: bench/accuracy/speed_vs_error.py table (commit {commit})",
-                 "base: N = 2000, --time-scale 1, --dt-factor 50, dphi = 1e-3, DEM; tolerances for the "
-                 "cheapest-setting summary: 0.002 in phi_J, 0.01 in phi_tilde_J, 0.1 in Z_tilde_J, 5 % in K"])
+    made = f"made by: bench/accuracy/speed_vs_error.py table (commit {commit_of_root()})"
+    write_table(a.out, "speed against error of the protocol's settings, one knob at a time from the paper's",
+                LONG_COLUMNS, [[r[c[0]] for c in LONG_COLUMNS] for r in rows],
+                [made, "base: N = 2000, --time-scale 1, --dt-factor 50, dphi = 1e-3, DEM"])
+    cheap = os.path.join(os.path.dirname(a.out), "speed_vs_error_cheapest.tsv")
+    cols = [("scene", "-", "scene"), ("reference", "-", "quasistatic (zero-rate limit) or dem --time-scale 3"),
+            ("knob", "-", "setting changed from the paper's"), ("value", "-", "its value"),
+            ("cpu_s", "s", "mean producer CPU seconds per run")] + \
+        [(f"error_{q}", "kappa_n / (2 r_L)" if q == "K" else "dimensionless", f"mean - reference of {q}")
+         for q in TOLERANCE_QUANTITIES] + \
+        [("verdict", "-", "within: every error inside its tolerance; outside: the quantities that are not; "
+                          "incomplete: fewer than 2 seeds or a missing value")]
+    write_table(cheap, "settings by cost, per scene and reference, against the tolerances", cols,
+                cheapest_rows(rows),
+                [made, "tolerances: 0.002 in phi_J (each transition), 0.01 in phi_tilde_J, 0.1 in Z_tilde_J, "
+                       "5 % of the reference in K; the systematic error is judged, the seed spread is in "
+                       "speed_vs_error.tsv"])
     plot(a, rows)
     print(a.out)
+    print(cheap)
     return 0
-
-
-def _setting_name(r):
-    """The reference_from text of the setting of table row r."""
-    if r[1] == "protocol" and r[2] == "quasistatic":
-        return "quasistatic"
-    if r[1] == "time_scale" and r[2] == 3.0:
-        return "dem --time-scale 3"
-    return None
 
 
 def plot(a, rows):
@@ -346,34 +439,38 @@ def plot(a, rows):
     import matplotlib.pyplot as plt
     qs = list(QUANTITIES)
     for scene in SCENES:
-        mine = [r for r in rows if r[0] == scene and r[5] is not None and r[12] is not None]
+        mine = [r for r in rows if r["scene"] == scene and r["cpu_s"] is not None and r["error"] is not None]
         if not mine:
             continue
         fig, axes = plt.subplots(2, 4, figsize=(16, 7))
         floor = 1e-6  # |error| below this is drawn at it (log axis)
+        ref_key = {"quasistatic": ("protocol", "quasistatic"), "dem --time-scale 3": ("time_scale", 3.0)}
         for ax, q in zip(axes.flat, qs):
             # The reference setting itself (error 0 by definition) is not drawn.
-            pts = [r for r in mine if r[6] == q and r[10] != _setting_name(r)]
+            pts = [r for r in mine if r["quantity"] == q and (r["knob"], r["value"]) != ref_key[r["reference_from"]]]
             if not pts:
                 ax.axis("off")
                 continue
             for knob in KNOBS:
-                kp = [r for r in pts if r[1] == knob]
+                kp = [r for r in pts if r["knob"] == knob]
                 if kp:
-                    y = [max(abs(r[12]), floor) for r in kp]
-                    lo = [min(r[9] or 0.0, yi - floor) for r, yi in zip(kp, y)]
-                    hi = [r[9] or 0.0 for r in kp]
-                    ax.errorbar([r[5] for r in kp], y, yerr=[lo, hi], fmt="o", label=knob, capsize=2)
+                    y = [max(abs(r["error"]), floor) for r in kp]
+                    lo = [min(r["sem"] or 0.0, yi - floor) for r, yi in zip(kp, y)]
+                    hi = [r["sem"] or 0.0 for r in kp]
+                    ax.errorbar([r["cpu_s"] for r in kp], y, yerr=[lo, hi], fmt="o", label=knob, capsize=2)
             front, best = [], float("inf")
-            for r in sorted(pts, key=lambda r: r[5]):
-                if abs(r[12]) < best:
-                    best = abs(r[12])
-                    front.append((r[5], max(best, floor)))
+            for r in sorted(pts, key=lambda r: r["cpu_s"]):
+                if abs(r["error"]) < best:
+                    best = abs(r["error"])
+                    front.append((r["cpu_s"], max(best, floor)))
             if front:
                 ax.step([f[0] for f in front], [f[1] for f in front], where="post", color="k", lw=0.8, label="Pareto")
+            tol = _tolerance(q, pts[0]["reference"]) if QUANTITIES[q][2] is not None else None
+            if tol:
+                ax.axhline(tol, color="grey", ls=":", lw=0.8, label="tolerance")
             ax.set_xscale("log")
             ax.set_yscale("log")
-            ax.set_title(f"{q} (reference: {pts[0][10]})", fontsize=9)
+            ax.set_title(f"{q} (reference: {pts[0]['reference_from']})", fontsize=9)
             ax.set_xlabel("CPU s per run")
             ax.set_ylabel("|mean - reference|")
         for ax in axes.flat:

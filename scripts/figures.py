@@ -143,6 +143,7 @@ class Figures:
         self.run_notes = []
         self.sweep = None
         self.sweep_rows = None
+        self.diagram = None  # diagram.tsv (scripts/diagram.py): sweep figures from it, mean +- sem
 
     # --- output ---------------------------------------------------------------------------
     def save(self, fig, stem, title, columns, rows, notes=()):
@@ -190,6 +191,18 @@ class Figures:
             self.sweep_rows = ok
             if not self.runs and ok:
                 self.runs = self.pick_sweep_points(ok)
+        if self.args.diagram:
+            try:
+                self.diagram = read_table(self.args.diagram)
+            except TableError as e:
+                raise SystemExit(f"{PROG}: error: --diagram: {e}")
+            for c in ("delta", "xs", "xs_realised", "N", "transition", "n_seeds", "n_found", "phi_J_mean",
+                      "phi_J_sem", "K_mean"):
+                if not self.diagram.has(c):
+                    raise SystemExit(f"{PROG}: error: --diagram: {self.args.diagram}: no column '{c}' (not a "
+                                     "diagram.py table?)")
+            if self.sweep is not None:
+                self.run_notes.append("--diagram given: the figures across X_S use it, not --sweep")
         for n in self.run_notes:
             print(f"{PROG}: {n}", file=sys.stderr)
 
@@ -235,10 +248,12 @@ class Figures:
 
     # --- sweep aggregation ------------------------------------------------------------------
     def sweep_groups(self, quantities):
-        """Per (delta, requested X_S): mean realised X_S and mean, standard deviation, count of each
-        quantity over the points (seeds) with status ok."""
+        """Per (delta, requested X_S): mean realised X_S and mean, standard deviation (key q_err),
+        count of each quantity over the points (seeds) with status ok. From --diagram when given."""
+        if self.diagram is not None:
+            return self.diagram_groups(quantities)
         if self.sweep is None:
-            raise Skip("needs --sweep")
+            raise Skip("needs --sweep or --diagram")
         if not self.sweep_rows:
             raise Skip("the sweep has no point with status ok")
         t = self.sweep
@@ -249,14 +264,49 @@ class Figures:
         groups = []
         for d, x in keys:
             rows = [i for i in self.sweep_rows if t["delta"][i] == d and t["x_s_requested"][i] == x]
-            g = {"delta": d, "x_s": float(np.nanmean([t["x_s"][i] for i in rows])), "n_points": len(rows)}
+            g = {"delta": d, "key": d, "label": f"δ = {d:g}", "x_s": float(np.nanmean([t["x_s"][i] for i in rows])),
+                 "n_points": len(rows)}
             for q in quantities:
                 v = np.array([t[q][i] for i in rows], dtype=float)
                 v = v[np.isfinite(v)]
                 g[q] = float(v.mean()) if v.size else math.nan
-                g[q + "_sd"] = float(v.std(ddof=1)) if v.size > 1 else math.nan
+                g[q + "_err"] = float(v.std(ddof=1)) if v.size > 1 else math.nan
                 g[q + "_count"] = int(v.size)
             groups.append(g)
+        return groups
+
+    # sweep.tsv column (suffix _1 / _2 = transition) -> diagram.tsv quantity, where they differ
+    DIAGRAM_NAMES = {"phi_tilde": "phi_tilde_J"}
+
+    def diagram_groups(self, quantities):
+        """The groups of sweep_groups from diagram.tsv: per (delta, X_S, N) the seed mean of each
+        quantity (sweep.tsv names, e.g. phi_J_2), its standard error over seeds (q_err) and the number
+        of seeds with a value (q_count)."""
+        t = self.diagram
+        idx = {}
+        for i in range(len(t)):
+            idx.setdefault((t["delta"][i], t["xs"][i], t["N"][i]), {})[int(t["transition"][i])] = i
+        multi_n = len({k[2] for k in idx}) > 1
+        groups = []
+        for (d, x, n), rows in sorted(idx.items(), key=lambda kv: (kv[0][2], kv[0][0], kv[0][1])):
+            first = rows.get(1, next(iter(rows.values())))
+            g = {"delta": d, "N": int(n), "key": (d, int(n)), "x_s": t["xs_realised"][first], "xs": x,
+                 "n_points": int(t["n_seeds"][first]),
+                 "label": f"δ = {d:g}" + (f", N = {int(n)}" if multi_n else "")}
+            for q in quantities:
+                base, _, tr = q.rpartition("_")
+                if tr not in ("1", "2"):
+                    base, tr = q, "1"
+                name = self.DIAGRAM_NAMES.get(base, base)
+                if not t.has(name + "_mean"):
+                    raise Skip(f"{self.args.diagram} has no column {name}_mean (made by an older diagram.py?)")
+                i = rows.get(int(tr))
+                g[q] = t[name + "_mean"][i] if i is not None else math.nan
+                g[q + "_err"] = t[name + "_sem"][i] if i is not None else math.nan
+                g[q + "_count"] = int(t[name + "_n"][i]) if i is not None and t.has(name + "_n") else 0
+            groups.append(g)
+        if not groups:
+            raise Skip(f"{self.args.diagram}: no rows")
         return groups
 
     def furnas(self, phi_rcp):
@@ -270,15 +320,15 @@ class Figures:
     def sweep_scatter(self, ax, groups, q1, q2, styles, err=None):
         """Open symbols: q1 (first transition); solid: q2 (second). Error bars: seed spread when
         there are several seeds, else the given error column."""
-        for d in sorted({g["delta"] for g in groups}):
-            gs = sorted([g for g in groups if g["delta"] == d], key=lambda g: g["x_s"])
-            col, mk = styles[d]
+        for key in sorted({g["key"] for g in groups}):
+            gs = sorted([g for g in groups if g["key"] == key], key=lambda g: g["x_s"])
+            col, mk = styles[key]
             x = np.array([g["x_s"] for g in gs])
             for q, filled in ((q1, False), (q2, True)):
                 if q is None:
                     continue
                 y = np.array([g[q] for g in gs])
-                e = np.array([g[q + "_sd"] for g in gs])
+                e = np.array([g[q + "_err"] for g in gs])
                 if err and np.all(~np.isfinite(e)):
                     e = np.array([g.get(err[q], math.nan) if err.get(q) else math.nan for g in gs])
                 m = np.isfinite(y)
@@ -286,7 +336,7 @@ class Figures:
                     continue
                 ax.errorbar(x[m], y[m], yerr=np.where(np.isfinite(e[m]), e[m], 0.0), ls="-" if not filled else ":",
                             lw=0.8, color=col, marker=mk, ms=5, mfc=col if filled else "white", mec=col, capsize=2,
-                            label=f"δ = {d:g}" if not filled else None)
+                            label=gs[0]["label"] if not filled else None)
 
     # =========================================================================================
     # Fig. 1: N_L, N_S against X_S (SPEC.md 1, the producer's rounding)
@@ -480,6 +530,16 @@ class Figures:
                            refs=[(PHI_RCP, "--", r"$\phi_J^{\rm mono}$ = 0.64", None)], furnas=PHI_RCP)
 
     def _sweep_cols(self, qs):
+        if self.diagram is not None:
+            c = [("kind", "-", "diagram (a (delta, X_S, N) row pair of diagram.tsv) or model (a line)"),
+                 ("delta", D, "size ratio"), ("N", "-", "number of particles"), ("xs", D, "requested X_S"),
+                 ("x_s", D, "realised X_S (the horizontal position)"),
+                 ("n_points", "-", "seeds (runs) at the point")]
+            for q, unit, meaning in qs:
+                c += [(q, unit, meaning + " (mean over seeds)"),
+                      (q + "_sem", unit, "standard error over seeds (the error bar; NA with one seed)"),
+                      (q + "_n", "-", "seeds with a value")]
+            return c
         c = [("kind", "-", "sweep (a (delta, X_S) group of points) or model (a line)"),
              ("delta", D, "size ratio"), ("x_s", D, "realised X_S (mean over seeds)"),
              ("n_points", "-", "points (seeds) with status ok in the group")]
@@ -489,10 +549,21 @@ class Figures:
         return c
 
     def _sweep_rows(self, groups, qs):
-        return [["sweep", g["delta"], g["x_s"], g["n_points"]] +
-                sum(([g[q], g[q + "_sd"], g[q + "_count"]] for q in qs), []) for g in groups]
+        head = (lambda g: ["diagram", g["delta"], g["N"], g["xs"], g["x_s"], g["n_points"]]) \
+            if self.diagram is not None else (lambda g: ["sweep", g["delta"], g["x_s"], g["n_points"]])
+        return [head(g) + sum(([g[q], g[q + "_err"], g[q + "_count"]] for q in qs), []) for g in groups]
+
+    def _model_row(self, cols, x, name, value):
+        r = [math.nan] * len(cols)
+        names = [c[0] for c in cols]
+        r[0], r[names.index("x_s")], r[names.index("n_points")], r[names.index(name)] = "model", x, 0, value
+        return r
 
     def _sweep_notes(self):
+        if self.diagram is not None:
+            return [f"from {self.args.diagram} (scripts/diagram.py): seed means; open symbols: first transition, "
+                    "solid: second",
+                    "error bars: standard error of the mean over seeds (none where a point has one seed)"]
         return [f"from {self.sweep_path}; open symbols: first transition, solid: second",
                 "error bars: standard deviation over seeds when a group has several, else none (or the fit error "
                 "where stated)"]
@@ -500,9 +571,11 @@ class Figures:
     def _sweep_panels(self, stem, title, panels, refs=(), err=None, logy=False, furnas=None, ylabel_prefix=""):
         """panels: (q1, q2, ylabel, unit, meaning) per panel."""
         qs = [q for p in panels for q in p[:2] if q]
+        if self.diagram is not None:
+            err = None  # the seed sem only; a one-seed point gets no bar
         errq = [e for e in (err or {}).values() if e]
         groups = self.sweep_groups(qs + errq)
-        styles = delta_styles({g["delta"] for g in groups})
+        styles = delta_styles({g["key"] for g in groups})
         fig, axes = grid(len(panels), w=3.3 if len(panels) > 1 else 4.6, h=2.7 if len(panels) > 1 else 3.3,
                          max_cols=3)
         fl = None
@@ -523,7 +596,7 @@ class Figures:
                 log_minor_labels(ax)
             if len(panels) > 1:
                 panel_letter(ax, k, ylabel.split(" [")[0] + (" (log scale)" if logy else ""))
-        nleg = len({g["delta"] for g in groups}) + 2 + len(refs) + (fl is not None)
+        nleg = len({g["key"] for g in groups}) + 2 + len(refs) + (fl is not None)
         figure_legend(fig, axes, extra=TRANSITION_KEYS, ncol=min(4 if len(panels) > 1 else 3, nleg))
         cols = []
         for q1, q2, ylabel, unit, meaning in panels:
@@ -541,8 +614,7 @@ class Figures:
                          f"{fl[2]['phi_at_x_star']:.4f}")
             allcols.append(("phi_furnas", D, f"Furnas model with phi_RCP = {furnas} (jamlines model furnas)"))
             rows = [r + [math.nan] for r in rows]
-            rows += [["model", math.nan, fl[0][i], 0] + [math.nan] * (len(allcols) - 5) + [fl[1][i]]
-                     for i in range(fl[0].size)]
+            rows += [self._model_row(allcols, fl[0][i], "phi_furnas", fl[1][i]) for i in range(fl[0].size)]
         self.save(fig, stem, title, allcols, rows, notes=notes)
 
     def fig06(self):
@@ -669,7 +741,88 @@ class Figures:
                 ("fit_of", "-", "the fit used: first transition's (phi_J1 < phi <= phi_J2) or second's")]
         return cols, rows
 
+    def _both(self, diagram_fn, runs_fn, stem):
+        """Figs. 11, 14: the diagram version with --diagram, the single-run version with runs."""
+        if self.diagram is None:
+            return runs_fn()
+        diagram_fn()
+        if self.runs:
+            try:
+                runs_fn()
+            except Skip as e:
+                self.note(stem, "note", f"single-run version skipped: {e}")
+        else:
+            self.note(stem, "note", "single-run version not made (no --run, no sweep point)")
+
     def fig11(self):
+        self._both(self.fig11_diagram, self.fig11_runs, "fig11")
+
+    def fig14(self):
+        self._both(self.fig14_diagram, self.fig14_runs, "fig14")
+
+    def fig11_diagram(self):
+        """Fig. 11 from the diagram: K_L, K_S (and K) at phi_J + 0.01 of every point, against the phi
+        where they are read, one panel per delta: the moduli along the transition lines."""
+        stem = "fig11_species_modulus_lines"
+        qs = ["phi_K_1", "phi_K_2", "K_L_1", "K_L_2", "K_S_1", "K_S_2", "K_1", "K_2"]
+        groups = self.diagram_groups(qs)
+        keys = sorted({g["key"] for g in groups})
+        fig, axes = grid(len(keys), w=3.4, h=2.7)
+        rows = []
+        parts = [("K_L", C_L, "$K_L$"), ("K_S", C_S, "$K_S$"), ("K", "0.35", "$K = K_L + K_S$")]
+        for k, (ax, key) in enumerate(zip(axes, keys)):
+            gs = sorted([g for g in groups if g["key"] == key], key=lambda g: g["x_s"])
+            for t, filled, ls in ((1, False, "-"), (2, True, ":")):
+                x = np.array([g[f"phi_K_{t}"] for g in gs])
+                xe = np.array([g[f"phi_K_{t}_err"] for g in gs])
+                for part, col, lab in parts:
+                    y = np.array([g[f"{part}_{t}"] for g in gs])
+                    ye = np.array([g[f"{part}_{t}_err"] for g in gs])
+                    m = np.isfinite(x) & np.isfinite(y)
+                    if not m.any():
+                        continue
+                    ax.errorbar(x[m], y[m], xerr=np.where(np.isfinite(xe[m]), xe[m], 0.0),
+                                yerr=np.where(np.isfinite(ye[m]), ye[m], 0.0), ls=ls, lw=0.5, color=col, marker="o",
+                                ms=4.5, mfc=col if filled else "white", mec=col, capsize=2,
+                                label=lab if t == 1 else None)
+                for g in gs:
+                    if finite(g[f"phi_K_{t}"]) and finite(g[f"K_{t}"]):
+                        ax.annotate(f"{g['xs']:g}", (g[f"phi_K_{t}"], g[f"K_{t}"]), textcoords="offset points",
+                                    xytext=(3, 3), fontsize=6, color="0.3")
+                    rows.append(["diagram", g["delta"], g["N"], g["xs"], g["x_s"], t, g["n_points"],
+                                 g[f"K_{t}_count"], g[f"phi_K_{t}"], g[f"phi_K_{t}_err"]] +
+                                sum(([g[f"{p}_{t}"], g[f"{p}_{t}_err"]] for p, _, _ in parts), []))
+            ax.axhline(K_MONO, color="0.4", ls="--", lw=0.8, label=r"$K_{\rm mono}$ = 0.76 (paper)")
+            ax.set_xlabel(r"$\phi = \phi_J + 0.01$")
+            ax.set_ylabel("bulk modulus " + PU_TEX)
+            panel_letter(ax, k, gs[0]["label"])
+        figure_legend(fig, axes, extra=TRANSITION_KEYS, ncol=3)
+        cols = [("kind", "-", "diagram (a row of diagram.tsv)"), ("delta", D, "size ratio"),
+                ("N", "-", "number of particles"), ("xs", D, "requested X_S (the small numbers by the points)"),
+                ("x_s", D, "realised X_S"), ("transition", "-", "1 first (open), 2 second (solid)"),
+                ("n_points", "-", "seeds at the point"), ("n_K", "-", "seeds with a K at this transition"),
+                ("phi_K", D, "phi where K is read, phi_J + 0.01 (mean over seeds; horizontal position)"),
+                ("phi_K_sem", D, "its standard error over seeds (horizontal error bar)")]
+        for p, _, _ in parts:
+            cols += [(p, PU, f"{p} at phi_J + 0.01, mean over seeds"),
+                     (p + "_sem", PU, "its standard error over seeds (vertical error bar; NA with one seed)")]
+        self.save(fig, stem, "bulk moduli K_L, K_S, K along the transition lines against phi (diagram)", cols, rows,
+                  notes=self._sweep_notes()[:1] + [
+                      "the paper's Fig. 11 draws K_L(phi), K_S(phi) of four runs; here each diagram point gives K_L, "
+                      "K_S and K where the diagram reads them (phi_J + 0.01), so the panels trace the moduli along "
+                      "the first (open) and second (solid) transition lines; the numbers are the requested X_S",
+                      "error bars: standard error over seeds, vertical (K) and horizontal (phi_J); K_mono = 0.76 is "
+                      "the paper's monodisperse value (SPEC.md 5 on the factor between codes)"])
+
+    def fig14_diagram(self):
+        """Fig. 14 from the diagram: the contact-type moduli K_LL, K_SS, K_LS at phi_J + 0.01 against X_S."""
+        self._sweep_panels("fig14_contact_type_modulus_xs",
+                           "bulk moduli per contact type K_LL, K_SS, K_LS at phi_J + 0.01 against X_S (diagram)", [
+                               ("K_LL_1", "K_LL_2", r"$K_{LL}$ " + PU_TEX, PU, "K_LL at phi_J + 0.01"),
+                               ("K_SS_1", "K_SS_2", r"$K_{SS}$ " + PU_TEX, PU, "K_SS at phi_J + 0.01"),
+                               ("K_LS_1", "K_LS_2", r"$K_{LS}$ " + PU_TEX, PU, "K_LS at phi_J + 0.01")])
+
+    def fig11_runs(self):
         stem = "fig11_species_modulus"
         runs = self.usable(stem, lambda r: r.modulus)
         fig, axes = grid(len(runs))
@@ -684,7 +837,7 @@ class Figures:
             "values may be off-scale)",
             "arrows: phi_J of the first (open) and second (solid) transition"])
 
-    def fig14(self):
+    def fig14_runs(self):
         stem = "fig14_contact_type_pressure_modulus"
         runs = self.usable(stem, lambda r: (r.branch(), r.modulus))
         if len(runs) > MAX_COLUMNS:
@@ -946,6 +1099,9 @@ def main(argv=None):
     ap.add_argument("--run", action="append", default=[], metavar="DIR_OR_FILE",
                     help="a sweep point, a directory with run.h5 and/or series.tsv, or such a file (repeatable)")
     ap.add_argument("--sweep", help="sweep directory (or its sweep.tsv) made by sweep.py")
+    ap.add_argument("--diagram", metavar="DIAGRAM_TSV",
+                    help="diagram.tsv of scripts/diagram.py: Figs. 5-9, 12 from its seed means with standard-error "
+                         "bars instead of --sweep, and diagram versions of Figs. 11 and 14 (moduli along the lines)")
     ap.add_argument("--out", required=True, help="output directory for figNN_name.png / .tsv")
     ap.add_argument("--bin", default=None, help="directory of the jamlines executables (default ./build/bin)")
     ap.add_argument("--only", default="", help="comma-separated figure numbers to make (default all)")
@@ -987,7 +1143,10 @@ def main(argv=None):
     if not (args.gamma_n >= 0 and math.isfinite(args.gamma_n)):
         print(f"{PROG}: error: --gamma-n must be a non-negative number", file=sys.stderr)
         return 2
-    if not args.run and not args.sweep:
+    if args.diagram and not os.path.isfile(args.diagram):
+        print(f"{PROG}: error: --diagram {args.diagram}: no such file", file=sys.stderr)
+        return 2
+    if not args.run and not args.sweep and not args.diagram:
         print(f"{PROG}: note: no --run or --sweep: only the closed-form figures (1, 13) can be made", file=sys.stderr)
     tools = Tools(args.bin or default_bin_dir())
     why = tools.check(need_producer=False)

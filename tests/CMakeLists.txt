@@ -39,3 +39,12 @@ else()
   add_test(NAME scripts_figures COMMAND sh -c "echo '/usr/bin/python3 not found: skipped'; exit 77")
 endif()
 set_tests_properties(scripts_figures PROPERTIES SKIP_RETURN_CODE 77 LABELS scripts TIMEOUT 300)
+# scripts/diagram.py (seed means and standard errors) and figures.py --diagram on a synthetic sweep of
+# hand-made point files: no simulation, a few seconds. jamlines (for the Furnas lines) when built.
+if(EXISTS /usr/bin/python3)
+  add_test(NAME scripts_diagram COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_diagram.py
+                                        ${PROJECT_BINARY_DIR}/bin)
+else()
+  add_test(NAME scripts_diagram COMMAND sh -c "echo '/usr/bin/python3 not found: skipped'; exit 77")
+endif()
+set_tests_properties(scripts_diagram PROPERTIES SKIP_RETURN_CODE 77 LABELS scripts TIMEOUT 120)

@@ -527,7 +527,22 @@ class Figures:
     def fig05(self):
         self._sweep_panels("fig05_jamming_density", "jamming density phi_J against X_S; Furnas model",
                            [("phi_J_1", "phi_J_2", r"$\phi_J$", D, "phi_J (peak of dn/dphi, unloading)")],
-                           refs=[(PHI_RCP, "--", r"$\phi_J^{\rm mono}$ = 0.64", None)], furnas=PHI_RCP)
+                           refs=[(PHI_RCP, "--", r"$\phi_J^{\rm mono}$ = 0.64", None)], furnas=PHI_RCP,
+                           line_ends=True)
+
+    def line_ends(self):
+        """Bracketed X_S^o and X_S* readings of diagram_summary.tsv (beside the diagram, or
+        --diagram-summary): [(key, quantity, value, err_grid)]; [] when there is none."""
+        path = self.args.diagram_summary or os.path.join(os.path.dirname(os.path.abspath(self.args.diagram)),
+                                                         "diagram_summary.tsv")
+        if not os.path.exists(path):
+            return [], None
+        s = read_table(path)
+        out = []
+        for i in range(len(s)):
+            if s["quantity"][i] in ("X_S_o", "X_S_star") and s["status"][i] == "bracketed" and finite(s["value"][i]):
+                out.append(((s["delta"][i], int(s["N"][i])), s["quantity"][i], s["value"][i], s["err_grid"][i]))
+        return out, path
 
     def _sweep_cols(self, qs):
         if self.diagram is not None:
@@ -561,14 +576,18 @@ class Figures:
 
     def _sweep_notes(self):
         if self.diagram is not None:
+            made = self.diagram.comment_value(r"^made by: (.*)$")
+            commit = self.diagram.comment_value(r"^commit: (.*)$")
             return [f"from {self.args.diagram} (scripts/diagram.py): seed means; open symbols: first transition, "
                     "solid: second",
+                    f"the diagram was made by: {made or 'unknown'} (commit {commit or 'unknown'})",
                     "error bars: standard error of the mean over seeds (none where a point has one seed)"]
         return [f"from {self.sweep_path}; open symbols: first transition, solid: second",
                 "error bars: standard deviation over seeds when a group has several, else none (or the fit error "
                 "where stated)"]
 
-    def _sweep_panels(self, stem, title, panels, refs=(), err=None, logy=False, furnas=None, ylabel_prefix=""):
+    def _sweep_panels(self, stem, title, panels, refs=(), err=None, logy=False, furnas=None, ylabel_prefix="",
+                      line_ends=False):
         """panels: (q1, q2, ylabel, unit, meaning) per panel."""
         qs = [q for p in panels for q in p[:2] if q]
         if self.diagram is not None:
@@ -615,6 +634,36 @@ class Figures:
             allcols.append(("phi_furnas", D, f"Furnas model with phi_RCP = {furnas} (jamlines model furnas)"))
             rows = [r + [math.nan] for r in rows]
             rows += [self._model_row(allcols, fl[0][i], "phi_furnas", fl[1][i]) for i in range(fl[0].size)]
+        if line_ends and self.diagram is not None:
+            ends, path = self.line_ends()
+            ax = axes[0]
+            trans = matplotlib.transforms.blended_transform_factory(ax.transData, ax.transAxes)
+            for key, q, x, e in ends:
+                if key not in styles:
+                    continue
+                col = styles[key][0]
+                y = 0.04 if q == "X_S_star" else 0.96
+                ax.errorbar([x], [y], xerr=[e if finite(e) else 0.0], transform=trans, ls="", color=col,
+                            marker="^" if q == "X_S_star" else "v", ms=7, mfc=col, mec="k", mew=0.5, capsize=2,
+                            clip_on=False, zorder=6)
+            # The paper's readings at delta = 0.15 (Sec. III): X_S^o = 0.1, X_S* ~ 0.21.
+            ax.axvline(0.1, color="0.55", ls="-.", lw=0.7, label=r"paper, δ = 0.15: $X_S^\circ$ = 0.1")
+            ax.axvline(0.21, color="0.55", ls=(0, (1, 2)), lw=0.9, label=r"paper, δ = 0.15: $X_S^*$ ≈ 0.21")
+            if ends:
+                ax.plot([], [], ls="", marker="v", color="0.4", mec="k", ms=7, label=r"$X_S^\circ$ (diagram_summary)")
+                ax.plot([], [], ls="", marker="^", color="0.4", mec="k", ms=7, label=r"$X_S^*$ (diagram_summary)")
+            allcols.append(("x_s_err", D, "X_S_o / X_S_star rows: grid uncertainty of the reading (horizontal bar)"))
+            rows = [r + [math.nan] for r in rows]
+            for key, q, x, e in ends:
+                r = self._model_row(allcols, x, "x_s_err", e)
+                r[0], r[1], r[2] = q, key[0], key[1]
+                rows.append(r)
+            notes.append(("triangles at the top / bottom edge: X_S^o / X_S* of " + path +
+                          " where bracketed by the grid (bounds are not drawn)") if path else
+                         "no diagram_summary.tsv beside the diagram: X_S^o, X_S* not drawn")
+            notes.append("vertical lines: the paper's X_S^o = 0.1 and X_S* ~ 0.21 at delta = 0.15 (Sec. III)")
+            fig.legends.clear()
+            figure_legend(fig, axes, extra=TRANSITION_KEYS, ncol=3)
         self.save(fig, stem, title, allcols, rows, notes=notes)
 
     def fig06(self):
@@ -807,7 +856,7 @@ class Figures:
             cols += [(p, PU, f"{p} at phi_J + 0.01, mean over seeds"),
                      (p + "_sem", PU, "its standard error over seeds (vertical error bar; NA with one seed)")]
         self.save(fig, stem, "bulk moduli K_L, K_S, K along the transition lines against phi (diagram)", cols, rows,
-                  notes=self._sweep_notes()[:1] + [
+                  notes=self._sweep_notes()[:2] + [
                       "the paper's Fig. 11 draws K_L(phi), K_S(phi) of four runs; here each diagram point gives K_L, "
                       "K_S and K where the diagram reads them (phi_J + 0.01), so the panels trace the moduli along "
                       "the first (open) and second (solid) transition lines; the numbers are the requested X_S",
@@ -1102,6 +1151,8 @@ def main(argv=None):
     ap.add_argument("--diagram", metavar="DIAGRAM_TSV",
                     help="diagram.tsv of scripts/diagram.py: Figs. 5-9, 12 from its seed means with standard-error "
                          "bars instead of --sweep, and diagram versions of Figs. 11 and 14 (moduli along the lines)")
+    ap.add_argument("--diagram-summary", metavar="SUMMARY_TSV",
+                    help="diagram_summary.tsv whose X_S^o, X_S* Fig. 5 marks (default: the one beside --diagram)")
     ap.add_argument("--out", required=True, help="output directory for figNN_name.png / .tsv")
     ap.add_argument("--bin", default=None, help="directory of the jamlines executables (default ./build/bin)")
     ap.add_argument("--only", default="", help="comma-separated figure numbers to make (default all)")

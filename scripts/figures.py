@@ -11,7 +11,8 @@ may lack them). Matplotlib's Agg backend: no display needed.
 what a run lacks (trace, transitions, fits, moduli) is computed once with the jamlines tools
 into OUT/derived/. Figures of single runs (2, 3, 4, 10, 11, 14-17) use the --run inputs, or a
 few sweep points when no --run is given; figures across X_S (5-9, 12) need --sweep and are
-skipped with a note otherwise. Figs. 1 and 13 are closed forms. Each figure is written as
+skipped with a note otherwise; --diagram (diagram.tsv of diagram.py) draws them, and diagram
+versions of Figs. 11 and 14, from seed means with standard-error bars. Figs. 1 and 13 are closed forms. Each figure is written as
 OUT/figNN_name.png and OUT/figNN_name.tsv; OUT/figures.txt lists what was made or skipped.
 Exit status: 0 when every figure was made or skipped for want of input, 1 when one failed,
 2 for a usage error.

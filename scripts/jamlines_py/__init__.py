@@ -4,4 +4,5 @@ tables   - series.tsv reader and the commented TSV writer of sweep and figure ta
 tools    - locating and calling the jamlines executables, JSON output, one-line errors
 pipeline - run.h5 -> trace.tsv, series.tsv, transitions/fit/modulus JSON (resumable stages)
 sweeprow - one sweep.tsv row from a point's JSON files
+diagram  - points of sweep directories averaged over seeds (diagram.tsv) and its summary (scripts/diagram.py)
 """

@@ -18,16 +18,29 @@ cannot be averaged), 2 (usage).
 import argparse
 import os
 import shlex
+import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from jamlines_py import diagram  # noqa: E402
 from jamlines_py.tables import write_table  # noqa: E402
-from transition_check import git_commit  # noqa: E402
 
 PROG = "diagram.py"
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def git_commit():
+    """Short HEAD, marked when the scripts (the only code this table depends on) differ from it;
+    the tables it writes may be modified without marking it."""
+    try:
+        sha = subprocess.run(["git", "-C", REPO, "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                             check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", REPO, "status", "--porcelain", "--untracked-files=no", "--", "scripts"],
+                               capture_output=True, text=True, check=True).stdout.strip()
+        return sha + (" (with uncommitted changes in scripts/)" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
 
 
 def rel(p):

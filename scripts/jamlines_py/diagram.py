@@ -67,6 +67,7 @@ QUANTITIES = [
 ]
 NAMES = [q[0] for q in QUANTITIES]
 MONO_TOL = 1e-9
+EDGE = 0.005  # a transition this close to an end of the unloading branch is flagged (n_at_edge)
 
 
 class DiagramError(Exception):
@@ -110,6 +111,15 @@ def read_point(d):
             v[f"a_fit_{part}_{t}"] = a
     if v["phi_J_1"] is None:
         raise ValueError("transitions.json has no first transition")
+    tr = read_json(files.transitions)
+    br = tr.get("branch") or {}
+    for t, key in ((1, "first"), (2, "second")):
+        x = tr.get(key) or {}
+        pj = x.get("phi_J")
+        lo, hi = br.get("phi_min"), br.get("phi_max")
+        v[f"at_edge_{t}"] = pj is not None and bool(
+            (x.get("peak") or {}).get("at_edge") or (lo is not None and pj - lo < EDGE) or
+            (hi is not None and hi - pj < EDGE))
     if v["N_L"] is None or v["delta"] is None or v["x_s_requested"] is None:
         raise ValueError("no delta, X_S or particle numbers")
     v["N"] = v["N_L"] + v["N_S"]
@@ -221,6 +231,9 @@ def columns():
          ("n_found_second", "-", "seeds at this point with a second transition (the same on both rows)"),
          ("seeds", "-", "the seeds at this point, comma-separated"),
          ("seeds_found", "-", "the seeds in which this transition was found"),
+         ("n_at_edge", "-", f"of the n_found seeds, those whose phi_J lies within {EDGE} of an end of the unloading "
+                            "branch (or whose dn/dphi peak is at its edge): the protocol's phi range may cut the "
+                            "transition off, so treat such a value as suspect"),
          ("mono_shared", "-", "1: an X_S = 0 point (no small particles) pooled over the deltas it was run at and "
                               "repeated under every delta"),
          ("time_scale", "-", "protocol duration factor of the runs (1 = the paper's T ~ 12000)")]
@@ -243,6 +256,7 @@ def aggregate(groups):
                 continue
             r = [delta, xs, ps[0]["x_s"], n, ps[0]["N_L"], ps[0]["N_S"], t, len(ps), len(fp), len(found[2]),
                  ",".join(str(p["seed"]) for p in ps), ",".join(str(p["seed"]) for p in fp) or None,
+                 sum(1 for p in fp if p.get(f"at_edge_{t}")),
                  1 if any(p.get("shared") for p in ps) else 0, ps[0].get("time_scale")]
             for name, tmpl, _, _ in QUANTITIES:
                 col = tmpl[t - 1]

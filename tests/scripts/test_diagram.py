@@ -67,7 +67,8 @@ def counts(n, delta, xs):
 
 
 def transition(v):
-    return {"species": "L", "phi_J": v["phi_J"], "peak": {"height": 10.0, "fwhm": 0.002, "significance": 20.0},
+    return {"species": "L", "phi_J": v["phi_J"], "peak": {"height": 10.0, "fwhm": 0.002, "significance": 20.0,
+                                                          "at_edge": bool(v.get("edge"))},
             "energy_ratio": {"E_kin_over_E_pot": 1e-4},
             "at_transition": {q: (None if v[q] is None else {"value": v[q]}) for q in AT}}
 
@@ -89,7 +90,8 @@ def make_point(root, delta, xs, seed, n, vals, status="ok", files=True, transiti
         f.write("# synthetic\nphase\tphi\tN_L\tN_S\nunloading\t0.7\t%d\t%d\n" % (nl, ns))
     if transitions:
         write_json(os.path.join(d, "transitions.json"),
-                   {"first": transition(vals[1]), "second": transition(vals[2]) if vals[2] else None})
+                   {"branch": {"phi_min": 0.60, "phi_max": 0.95}, "first": transition(vals[1]),
+                    "second": transition(vals[2]) if vals[2] else None})
     write_json(os.path.join(d, "fit_P.json"), {"chosen": {"n": 10, "fit": {"status": "converged", "phi_J": 0.7,
                                                                             "a": vals["a"], "P0": 1.0}}})
     trs = []
@@ -143,6 +145,8 @@ def main():
             v = {1: values(rng, 0.74), 2: values(rng, 0.86) if seed != 2 else None, "a": rng.uniform(1, 1.4)}
             if seed == 2:
                 v[1]["Z_tilde_SS"] = None
+            if seed == 3:
+                v[2]["phi_J"] = 0.947  # within 0.005 of the branch's top: flagged
             truth[(0.15, 0.1, 100, seed)] = v
             make_point(sweep, 0.15, 0.1, seed, 100, v)
         # (0.15, 0.2): two seeds, no second transition.
@@ -230,6 +234,8 @@ def main():
         i = find_rows(t, 0.15, 0.1, 100, 1)[0]
         check(t["n_found_second"][i] == 2, "the first-transition row says 2 seeds have a second transition")
         check(t["Z_tilde_SS_n"][i] == 2, "a quantity missing in one seed counts 2 seeds")
+        check(t["n_at_edge"][i] == 0, "no first transition at the branch's edge")
+        check(t["n_at_edge"][find_rows(t, 0.15, 0.1, 100, 2)[0]] == 1, "one second transition at the branch's edge")
         i = find_rows(t, 0.41, 0.3, 100, 1)[0]
         check(math.isnan(t["phi_J_sem"][i]) and math.isnan(t["K_sem"][i]), "one seed: sem is NA, not 0")
         # X_S = 0: seeds 1, 2 pooled, under delta 0.15 and 0.41.

@@ -39,3 +39,14 @@ else()
   add_test(NAME scripts_figures COMMAND sh -c "echo '/usr/bin/python3 not found: skipped'; exit 77")
 endif()
 set_tests_properties(scripts_figures PROPERTIES SKIP_RETURN_CODE 77 LABELS scripts TIMEOUT 300)
+
+# docs/cli/*.md against the commands' --help (scripts/make_cli_docs.py --check): fails when a help
+# text, a description in docs/cli/src or the page list changed without regenerating docs/cli. The
+# example outputs are not compared (timings and numbers of a DEM run vary between builds).
+if(EXISTS /usr/bin/python3)
+  add_test(NAME docs_cli COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/make_cli_docs.py --check
+                                 --bin-dir ${PROJECT_BINARY_DIR}/bin)
+else()
+  add_test(NAME docs_cli COMMAND sh -c "echo '/usr/bin/python3 not found: skipped'; exit 77")
+endif()
+set_tests_properties(docs_cli PROPERTIES SKIP_RETURN_CODE 77 LABELS docs TIMEOUT 120)

@@ -34,8 +34,10 @@ std::optional<JammedSideValue> jammed_side_value(std::span<const double> phi, st
   double sx = 0, sy = 0, sxx = 0, sxy = 0;
   std::size_t n = 0;
   double only = 0.0;
+  bool nonnegative = true;
   for (std::size_t i = 0; i < phi.size(); ++i) {
     if (!(phi[i] > lower && phi[i] <= phi_j + window) || !std::isfinite(y[i])) continue;
+    nonnegative = nonnegative && y[i] >= 0.0;
     const double dx = phi[i] - phi_j;
     sx += dx;
     sy += y[i];
@@ -51,7 +53,10 @@ std::optional<JammedSideValue> jammed_side_value(std::span<const double> phi, st
   if (!(den > 0.0)) return JammedSideValue{sy / nn, n, false};
   // Linear least squares y = c0 + c1 (phi - phi_J): the intercept c0 is the value at phi_J.
   const double c1 = (nn * sxy - sx * sy) / den;
-  return JammedSideValue{(sy - c1 * sx) / nn, n, true};
+  // A quantity that is >= 0 on every frame (overlaps, pressures, contact numbers) and
+  // vanishes at unjamming is not carried below zero by a steep line through noisy frames.
+  const double c0 = (sy - c1 * sx) / nn;
+  return JammedSideValue{nonnegative ? std::max(c0, 0.0) : c0, n, true};
 }
 
 namespace {

@@ -99,7 +99,7 @@ TransitionResult find_transitions(const TransitionInput& in, const TransitionOpt
 /// frames with max(phi_j, exclude_up_to) < phi <= phi_j + window, fitted linearly and
 /// evaluated at phi_j. `exclude_up_to` keeps the peak's own (mid-jump) frame out when the
 /// refined phi_j lies just below it. NaN entries of y are skipped; nullopt when no frame
-/// lies in the window.
+/// lies in the window. When every frame's y is >= 0 the value is too (clamped at 0).
 std::optional<JammedSideValue> jammed_side_value(std::span<const double> phi, std::span<const double> y,
                                                  double phi_j, double window, double exclude_up_to = -1.0);
 

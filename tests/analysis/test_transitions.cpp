@@ -542,6 +542,20 @@ TEST(JammedSide, LinearExtrapolationBackToPhiJ) {
   EXPECT_FALSE(jammed_side_value(phi, y, 0.80, 0.005));
 }
 
+TEST(JammedSide, ANonNegativeQuantityIsNotExtrapolatedBelowZero) {
+  // A mean overlap that falls steeply toward phi_J: the line through the frames crosses
+  // zero above phi_J, but the quantity cannot be negative there.
+  const std::vector<double> phi{0.7010, 0.7020, 0.7030, 0.7040};
+  const std::vector<double> alpha{1e-6, 4e-5, 8e-5, 1.2e-4};
+  const auto v = jammed_side_value(phi, alpha, 0.700, 0.005);
+  ASSERT_TRUE(v);
+  EXPECT_TRUE(v->extrapolated);
+  EXPECT_EQ(v->value, 0.0);
+  // A quantity with a negative frame keeps its line's intercept.
+  const std::vector<double> signed_y{-1e-6, 4e-5, 8e-5, 1.2e-4};
+  EXPECT_LT(jammed_side_value(phi, signed_y, 0.700, 0.005)->value, 0.0);
+}
+
 TEST(Transitions, QuantitiesEnergiesAndTimeAtTheTransition) {
   TransitionInput in;
   in.phi = unloading_grid(0.60, 0.75, 1e-3, 0.0, 1u);

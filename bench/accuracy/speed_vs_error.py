@@ -55,7 +55,10 @@ KNOBS = {
     # The protocol of this study's design: the loading half of the cycle faster, the
     # unloading half (where the transitions are read) at the paper's rate.
     "loading_fraction": [0.1, 0.3, 1.0],
+    # The two knobs that cost nothing in accuracy on their own, together.
+    "combined": ["dt10_load0.1"],
 }
+COMBINED = {"dt10_load0.1": {"dt_factor": 10.0, "loading_fraction": 0.1}}
 # The costliest settings are run on the two-transition scene only, to keep the grid near
 # ten core-hours: delta = 0.15 at X_S = 0.3 gets the cheap side of each knob.
 SKIP = {("d0.15_xs0.3", "time_scale", 3.0), ("d0.15_xs0.3", "n", 6000), ("d0.15_xs0.3", "dt_factor", 100.0),
@@ -78,7 +81,7 @@ QS_COST = {1.0: 100.0, 0.41: 200.0, 0.15: 350.0}  # bench/results/quasistatic_ac
 
 def setting_of(knob, value):
     s = dict(BASE)
-    s[knob] = value
+    s.update(COMBINED[value] if knob == "combined" else {knob: value})
     return s
 
 
@@ -392,7 +395,8 @@ def commit_of_root():
 
 LONG_COLUMNS = [
     ("scene", "-", "scene: mono, d<delta>_xs<X_S>"),
-    ("knob", "-", "the setting changed from the paper's (time_scale, dt_factor, n, dphi, protocol, loading_fraction)"),
+    ("knob", "-", "the setting changed from the paper's (time_scale, dt_factor, n, dphi, protocol, loading_fraction; "
+                  "combined: dt10_load0.1 = --dt-factor 10 with --loading-fraction 0.1)"),
     ("value", "-", "its value"), ("protocol", "-", "dem or quasistatic"),
     ("n_seeds", "-", "runs averaged"), ("cpu_s", "s", "mean producer CPU seconds per run (NA: not measured)"),
     ("quantity", "-", "phi_J, phi_J2 (second transition), phi_tilde_J, Z_tilde_J (first transition), a (fit of P), "

@@ -62,7 +62,8 @@ def columns():
         c += [(f"{q}_{t}", u, f"{m}, at the {name} transition") for q, u, m in AT_TRANSITION]
     for q, s in FIT_PARTS:
         c += [
-            (f"fit_status{s}", "-", f"status of the chosen fit {q} = P0 (phi - phi_J)^a above the first phi_J"),
+            (f"fit_status{s}", "-", f"status of the chosen fit {q} = P0 (phi - phi_J)^a above the first phi_J "
+                                   "(outside-transition: its phi_J or a does not belong to the transition, values NA)"),
             (f"fit_n{s}", "-", f"points in the chosen fit of {q}"),
             (f"fit_phi_J{s}", D, f"phi_J of the fit of {q}"),
             (f"fit_phi_J{s}_err", D, ERR),
@@ -165,6 +166,11 @@ def row(point_dir, files, info):
             continue
         fit = ch.get("fit", {})
         v[f"fit_status{s}"] = fit.get("status")
+        check = ch.get("transition_check")
+        if check not in (None, "ok"):
+            # A fit whose phi_J or a does not belong to the transition is no result.
+            v[f"fit_status{s}"] = "outside-transition"
+            continue
         v[f"fit_n{s}"] = ch.get("n")
         v[f"fit_phi_J{s}"] = fit.get("phi_J")
         v[f"a{s}"] = fit.get("a")

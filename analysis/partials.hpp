@@ -88,6 +88,10 @@ struct SnapshotQuantities {
   double E_pot = 0.0;           ///< sum_c kappa_n alpha^2 / 2
   std::optional<double> E_kin;  ///< the frame's "kinetic_energy" observable, else sum m v^2 / 2 (density 1)
 
+  /// Order of the large particles' own network (analysis/bond_order.hpp), filled by
+  /// SnapshotAnalyzer: Q6 over the LL contacts and the crystal-like fraction of large ones.
+  std::optional<double> Q6_LL, crystal_L;
+
   double length_unit = 1.0;  ///< 2 r_L in the file's length unit
   double kappa_n = 1.0;      ///< stiffness used
   std::optional<double> gamma_n;

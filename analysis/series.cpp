@@ -9,6 +9,7 @@
 #include <exception>
 #include <stdexcept>
 
+#include "analysis/bond_order.hpp"
 #include "formats/error.hpp"
 
 namespace jamlines::analysis {
@@ -104,7 +105,11 @@ const SnapshotQuantities& SnapshotAnalyzer::analyze(const RunInfo& info, const F
   network_.compute(info, frame);
   rattlers_.compute(network_);
   partials_.compute(info, frame, network_, rattlers_);
-  return partials_.quantities();
+  q_ = partials_.quantities();
+  const BondOrder order = bond_order(network_, info.species, PairType::LL, Species::Large);
+  q_.Q6_LL = order.Q_global;
+  q_.crystal_L = order.crystal_fraction;
+  return q_;
 }
 
 std::vector<SnapshotRow> compute_series(TrajectoryReader& reader, const SeriesOptions& options) {

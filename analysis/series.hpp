@@ -47,12 +47,13 @@ class SnapshotAnalyzer {
   const ContactNetwork& network() const { return network_; }
   const Rattlers& rattlers() const { return rattlers_; }
   const Partials& partials() const { return partials_; }
-  const SnapshotQuantities& quantities() const { return partials_.quantities(); }
+  const SnapshotQuantities& quantities() const { return q_; }
 
  private:
   ContactNetwork network_;
   Rattlers rattlers_;
   Partials partials_;
+  SnapshotQuantities q_;  // the partials' quantities and the bond order
 };
 
 /// One row of series.tsv.

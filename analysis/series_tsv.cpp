@@ -57,6 +57,10 @@ const std::vector<SeriesColumn>& series_columns(bool damping) {
       {"P_S", "small-species pressure P_SS + P_LS/2", "kappa_n / (2 r_L)"},
       {"E_kin", "kinetic energy (file observable, else sum m v^2/2 with density 1)", "kappa_n (2 r_L)^2"},
       {"E_pot", "elastic energy sum_c kappa_n alpha^2 / 2", "kappa_n (2 r_L)^2"},
+      {"Q6_LL", "Steinhardt bond order Q6 over the LL contacts' directions (~0.575: one fcc crystal)",
+       "dimensionless"},
+      {"crystal_L", "fraction of large particles that are crystal-like (>= 7 LL contacts with q6 agreeing > 0.7)",
+       "dimensionless"},
   };
   static const std::vector<SeriesColumn> with_damping = [] {
     auto c = base;
@@ -125,7 +129,7 @@ std::vector<std::optional<double>> series_values(const SnapshotRow& row, bool da
       q.alpha_mean[0], q.alpha_mean[1], q.alpha_mean[2],
       q.alpha_max[0], q.alpha_max[1], q.alpha_max[2],
       q.P, q.pressure_by_type[0], q.pressure_by_type[1], q.pressure_by_type[2], q.P_L, q.P_S,
-      q.E_kin, q.E_pot};
+      q.E_kin, q.E_pot, q.Q6_LL, q.crystal_L};
   if (damping) v.push_back(q.P_damp);
   return v;
 }

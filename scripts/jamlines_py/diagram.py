@@ -67,6 +67,7 @@ QUANTITIES = [
 ]
 NAMES = [q[0] for q in QUANTITIES]
 MONO_TOL = 1e-9
+CRYSTAL = 0.5  # a seed whose crystal_L exceeds this on unloading has crystallised (n_crystallised)
 EDGE = 0.005  # a transition this close to an end of the unloading branch is flagged (n_at_edge)
 
 
@@ -234,6 +235,9 @@ def columns():
          ("n_at_edge", "-", f"of the n_found seeds, those whose phi_J lies within {EDGE} of an end of the unloading "
                             "branch (or whose dn/dphi peak is at its edge): the protocol's phi range may cut the "
                             "transition off, so treat such a value as suspect"),
+         ("n_crystallised", "-", f"of the n_seeds, those whose large particles crystallised on the unloading "
+                                 f"branch (crystal_L_max > {CRYSTAL}: series column crystal_L, Steinhardt Q6 over "
+                                 "LL contacts); NA when the series predate the column"),
          ("mono_shared", "-", "1: an X_S = 0 point (no small particles) pooled over the deltas it was run at and "
                               "repeated under every delta"),
          ("time_scale", "-", "protocol duration factor of the runs (1 = the paper's T ~ 12000)")]
@@ -242,6 +246,11 @@ def columns():
               (f"{name}_sem", unit, "its standard error over seeds, sd(ddof=1)/sqrt(n) (NA with one seed)"),
               (f"{name}_n", "-", "seeds with a value")]
     return c
+
+
+def _crystallised(ps):
+    known = [p.get("crystal_L_max") for p in ps if p.get("crystal_L_max") is not None]
+    return sum(1 for c in known if c > CRYSTAL) if known else None
 
 
 def aggregate(groups):
@@ -257,6 +266,7 @@ def aggregate(groups):
             r = [delta, xs, ps[0]["x_s"], n, ps[0]["N_L"], ps[0]["N_S"], t, len(ps), len(fp), len(found[2]),
                  ",".join(str(p["seed"]) for p in ps), ",".join(str(p["seed"]) for p in fp) or None,
                  sum(1 for p in fp if p.get(f"at_edge_{t}")),
+                 _crystallised(ps),
                  1 if any(p.get("shared") for p in ps) else 0, ps[0].get("time_scale")]
             for name, tmpl, _, _ in QUANTITIES:
                 col = tmpl[t - 1]

@@ -49,6 +49,9 @@ def columns():
         ("time_scale", "-", "factor on every protocol duration (1 = the paper's T ~ 12000)"),
         ("wall_s", "s", "wall-clock time of the point's stages that ran in the sweep that made it"),
         ("cpu_s", "s", "CPU time (user + system) of the producer, over all its sessions (NA: not measured)"),
+        ("crystal_L_max", D, "largest fraction of crystal-like large particles on the unloading branch (series "
+                             "column crystal_L; above ~0.5 the large particles have crystallised; NA: not in the "
+                             "series)"),
     ]
     for t, name in ((1, "first"), (2, "second")):
         c += [
@@ -98,6 +101,15 @@ def realised_counts(series_path):
     return int(nl[0]), int(ns[0])
 
 
+def crystal_max(series_path):
+    """The largest crystal_L of the unloading frames, None when the series has no such column."""
+    t = read_table(series_path)
+    if "crystal_L" not in t.names:
+        return None
+    vals = [c for c, ph in zip(t["crystal_L"], t["phase"]) if ph == "unloading" and math.isfinite(c)]
+    return max(vals) if vals else None
+
+
 def x_s_of(n_l, n_s, delta):
     """SPEC.md 1: X_S = N_S delta^3 / (N_L + N_S delta^3)."""
     if n_l is None or delta is None:
@@ -138,6 +150,7 @@ def row(point_dir, files, info):
         n_l, n_s = realised_counts(files.series)
         v["N_L"], v["N_S"] = n_l, n_s
         v["x_s"] = x_s_of(n_l, n_s, info.get("delta"))
+        v["crystal_L_max"] = crystal_max(files.series)
     if os.path.exists(files.transitions):
         tr = read_json(files.transitions)
         for t, key in ((1, "first"), (2, "second")):

@@ -79,7 +79,8 @@ int main(int argc, char** argv) {
       "(time unit t_u = sqrt(m_u / kappa_n)). Options can also come from --config FILE (key = value, keys are\n"
       "the long option names without dashes)."};
   app.option_defaults()->always_capture_default();
-  app.set_config("--config", "", "read options from this TOML/INI file (keys: the long option names)");
+  app.set_config("--config", "", "read options from this TOML/INI file (keys: the long option names)")
+      ->type_name("FILE");
   app.allow_config_extras(CLI::config_extras_mode::error);  // a misspelt key is an error, not ignored
   app.set_version_flag("--version", std::string("jamlines-produce ") + JAMLINES_VERSION);
 
@@ -95,7 +96,8 @@ int main(int argc, char** argv) {
                  "dem: the paper's dynamics at the cosine cycle's rate; quasistatic: the zero-rate reference, each "
                  "state on the phi grid reached by an affine box step and FIRE 2.0 energy minimisation (durations, "
                  "dt and damping do not apply; one thread)")
-      ->transform(CLI::CheckedTransformer(kinds, CLI::ignore_case))
+      ->transform(CLI::CheckedTransformer(kinds, CLI::ignore_case).description(""))
+      ->type_name("dem|quasistatic")
       ->default_str("dem");
   app.add_option("--force-tolerance", o.quasistatic.fire.force_tolerance,
                  "quasistatic: a state is relaxed when every particle's net force is below this fraction of the RMS "
@@ -129,10 +131,10 @@ int main(int argc, char** argv) {
                  "time between samples of the fine trace (phi, energies, pressure), units of t_u (scaled by --time-scale)");
 
   app.add_option("--dt-factor", o.dt_factor, "dt = t_c / dt-factor, t_c of the fastest contact type present (>= 5)");
-  app.add_option("--kappa-n", o.material.kappa_n, "normal stiffness, units of kappa_u (the unit: 1)");
+  app.add_option("--kappa-n", o.material.kappa_n, "normal stiffness kappa_n, units of kappa_u (1 is the model; it defines the unit of force per length)");
   app.add_option("--gamma-n", o.material.gamma_n, "normal contact damping (absolute, force per velocity), units of m_u / t_u");
   app.add_option("--gamma-b", o.gamma_b, "background damping on the velocity relative to the affine flow, units of m_u / t_u")
-      ->default_str("= gamma-n");
+      ->default_str("gamma-n");
   app.add_flag("--clip-tensile", o.material.clip_tensile, "clip the tensile part of the dashpot force (paper: no)");
   app.add_option("--v-ini", o.v_ini,
                  "initial velocities: each component uniform in [-v, v], units of 2 r_L / t_u (mean removed)");
@@ -142,7 +144,8 @@ int main(int argc, char** argv) {
                  "steps, in units of the smallest diameter present (below --skin; 0: none). Speed only: the result "
                  "does not depend on it");
 
-  app.add_flag("!--no-balance", o.balance,
+  bool no_balance = false;
+  app.add_flag("--no-balance", no_balance,
                "equal thread domains, instead of shares that follow the threads' measured speed (set at each "
                "neighbour-list build). Speed only: the result does not depend on it");
   app.add_option("--threads", o.threads,
@@ -160,6 +163,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "jamlines-produce: error: %s (see --help)\n", unknown_config_key(app, e.what()).c_str());
     return 2;
   }
+  o.balance = !no_balance;
   // NaN stands for "the default" in RunOptions (phi0, phimax by delta; gamma_b = gamma_n):
   // a NaN given on the command line is an error, not a request for the default.
   for (const char* flag : {"--phi0", "--phimax", "--gamma-b"}) {

@@ -38,6 +38,7 @@ find_package(GSL REQUIRED)
 find_package(Boost 1.74 REQUIRED CONFIG COMPONENTS headers graph)
 find_package(fmt REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Threads REQUIRED)
 

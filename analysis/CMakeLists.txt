@@ -9,4 +9,4 @@ target_link_libraries(jamlines_analysis PUBLIC jamlines::formats Eigen3::Eigen G
 
 file(GLOB JAMLINES_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(jamlines ${JAMLINES_CLI_SOURCES})
-target_link_libraries(jamlines PRIVATE jamlines::analysis CLI11::CLI11 jamlines_warnings)
+target_link_libraries(jamlines PRIVATE jamlines::analysis CLI11::CLI11 nlohmann_json::nlohmann_json jamlines_warnings)

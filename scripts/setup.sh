@@ -10,7 +10,7 @@ cd "$(dirname "$0")/.."
 PACKAGES=(
   build-essential cmake pkg-config
   libhdf5-dev hdf5-tools libeigen3-dev libgsl-dev libboost-graph-dev libfmt-dev
-  libgtest-dev libcli11-dev libomp-dev
+  libgtest-dev libcli11-dev libomp-dev nlohmann-json3-dev
   python3-numpy python3-scipy python3-h5py python3-matplotlib python3-mdanalysis
   lammps time
   clang libclang-rt-dev  # libFuzzer and the sanitizers of scripts/fuzz.sh

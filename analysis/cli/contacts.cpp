@@ -8,6 +8,7 @@
 #include <string>
 
 #include "analysis/cli/integer_flag.hpp"
+#include "analysis/cli/json.hpp"
 #include "analysis/cli/read_flags.hpp"
 #include "analysis/cli/subcommand.hpp"
 #include "analysis/series.hpp"
@@ -40,65 +41,58 @@ std::string num(const std::optional<double>& v) {
   if (!v || !std::isfinite(*v)) return "NA";
   return fmt::format("{:.10g}", *v);
 }
-std::string jnum(const std::optional<double>& v) {
-  if (!v || !std::isfinite(*v)) return "null";
-  return fmt::format("{:.17g}", *v);
-}
-std::string jstr(const std::string& s) {
-  std::string o = "\"";
-  for (const char c : s) {
-    if (c == '"' || c == '\\')
-      (o += '\\') += c;
-    else if (static_cast<unsigned char>(c) < 0x20)
-      o += fmt::format("\\u{:04x}", static_cast<unsigned>(c));
+/// What `jamlines contacts` reports: one frame's snapshot quantities.
+struct ContactsReport {
+  std::string file, format;
+  std::size_t frames = 0;  ///< in the file
+  int k = 4;
+  bool damping = false;
+  analysis::SnapshotRow row;
+};
+
+void to_json(Json& j, const ContactsReport& c) {
+  const SnapshotQuantities& q = c.row.q;
+  j = {{"file", c.file},
+       {"format", c.format},
+       {"frames", c.frames},
+       {"k", c.k},
+       {"length_unit", q.length_unit},
+       {"kappa_n", q.kappa_n},
+       {"gamma_n", q.gamma_n},
+       {"units",
+        "lengths and overlaps in units of 2 r_L = length_unit; stress and pressures in kappa_n / (2 r_L); "
+        "energies in kappa_n (2 r_L)^2"},
+       {"pressure_convention", kConvention}};
+  // The columns of series.tsv, under the same names.
+  const auto& cols = analysis::series_columns(c.damping);
+  const auto vals = analysis::series_values(c.row, c.damping);
+  for (std::size_t i = 0; i < cols.size(); ++i)
+    if (cols[i].name == "phase")
+      j["phase"] = to_string(c.row.phase);
     else
-      o += c;
+      j[cols[i].name] = vals[i];
+  j["contacts_tilde_LL"] = q.core_contacts[0];
+  j["contacts_tilde_LS"] = q.core_contacts[1];
+  j["contacts_tilde_SS"] = q.core_contacts[2];
+  const auto by_type = [](const std::array<Mat3, 3>& m, const Mat3& total) {
+    return Json{{"LL", m[0]}, {"LS", m[1]}, {"SS", m[2]}, {"total", total}};
+  };
+  j["stress"] = by_type(q.stress_by_type, q.stress);
+  if (c.damping) {
+    j["P_damp_LL"] = q.damping_pressure_by_type[0];
+    j["P_damp_LS"] = q.damping_pressure_by_type[1];
+    j["P_damp_SS"] = q.damping_pressure_by_type[2];
+    j["stress_damp"] = by_type(q.damping_stress_by_type, q.damping_stress);
   }
-  return o + "\"";
-}
-std::string jmat(const Mat3& m) {
-  return fmt::format("[[{},{},{}],[{},{},{}],[{},{},{}]]", jnum(m[0][0]), jnum(m[0][1]), jnum(m[0][2]),
-                     jnum(m[1][0]), jnum(m[1][1]), jnum(m[1][2]), jnum(m[2][0]), jnum(m[2][1]), jnum(m[2][2]));
 }
 
-void print_json(const TrajectoryReader& reader, const analysis::SnapshotRow& row, int k, bool damping) {
+void print_text(const ContactsReport& c) {
+  const auto& row = c.row;
   const SnapshotQuantities& q = row.q;
-  std::string o = "{\n";
-  o += fmt::format("  \"file\": {},\n  \"format\": {},\n  \"frames\": {},\n", jstr(reader.info().path),
-                   jstr(reader.info().format), reader.frame_count());
-  o += fmt::format("  \"k\": {},\n  \"length_unit\": {},\n  \"kappa_n\": {},\n  \"gamma_n\": {},\n", k,
-                   jnum(q.length_unit), jnum(q.kappa_n), jnum(q.gamma_n));
-  o += fmt::format("  \"units\": {},\n", jstr("lengths and overlaps in units of 2 r_L = length_unit; stress and "
-                                             "pressures in kappa_n / (2 r_L); energies in kappa_n (2 r_L)^2"));
-  o += fmt::format("  \"pressure_convention\": {},\n", jstr(kConvention));
-  const auto& cols = analysis::series_columns(damping);
-  const auto vals = analysis::series_values(row, damping);
-  for (std::size_t c = 0; c < cols.size(); ++c) {
-    if (cols[c].name == "phase")
-      o += fmt::format("  \"phase\": {},\n", jstr(to_string(row.phase)));
-    else
-      o += fmt::format("  {}: {},\n", jstr(cols[c].name), jnum(vals[c]));
-  }
-  o += fmt::format("  \"contacts_tilde_LL\": {},\n  \"contacts_tilde_LS\": {},\n  \"contacts_tilde_SS\": {},\n",
-                   q.core_contacts[0], q.core_contacts[1], q.core_contacts[2]);
-  o += fmt::format("  \"stress\": {{\"LL\": {}, \"LS\": {}, \"SS\": {}, \"total\": {}}}", jmat(q.stress_by_type[0]),
-                   jmat(q.stress_by_type[1]), jmat(q.stress_by_type[2]), jmat(q.stress));
-  if (damping) {
-    o += fmt::format(",\n  \"P_damp_LL\": {},\n  \"P_damp_LS\": {},\n  \"P_damp_SS\": {}",
-                     jnum(q.damping_pressure_by_type[0]), jnum(q.damping_pressure_by_type[1]),
-                     jnum(q.damping_pressure_by_type[2]));
-    o += fmt::format(",\n  \"stress_damp\": {{\"LL\": {}, \"LS\": {}, \"SS\": {}, \"total\": {}}}",
-                     jmat(q.damping_stress_by_type[0]), jmat(q.damping_stress_by_type[1]),
-                     jmat(q.damping_stress_by_type[2]), jmat(q.damping_stress));
-  }
-  o += "\n}\n";
-  fmt::print("{}", o);
-}
-
-void print_text(const TrajectoryReader& reader, const analysis::SnapshotRow& row, int k, bool damping) {
-  const SnapshotQuantities& q = row.q;
-  fmt::print("{} ({}), frame {} of {}: step {}, time {}, phase {}\n", reader.info().path, reader.info().format,
-             row.frame, reader.frame_count(), row.step, row.time, to_string(row.phase));
+  const int k = c.k;
+  const bool damping = c.damping;
+  fmt::print("{} ({}), frame {} of {}: step {}, time {}, phase {}\n", c.file, c.format, row.frame, c.frames, row.step,
+             row.time, to_string(row.phase));
   fmt::print("units: lengths in 2 r_L = {} (file units); P in kappa_n/(2 r_L), kappa_n = {}; k-core k = {}\n\n",
              q.length_unit, q.kappa_n, k);
   fmt::print("{:<34}{:>16}{:>16}{:>16}\n", "per species", "large", "small", "all");
@@ -182,10 +176,12 @@ std::function<int()> setup(CLI::App& sub) {
     } catch (const std::exception& e) {
       throw FormatError(reader->info().path, e.what(), static_cast<std::int64_t>(k));
     }
+    const ContactsReport report{reader->info().path, reader->info().format, reader->frame_count(), a->k, a->damping,
+                                row};
     if (a->json)
-      print_json(*reader, row, a->k, a->damping);
+      print_json(report);
     else
-      print_text(*reader, row, a->k, a->damping);
+      print_text(report);
     return 0;
   };
 }

@@ -10,7 +10,7 @@
 #include <optional>
 #include <string>
 
-#include "analysis/cli/json_out.hpp"
+#include "analysis/cli/fit_range_scan_json.hpp"
 #include "analysis/cli/series_input.hpp"
 #include "analysis/cli/subcommand.hpp"
 #include "analysis/fit_range_scan.hpp"
@@ -55,24 +55,47 @@ void validate(const Args& a) {
     throw std::invalid_argument(fmt::format("--a-max {}: must be finite and above --a-min ({})", a.a_max, a.a_min));
 }
 
-void write_uncertainty(JsonWriter& j, const analysis::RangeScan& scan) {
-  const auto e = scan.errors();
-  j.key("uncertainty");
-  if (!e || !scan.systematic) {
-    j.null();
-    return;
+/// What `jamlines fit` reports: the scan over fit ranges above the lower edge and the choice.
+struct FitReport {
+  std::string file, quantity, phase;
+  bool relative = false;
+  double lower_edge = 0.0;  ///< fitted points have phi above it
+  std::string edge_source;  ///< where the lower edge comes from, in words
+  analysis::RangeScan scan;
+  std::optional<std::string> transition_check;  ///< `modulus`'s rule on the chosen fit ("ok" or why not)
+  const analysis::RangeScanRow* chosen() const { return scan.chosen ? &scan.rows[*scan.chosen] : nullptr; }
+};
+
+void to_json(Json& j, const FitReport& f) {
+  const auto& scan = f.scan;
+  j = {{"file", f.file},
+       {"quantity", f.quantity},
+       {"phase", f.phase},
+       {"model", "P = P0 (phi - phi_J)^a"},
+       {"weighting", f.relative ? "relative: (model - P)/P" : "uniform: model - P"}};
+  j["lower_edge"] = {{"phi", f.lower_edge},
+                     {"source", f.edge_source},
+                     {"first_fitted_phi", scan.n_available ? std::optional(scan.phi_first) : std::nullopt},
+                     {"points_available", scan.n_available},
+                     {"skipped_below_jamming", scan.skipped}};
+  j["choice"] = scan.choice;
+  j["chosen"] = nullptr;
+  if (const auto* c = f.chosen()) {
+    Json uncertainty;
+    if (const auto e = scan.errors(); e && scan.systematic)
+      uncertainty = {{"rule", kErrorRule},
+                     {"window", analysis::systematic_window(scan)},
+                     {"phi_J", e->phi_j},
+                     {"a", e->a},
+                     {"P0", e->p0}};
+    j["chosen"] = {{"n", c->n},
+                   {"phi_max", c->phi_max},
+                   {"interpolation", c->fit.interpolation()},
+                   {"transition_check", f.transition_check},
+                   {"uncertainty", uncertainty},
+                   {"fit", c->fit}};
   }
-  j.begin_object().field("rule", kErrorRule);
-  const auto& w = *scan.systematic;
-  j.key("window")
-      .begin_object()
-      .field("n_first", static_cast<std::uint64_t>(scan.rows[w.first].n))
-      .field("n_last", static_cast<std::uint64_t>(scan.rows[w.last].n))
-      .field("fits", static_cast<std::uint64_t>(w.n_fits))
-      .end();
-  for (const auto& [name, part] : {std::pair{"phi_J", e->phi_j}, std::pair{"a", e->a}, std::pair{"P0", e->p0}})
-    j.key(name).begin_object().field("stat", part.stat).field("sys", part.sys).field("total", part.total()).end();
-  j.end();
+  j["scan"] = scan.rows;
 }
 
 int run(const Args& a) {
@@ -116,49 +139,20 @@ int run(const Args& a) {
                               a.transition == "second" ? tr.second->species : tr.first.species);
   }
   so.validate();
-  const auto scan = analysis::scan_fit_range(phi, p, so);
-  const analysis::RangeScanRow* chosen = scan.chosen ? &scan.rows[*scan.chosen] : nullptr;
+  FitReport report{branch.path(), a.quantity, branch.phase, a.relative,
+                   so.phi_start ? *so.phi_start : (a.phi_j ? *a.phi_j : 0.0), edge_source,
+                   analysis::scan_fit_range(phi, p, so), std::nullopt};
+  const auto& scan = report.scan;
+  const analysis::RangeScanRow* chosen = report.chosen();
   // The rule that `modulus` applies before a fit may give K (phi_J near its transition, a <= 3).
-  std::optional<std::string> k_check;
   if (chosen && transition_phi_j) {
     const auto why = analysis::why_not_for_k(chosen->fit, *transition_phi_j, analysis::frame_spacing(phi));
-    k_check = why.empty() ? std::string("ok") : why;
+    report.transition_check = why.empty() ? std::string("ok") : why;
   }
+  const auto& k_check = report.transition_check;
 
   if (a.json) {
-    JsonWriter j;
-    j.begin_object();
-    j.field("file", branch.path()).field("quantity", a.quantity).field("phase", branch.phase);
-    j.field("model", "P = P0 (phi - phi_J)^a");
-    j.field("weighting", a.relative ? "relative: (model - P)/P" : "uniform: model - P");
-    j.key("lower_edge").begin_object();
-    j.field("phi", so.phi_start ? *so.phi_start : (a.phi_j ? *a.phi_j : 0.0)).field("source", edge_source);
-    j.field("first_fitted_phi", scan.n_available ? std::optional<double>(scan.phi_first) : std::nullopt);
-    j.field("points_available", static_cast<std::uint64_t>(scan.n_available));
-    j.field("skipped_below_jamming", scan.skipped).end();
-    j.field("choice", scan.choice);
-    j.key("chosen");
-    if (chosen) {
-      j.begin_object().field("n", static_cast<std::uint64_t>(chosen->n)).field("phi_max", chosen->phi_max);
-      j.field("interpolation", chosen->fit.interpolation()).field("transition_check", k_check);
-      write_uncertainty(j, scan);
-      j.key("fit");
-      write_fit(j, chosen->fit);
-      j.end();
-    } else {
-      j.null();
-    }
-    j.key("scan").begin_array();
-    for (const auto& r : scan.rows) {
-      j.begin_object().field("n", static_cast<std::uint64_t>(r.n)).field("phi_max", r.phi_max);
-      j.field("sensitivity", r.sensitivity);
-      j.key("fit");
-      write_fit(j, r.fit);
-      j.end();
-    }
-    j.end();
-    j.end();
-    fmt::print("{}", j.str());
+    print_json(report);
     return chosen ? 0 : 2;
   }
 

@@ -1,7 +1,6 @@
 // info: `jamlines info FILE`: what a trajectory holds (format, frames, species, box, phi range,
 // stored parameters, reader warnings), as text or JSON.
 #include <fmt/core.h>
-#include <fmt/ranges.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -12,10 +11,10 @@
 #include <map>
 #include <optional>
 #include <string>
-#include <type_traits>
 #include <variant>
 #include <vector>
 
+#include "analysis/cli/json.hpp"
 #include "analysis/cli/read_flags.hpp"
 #include "analysis/cli/subcommand.hpp"
 #include "formats/h5md_reader.hpp"
@@ -138,75 +137,31 @@ void print_text(const Summary& s) {
   }
 }
 
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (const char c : s) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) out += fmt::format("\\u{:04x}", static_cast<int>(c));
-        else out += c;
-    }
-  }
-  return out + "\"";
-}
-
-/// JSON has no NaN or infinity: they become null.
-std::string json_number(double x) { return std::isfinite(x) ? fmt::format("{}", x) : "null"; }
-template <class T>
-std::string json_opt(const std::optional<T>& x) {
-  if (!x) return "null";
-  if constexpr (std::is_floating_point_v<T>) return json_number(*x);
-  else return fmt::format("{}", *x);
-}
-std::string json_vec(const std::optional<Vec3>& e) {
-  if (!e) return "null";
-  return fmt::format("[{}, {}, {}]", json_number((*e)[0]), json_number((*e)[1]), json_number((*e)[2]));
-}
-
-void print_json(const Summary& s) {
-  std::vector<std::string> f;
-  f.push_back("\"file\": " + json_string(s.file));
-  f.push_back("\"format\": " + json_string(s.format));
+void to_json(Json& j, const Summary& s) {
+  j = {{"file", s.file}, {"format", s.format}};
   if (s.schema_version) {
-    f.push_back(fmt::format("\"schema_version\": {}", *s.schema_version));
-    f.push_back("\"particle_group\": " + json_string(*s.particle_group));
+    j["schema_version"] = *s.schema_version;
+    j["particle_group"] = *s.particle_group;
   }
-  f.push_back(fmt::format("\"frames\": {}", s.frames));
-  f.push_back(fmt::format("\"n\": {}", s.n));
-  f.push_back(fmt::format("\"n_large\": {}", s.n_large));
-  f.push_back(fmt::format("\"n_small\": {}", s.n_small));
-  f.push_back("\"r_large\": " + json_opt(s.r_large));
-  f.push_back("\"r_small\": " + json_opt(s.r_small));
-  f.push_back("\"delta\": " + json_number(s.delta));
-  f.push_back("\"x_s\": " + json_number(s.x_s));
-  f.push_back(fmt::format("\"steps\": [{}, {}]", json_opt(s.step_first), json_opt(s.step_last)));
-  f.push_back(fmt::format("\"time\": [{}, {}]", json_opt(s.time_first), json_opt(s.time_last)));
-  f.push_back(fmt::format("\"box_first\": {}", json_vec(s.box_first)));
-  f.push_back(fmt::format("\"box_last\": {}", json_vec(s.box_last)));
-  f.push_back(fmt::format("\"phi\": [{}, {}]", s.frames ? json_number(s.phi_min) : "null",
-                          s.frames ? json_number(s.phi_max) : "null"));
-  std::vector<std::string> ph;
-  for (const auto& [name, count] : s.phases) ph.push_back(fmt::format("{}: {}", json_string(name), count));
-  f.push_back("\"phases\": {" + fmt::format("{}", fmt::join(ph, ", ")) + "}");
-  f.push_back(fmt::format("\"velocities\": {}", s.has_velocity));
-  if (s.has_trace) f.push_back(fmt::format("\"trace\": {}", *s.has_trace));
-  std::vector<std::string> pa;
-  for (const auto& [key, value] : s.parameters.all()) {
-    std::string v;
-    if (const auto* i = std::get_if<std::int64_t>(&value)) v = std::to_string(*i);
-    else if (const auto* d = std::get_if<double>(&value)) v = json_number(*d);
-    else v = json_string(std::get<std::string>(value));
-    pa.push_back(json_string(key) + ": " + v);
-  }
-  f.push_back("\"parameters\": {" + fmt::format("{}", fmt::join(pa, ", ")) + "}");
-  std::vector<std::string> wa;
-  for (const auto& w : s.warnings) wa.push_back(json_string(w));
-  f.push_back("\"warnings\": [" + fmt::format("{}", fmt::join(wa, ", ")) + "]");
-  fmt::print("{{\n  {}\n}}\n", fmt::join(f, ",\n  "));
+  j["frames"] = s.frames;
+  j["n"] = s.n;
+  j["n_large"] = s.n_large;
+  j["n_small"] = s.n_small;
+  j["r_large"] = s.r_large;
+  j["r_small"] = s.r_small;
+  j["delta"] = s.delta;
+  j["x_s"] = s.x_s;
+  j["steps"] = {s.step_first, s.step_last};
+  j["time"] = {s.time_first, s.time_last};
+  j["box_first"] = s.box_first;
+  j["box_last"] = s.box_last;
+  j["phi"] = s.frames ? Json{s.phi_min, s.phi_max} : Json{nullptr, nullptr};
+  j["phases"] = s.phases;
+  j["velocities"] = s.has_velocity;
+  if (s.has_trace) j["trace"] = *s.has_trace;
+  auto& params = j["parameters"] = Json::object();
+  for (const auto& [key, value] : s.parameters.all()) std::visit([&](const auto& v) { params[key] = v; }, value);
+  j["warnings"] = s.warnings;
 }
 
 struct InfoCommand {

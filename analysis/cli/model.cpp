@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "analysis/cli/json_out.hpp"
+#include "analysis/cli/models_json.hpp"
 #include "analysis/cli/subcommand.hpp"
 #include "analysis/models.hpp"
 
@@ -29,19 +29,11 @@ int furnas(const Args& a) {
   const auto rows = analysis::furnas_table(a.phi_rcp, a.points_furnas);
   const double xs = analysis::furnas_x_star(a.phi_rcp);
   if (a.json) {
-    JsonWriter j;
-    j.begin_object().field("model", "furnas").field("phi_rcp", a.phi_rcp);
-    j.field("x_star", xs).field("phi_at_x_star", analysis::furnas_phi(a.phi_rcp, xs));
-    j.key("rows").begin_array();
-    for (const auto& r : rows)
-      j.begin_object()
-          .field("X_S", r.x_s)
-          .field("large_skeleton", r.large_skeleton)
-          .field("small_matrix", r.small_matrix)
-          .field("phi", r.phi)
-          .end();
-    j.end().end();
-    fmt::print("{}", j.str());
+    print_json({{"model", "furnas"},
+                {"phi_rcp", a.phi_rcp},
+                {"x_star", xs},
+                {"phi_at_x_star", analysis::furnas_phi(a.phi_rcp, xs)},
+                {"rows", rows}});
     return 0;
   }
   fmt::print("# Furnas model (Sec. III), phi_RCP = {}\n", a.phi_rcp);
@@ -63,20 +55,11 @@ int restitution(const Args& a) {
   const auto ss = analysis::overdamped_below(PairType::SS, a.material);
   const auto ls = analysis::overdamped_below(PairType::LS, a.material);
   if (a.json) {
-    JsonWriter j;
-    j.begin_object()
-        .field("model", "restitution")
-        .field("kappa_n", a.material.kappa_n)
-        .field("gamma_n", a.material.gamma_n);
-    j.key("overdamped_below").begin_object().field("SS", ss).field("LS", ls).end();
-    j.key("rows").begin_array();
-    for (const auto& r : rows) {
-      j.begin_object().field("delta", r.delta);
-      j.field("t_c_LL", r.t_c[0]).field("t_c_LS", r.t_c[1]).field("t_c_SS", r.t_c[2]);
-      j.field("e_LL", r.e[0]).field("e_LS", r.e[1]).field("e_SS", r.e[2]).end();
-    }
-    j.end().end();
-    fmt::print("{}", j.str());
+    print_json({{"model", "restitution"},
+                {"kappa_n", a.material.kappa_n},
+                {"gamma_n", a.material.gamma_n},
+                {"overdamped_below", {{"SS", ss}, {"LS", ls}}},
+                {"rows", rows}});
     return 0;
   }
   fmt::print("# contact duration and restitution per pair type (Appendix A, eqs. A1-A5, Fig. 13)\n");

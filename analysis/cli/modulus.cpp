@@ -12,7 +12,7 @@
 #include <optional>
 #include <string>
 
-#include "analysis/cli/json_out.hpp"
+#include "analysis/cli/modulus_json.hpp"
 #include "analysis/cli/series_input.hpp"
 #include "analysis/cli/subcommand.hpp"
 #include "analysis/transitions.hpp"
@@ -113,68 +113,42 @@ std::optional<double> sum_of(const analysis::ModulusReport& r, const std::vector
   return any ? std::optional(s) : std::nullopt;
 }
 
-std::optional<bool> jammed(const analysis::ModulusPart& p) {
-  if (p.status == analysis::PartStatus::failed) return std::nullopt;
-  return p.status == analysis::PartStatus::ok;
-}
+/// What `jamlines modulus` reports: the moduli at each site of one branch.
+struct ModulusRuns {
+  std::string file, phase;
+  double offset = 0.0;
+  bool curve = false;  ///< with K(phi) per frame
+  std::vector<Evaluated> runs;
+};
 
-void write_part(JsonWriter& j, const analysis::ModulusPart& p, bool curve) {
-  const bool have = p.status != analysis::PartStatus::failed;
-  j.begin_object().field("name", p.name).field("pressure", p.pressure);
-  j.field("status", analysis::to_string(p.status)).field("reason", p.reason);
-  j.field("K", have ? std::optional(p.k) : std::nullopt);
-  j.field("error", have ? p.error.total() : std::nullopt);
-  j.field("error_stat", have ? p.error.stat : std::nullopt);
-  j.field("error_sys", have ? std::optional(p.error.sys) : std::nullopt);
-  j.field("jammed", jammed(p)).field("interpolation", p.interpolation());
-  j.field("five_point", p.five_point_at_eval);
-  j.field("share_L", p.share_l).field("share_S", p.share_s);
-  if (p.scan) {
-    j.field("belongs_to", p.belongs_to).field("phi_ref_of_fit", p.phi_ref).field("fit_rule", p.fit_rule);
-    j.field("choice", p.scan->choice);
-    if (p.scan->systematic)
-      j.key("fit_window")
-          .begin_object()
-          .field("n_first", static_cast<std::uint64_t>(p.scan->rows[p.scan->systematic->first].n))
-          .field("n_last", static_cast<std::uint64_t>(p.scan->rows[p.scan->systematic->last].n))
-          .field("fits", static_cast<std::uint64_t>(p.scan->systematic->n_fits))
-          .end();
-  }
-  j.key("fit");
-  if (p.fit)
-    write_fit(j, *p.fit);
-  else
-    j.null();
-  if (curve) j.field("K_fit_curve", p.k_fit).field("K_five_point_curve", p.k_five_point);
-  j.end();
-}
-
-void print_json(const Args& a, const SeriesBranch& branch, const std::vector<Evaluated>& runs) {
-  JsonWriter j;
-  j.begin_object();
-  j.field("file", branch.path()).field("phase", branch.phase).field("offset", a.offset);
-  j.field("convention",
-          "K = phi dP/dphi = phi P0 a (phi - phi_J)^(a-1) from the species' fits; five_point = phi dP/dphi of "
-          "the data, interpolated to phi_eval; status ok, not-jammed (K = 0: the part's pressure is at the "
-          "floor there) or failed (reason given, K null)");
-  j.field("rule", kRule);
-  j.key("transitions").begin_array();
-  for (const auto& e : runs) {
+void to_json(Json& j, const ModulusRuns& m) {
+  j = {{"file", m.file},
+       {"phase", m.phase},
+       {"offset", m.offset},
+       {"convention",
+        "K = phi dP/dphi = phi P0 a (phi - phi_J)^(a-1) from the species' fits; five_point = phi dP/dphi of "
+        "the data, interpolated to phi_eval; status ok, not-jammed (K = 0: the part's pressure is at the "
+        "floor there) or failed (reason given, K null)"},
+       {"rule", kRule}};
+  auto& sites = j["transitions"] = Json::array();
+  for (const auto& e : m.runs) {
     const auto& r = e.report;
-    j.begin_object().field("transition", e.which).field("source", e.source);
-    j.field("phi_ref", r.phi_ref).field("phi_eval", r.phi_eval).field("phi_J_first", e.site.phi_j_first);
-    j.key("parts").begin_array();
-    for (const auto& p : r.parts) write_part(j, p, a.curve);
-    j.end();
-    j.key("sums").begin_object();
-    j.field("K_L_plus_K_S", sum_of(r, {"K_L", "K_S"}));
-    j.field("K_LL_plus_K_LS_plus_K_SS", sum_of(r, {"K_LL", "K_LS", "K_SS"})).end();
-    if (a.curve) j.field("phi", r.phi);
-    j.end();
+    Json site = {{"transition", e.which},
+                 {"source", e.source},
+                 {"phi_ref", r.phi_ref},
+                 {"phi_eval", r.phi_eval},
+                 {"phi_J_first", e.site.phi_j_first},
+                 {"parts", r.parts}};
+    if (m.curve)
+      for (std::size_t i = 0; i < r.parts.size(); ++i) {
+        site["parts"][i]["K_fit_curve"] = r.parts[i].k_fit;
+        site["parts"][i]["K_five_point_curve"] = r.parts[i].k_five_point;
+      }
+    site["sums"] = {{"K_L_plus_K_S", sum_of(r, {"K_L", "K_S"})},
+                    {"K_LL_plus_K_LS_plus_K_SS", sum_of(r, {"K_LL", "K_LS", "K_SS"})}};
+    if (m.curve) site["phi"] = r.phi;
+    sites.push_back(std::move(site));
   }
-  j.end();
-  j.end();
-  fmt::print("{}", j.str());
 }
 
 std::string num(const std::optional<double>& v, const char* spec) {
@@ -218,14 +192,14 @@ int run(const Args& a) {
   const auto branch = load_series_branch(a.input, "modulus", 10);
   const auto phi = branch.finite_column("phi");
   const auto parts = pressures(branch);
-  const auto runs = evaluate(a, branch, phi, parts);
+  const ModulusRuns report{branch.path(), branch.phase, a.offset, a.curve, evaluate(a, branch, phi, parts)};
   if (a.json) {
-    print_json(a, branch, runs);
+    print_json(report);
     return 0;
   }
   fmt::print("jamlines modulus: {} ({} branch, {} frames)\n", branch.path(), branch.phase, phi.size());
   fmt::print("rule: {}\n", kRule);
-  for (const auto& e : runs) print_site(e, a);
+  for (const auto& e : report.runs) print_site(e, a);
   return 0;
 }
 

@@ -9,9 +9,9 @@
 #include <optional>
 #include <string>
 
-#include "analysis/cli/json_out.hpp"
 #include "analysis/cli/series_input.hpp"
 #include "analysis/cli/subcommand.hpp"
+#include "analysis/cli/transitions_json.hpp"
 
 namespace jamlines::cli {
 namespace {
@@ -24,52 +24,6 @@ struct Args {
 
 std::string num(const std::optional<double>& v, const char* spec = "{:.6g}") {
   return v ? fmt::format(fmt::runtime(spec), *v) : std::string("NA");
-}
-
-void json_peak(JsonWriter& j, const analysis::DerivativePeak& p) {
-  j.begin_object();
-  j.field("phi", p.phi)
-      .field("phi_grid", p.phi_grid)
-      .field("height", p.height)
-      .field("prominence", p.prominence);
-  j.field("fwhm", p.fwhm).field("left_half_width", p.left_half).field("right_half_width", p.right_half);
-  j.field("noise_n", p.noise_n).field("noise", p.noise).field("significance", p.significance);
-  j.field("at_edge", p.at_edge);
-  j.end();
-}
-
-void json_second_criterion(JsonWriter& j, const analysis::SecondTransitionCheck& c,
-                           const analysis::TransitionOptions& o) {
-  j.begin_object();
-  j.field("found", c.found);
-  j.key("thresholds").begin_object();
-  j.field("significance", o.significance).field("separation", o.second.separation);
-  j.field("min_separation_points", static_cast<std::uint64_t>(o.second.min_separation_points));
-  j.field("max_small_ratio_at_first", o.second.max_small_ratio_at_first);
-  j.field("first_probe", o.second.first_probe).field("min_rise_share", o.second.min_rise_share);
-  j.field("max_rate_ratio", o.second.max_rate_ratio).field("rise_window", o.second.rise_window);
-  j.field("top_probe", o.second.top_probe).end();
-  j.key("candidate");
-  if (!c.candidate) {
-    j.null().end();
-    return;
-  }
-  const auto& k = *c.candidate;
-  j.begin_object();
-  j.key("peak");
-  json_peak(j, k.peak);
-  j.field("separation_ratio", k.separation_ratio);
-  j.field("n_L_at_first", k.n_l_at_first).field("n_S_at_first", k.n_s_at_first);
-  j.field("small_ratio_at_first", k.small_ratio_at_first);
-  j.field("rate_first", k.rate_first).field("rate_peak", k.rate_peak).field("rate_ratio", k.rate_ratio);
-  j.field("rise_after_first", k.rise_after_first).field("rise", k.rise).field("rise_share", k.rise_share);
-  j.field("rise_significance", k.rise_significance).field("steepest", k.steepest);
-  j.key("passed").begin_object();
-  j.field("significant", k.significant).field("resolved", k.resolved);
-  j.field("small_rattlers_at_first", k.small_rattlers_at_first).field("joins_late", k.joins_late);
-  j.field("carries_rise", k.carries_rise).end();
-  j.end();
-  j.end();
 }
 
 void print_second_criterion(const analysis::SecondTransitionCheck& c) {
@@ -88,29 +42,6 @@ void print_second_criterion(const analysis::SecondTransitionCheck& c) {
              k.rise_share, mark(k.carries_rise));
 }
 
-void json_transition(JsonWriter& j, const analysis::Transition& t) {
-  j.begin_object();
-  j.field("species", t.species).field("phi_J", t.phi_j);
-  j.key("peak");
-  json_peak(j, t.peak);
-  j.field("time", t.time).field("window_inside_jump", t.window_inside_jump);
-  j.key("energy_ratio").begin_object();
-  j.field("E_kin_over_E_pot", t.energy_ratio).field("at_phi", t.energy_ratio_phi);
-  j.field("note", "at the first jammed-side frame above phi_J (the arrows of Fig. 2)").end();
-  j.key("at_transition").begin_object();
-  for (const auto& [name, v] : t.at) {
-    j.key(name);
-    if (!v) {
-      j.null();
-      continue;
-    }
-    j.begin_object().field("value", v->value).field("frames", static_cast<std::uint64_t>(v->frames));
-    j.field("extrapolated", v->extrapolated).end();
-  }
-  j.end();
-  j.end();
-}
-
 void print_peak(const char* what, const analysis::DerivativePeak& p) {
   fmt::print(
       "  {:<14} phi = {:.5f} (grid {:.5f}), height {:.4g}, prominence {:.4g} = {:.3g} sigma, FWHM {}{}\n",
@@ -123,61 +54,17 @@ int run(const Args& a) {
   const auto branch = load_series_branch(a.input, "transitions", 10);
   auto opt = a.opt;
   const auto in = transition_input(branch, opt);
-  const auto r = analysis::find_transitions(in, opt);
-  const std::string window_note = fmt::format(
+  const TransitionsReport report{branch.path(), branch.phase, opt, analysis::find_transitions(in, opt),
+                                 fmt::format(
       "quantities at a transition come from the jammed side: frames with phi_J < phi <= phi_J + {} (the "
       "peak's own, "
       "mid-jump frame excluded), fitted linearly and extrapolated back to phi_J; E_kin/E_pot at the first of "
       "them",
-      opt.jammed_side_window);
+      opt.jammed_side_window)};
+  const auto& r = report.result;
 
   if (a.json) {
-    JsonWriter j;
-    j.begin_object();
-    j.field("file", branch.path()).field("phase", branch.phase);
-    j.key("branch").begin_object();
-    j.field("frames", static_cast<std::uint64_t>(r.phi.size()));
-    j.field("duplicates_dropped", static_cast<std::uint64_t>(r.duplicates_dropped));
-    j.field("phi_min", r.phi.front()).field("phi_max", r.phi.back()).end();
-    j.key("noise").begin_object();
-    j.field("n_L", r.dn_l.empty() ? std::optional<double>() : r.noise_n_l);
-    j.field("n_S", r.dn_s.empty() ? std::optional<double>() : r.noise_n_s).end();
-    j.key("first");
-    json_transition(j, r.first);
-    j.key("second");
-    if (r.second)
-      json_transition(j, *r.second);
-    else
-      j.null();
-    j.field("second_verdict", r.second_verdict);
-    j.key("second_criterion");
-    json_second_criterion(j, r.second_check, opt);
-    j.field("jammed_side", window_note);
-    j.key("main_peaks").begin_object();
-    j.key("n_L");
-    if (r.main_l)
-      json_peak(j, *r.main_l);
-    else
-      j.null();
-    j.key("n_S");
-    if (r.main_s)
-      json_peak(j, *r.main_s);
-    else
-      j.null();
-    j.end();
-    j.key("significant_peaks").begin_object();
-    j.key("n_L").begin_array();
-    for (const auto& p : r.peaks_l) json_peak(j, p);
-    j.end();
-    j.key("n_S").begin_array();
-    for (const auto& p : r.peaks_s) json_peak(j, p);
-    j.end();
-    j.end();
-    j.key("derivative").begin_object();
-    j.field("phi", r.phi).field("dn_L_dphi", r.dn_l).field("dn_S_dphi", r.dn_s);
-    j.field("noise_dn_L_dphi", r.noise_dn_l).field("noise_dn_S_dphi", r.noise_dn_s).end();
-    j.end();
-    fmt::print("{}", j.str());
+    print_json(report);
     return 0;
   }
 
@@ -209,7 +96,7 @@ int run(const Args& a) {
   if (r.second) print_transition("second transition", *r.second);
   print_second_criterion(r.second_check);
   fmt::print("{}\n", r.second_verdict);
-  fmt::print("{}:\n", window_note);
+  fmt::print("{}:\n", report.jammed_side);
   fmt::print("  {:<12} {:>14} {:>7}", "quantity", "first", "frames");
   if (r.second) fmt::print(" {:>14} {:>7}", "second", "frames");
   fmt::print("\n");

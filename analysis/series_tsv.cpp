@@ -1,9 +1,6 @@
 // series_tsv: column documentation, writer and reader of series.tsv.
 #include "analysis/series_tsv.hpp"
 
-#include <charconv>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 #include <unordered_set>
 
@@ -13,6 +10,7 @@
 #include "analysis/series.hpp"
 #include "formats/error.hpp"
 #include "formats/snapshot.hpp"
+#include "formats/text_scan.hpp"
 
 namespace jamlines::analysis {
 
@@ -183,58 +181,27 @@ void write_series_tsv(std::ostream& out, const std::vector<SnapshotRow>& rows, b
 
 namespace {
 
-std::vector<std::string_view> split_tabs(std::string_view line) {
-  std::vector<std::string_view> out;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t tab = line.find('\t', start);
-    if (tab == std::string_view::npos) {
-      out.push_back(line.substr(start));
-      return out;
-    }
-    out.push_back(line.substr(start, tab - start));
-    start = tab + 1;
-  }
-}
-
-bool is_blank(std::string_view s) { return s.find_first_not_of(" \t\r") == std::string_view::npos; }
-
-std::string_view trim(std::string_view s) {
-  const std::size_t a = s.find_first_not_of(" \r");
-  if (a == std::string_view::npos) return {};
-  const std::size_t b = s.find_last_not_of(" \r");
-  return s.substr(a, b - a + 1);
-}
-
-}  // namespace
-
-SeriesTable read_series_tsv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw FormatError(path, "cannot open file for reading");
-  return read_series_tsv(in, path);
-}
-
-SeriesTable read_series_tsv(std::istream& in, const std::string& path) {
+// One parser for a file (text::LineReader) and a block in memory (text::LineCursor).
+template <class Lines>
+SeriesTable parse_series(Lines& lines, const std::string& path) {
   SeriesTable t;
   t.path = path;
-  std::string line;
-  std::int64_t lineno = 0;
   bool have_header = false;
   std::size_t phase_col = static_cast<std::size_t>(-1);
-  while (std::getline(in, line)) {
-    ++lineno;
-    std::string_view v(line);
-    if (!v.empty() && v.back() == '\r') v.remove_suffix(1);
+  std::vector<std::string_view> fields;
+  while (const auto line = lines.next()) {
+    const std::string_view v = *line;
+    const std::int64_t lineno = lines.line_number();
     if (!v.empty() && v.front() == '#') {
       t.comments.emplace_back(v.substr(1));
       continue;
     }
-    if (is_blank(v)) continue;
-    const auto fields = split_tabs(v);
+    if (text::is_blank(v)) continue;
+    text::split_at(v, '\t', fields);
     if (!have_header) {
       std::unordered_set<std::string> seen;
       for (const auto f : fields) {
-        const std::string name(trim(f));
+        const std::string name(text::trim(f));
         if (name.empty()) throw FormatError(path, "empty column name in the header", std::nullopt, lineno);
         if (!seen.insert(name).second)
           throw FormatError(path, "duplicate column '" + name + "' in the header", std::nullopt, lineno);
@@ -253,7 +220,7 @@ SeriesTable read_series_tsv(std::istream& in, const std::string& path) {
     std::vector<double> row(fields.size(), std::numeric_limits<double>::quiet_NaN());
     std::string phase_name;
     for (std::size_t c = 0; c < fields.size(); ++c) {
-      const std::string_view f = trim(fields[c]);
+      const std::string_view f = text::trim(fields[c]);
       if (c == phase_col) {
         phase_name = std::string(f);
         const auto p = phase_from_string(phase_name);
@@ -261,19 +228,29 @@ SeriesTable read_series_tsv(std::istream& in, const std::string& path) {
         continue;
       }
       if (f == "NA") continue;
-      double x = 0.0;
-      const auto res = std::from_chars(f.data(), f.data() + f.size(), x);
-      if (res.ec != std::errc() || res.ptr != f.data() + f.size() || !std::isfinite(x))
-        throw FormatError(path, "column '" + t.columns[c] + "': '" + std::string(f) + "' is neither a number nor NA",
+      const auto x = text::to_double(f);
+      if (!x || !std::isfinite(*x))
+        throw FormatError(path, "column '" + t.columns[c] + "': " + text::quoted(f) + " is neither a number nor NA",
                           std::nullopt, lineno);
-      row[c] = x;
+      row[c] = *x;
     }
     t.rows.push_back(std::move(row));
     t.phase.push_back(std::move(phase_name));
   }
-  if (in.bad()) throw FormatError(path, "read error", std::nullopt, lineno);
   if (!have_header) throw FormatError(path, "no header row (file is empty or holds only comments)");
   return t;
+}
+
+}  // namespace
+
+SeriesTable read_series_tsv(const std::string& path) {
+  text::LineReader lines(path);
+  return parse_series(lines, path);
+}
+
+SeriesTable read_series_tsv_text(std::string_view text, const std::string& path) {
+  text::LineCursor lines(text);
+  return parse_series(lines, path);
 }
 
 }  // namespace jamlines::analysis

@@ -6,9 +6,9 @@
 #include <cstddef>
 #include <limits>
 #include <optional>
-#include <istream>
 #include <ostream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace jamlines::analysis {
@@ -63,8 +63,9 @@ struct SeriesTable {
 /// header, a duplicate column name, a row with the wrong number of fields, or a field that
 /// is neither a number nor NA.
 SeriesTable read_series_tsv(const std::string& path);
-/// The same from a stream; `path` names the source in the table and in messages.
-SeriesTable read_series_tsv(std::istream& in, const std::string& path);
+/// The same from the file's text in memory; `path` names the source in the table and in
+/// messages.
+SeriesTable read_series_tsv_text(std::string_view text, const std::string& path);
 
 /// Writes the '#' comment block (one line per column: name, meaning, unit, plus the notes
 /// on the pressure convention) and the header row.

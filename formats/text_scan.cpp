@@ -153,6 +153,19 @@ std::size_t count_fields(std::string_view line) {
   return count;
 }
 
+std::size_t split_at(std::string_view line, char separator, std::vector<std::string_view>& out) {
+  out.clear();
+  for (std::size_t start = 0;;) {
+    const std::size_t stop = line.find(separator, start);
+    if (stop == std::string_view::npos) {
+      out.push_back(line.substr(start));
+      return out.size();
+    }
+    out.push_back(line.substr(start, stop - start));
+    start = stop + 1;
+  }
+}
+
 std::size_t split_exact(std::string_view line, std::string_view* out, std::size_t n) {
   std::size_t count = 0, i = 0;
   const std::size_t len = line.size();

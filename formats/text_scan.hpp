@@ -101,6 +101,10 @@ std::size_t split(std::string_view line, std::vector<std::string_view>& out);
 /// Number of white-space separated fields of `line`.
 std::size_t count_fields(std::string_view line);
 
+/// Splits `line` at every `separator` into `out` (cleared first), empty fields kept (a
+/// tab-separated table); returns the count, at least 1.
+std::size_t split_at(std::string_view line, char separator, std::vector<std::string_view>& out);
+
 /// Splits `line` into exactly `n` fields written to out[0..n); returns the number of
 /// fields found (stops counting at n + 1, so a return != n means a wrong column count).
 std::size_t split_exact(std::string_view line, std::string_view* out, std::size_t n);

@@ -171,13 +171,12 @@ inline SeriesBranch load_series_branch(const SeriesInputFlags& f, const char* co
         fmt::format("source: {} ({}), computed by `jamlines {}` with the default series options", info.path,
                     info.format, command),
         analysis::resolution_note(resolution)};
-    std::ostringstream text;
-    analysis::write_series_tsv(text, rows, false, notes);
+    std::ostringstream out;
+    analysis::write_series_tsv(out, rows, false, notes);
+    const std::string text = out.str();
     if (!f.save_series.empty())
-      write_output("--save-series", f.save_series, {f.file}, [&](std::ostream& out) { out << text.str(); });
-    std::istringstream back(text.str());
-    b.table = analysis::read_series_tsv(back, f.file);
-    b.table.path = f.file;
+      write_output("--save-series", f.save_series, {f.file}, [&](std::ostream& dst) { dst << text; });
+    b.table = analysis::read_series_tsv_text(text, f.file);
   }
   b.table.require(f.phase == "all" ? std::vector<std::string>{"phi"}
                                    : std::vector<std::string>{"phase", "phi"});

@@ -25,6 +25,10 @@ foreach(src IN LISTS h5md_test_srcs)
 endforeach()
 jamlines_area_tests(producer jamlines::producer)
 jamlines_area_tests(analysis jamlines::analysis)
+# The JSON tests parse what --json writes and include the cli's to_json headers.
+foreach(t analysis_test_json analysis_test_cli_info)
+  target_link_libraries(${t} PRIVATE nlohmann_json::nlohmann_json)
+endforeach()
 
 # The producer's end-to-end tests run the built jamlines-produce: build it first.
 if(TARGET producer_test_cli AND TARGET jamlines-produce)

@@ -10,6 +10,8 @@
 #include <sstream>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "formats/h5md_writer.hpp"
 
 namespace {
@@ -88,10 +90,16 @@ TEST_F(CliInfo, MercurySampleAsJson) {
   const Result r = run("info --json '" + kData + "/sample.data'");
   ASSERT_EQ(r.rc, 0) << r.err;
   for (const char* field : {"\"format\": \"mercury-data\"", "\"frames\": 6", "\"n_large\": 105", "\"n_small\": 105",
-                            "\"delta\": 0.4", "\"time\": [0, 10]", "\"warnings\": []"})
+                            "\"delta\": 0.4", "\"warnings\": []"})
     EXPECT_NE(r.out.find(field), std::string::npos) << field << " not in\n" << r.out;
   EXPECT_EQ(r.out.front(), '{');
   EXPECT_EQ(r.out.substr(r.out.size() - 2), "}\n");
+  const auto j = nlohmann::ordered_json::parse(r.out);
+  EXPECT_EQ(j["time"], nlohmann::ordered_json::parse("[0, 10]"));
+  EXPECT_TRUE(j["time"][1].is_number_integer());
+  EXPECT_EQ(j["steps"], nlohmann::ordered_json::parse("[0, 5]"));
+  EXPECT_TRUE(j["phases"].is_object());
+  EXPECT_TRUE(j["parameters"].is_object());
 }
 
 TEST_F(CliInfo, H5mdFileShowsItsParameters) {

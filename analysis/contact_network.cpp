@@ -364,7 +364,7 @@ void ContactNetwork::compute(const Box& box, std::span<const Vec3> position, std
   }
   // Two grids pay off only when the sizes differ a lot: scanning the small grid from every
   // large particle visits many cells. For r_S >= 0.45 r_L one grid (cells >= 2 r_L, half
-  // stencil) is faster (N = 6000: 1.7x at delta = 0.73, even at 0.41, 2x slower at 0.3).
+  // stencil) is faster.
   const double lo = std::min(r_species[0], r_species[1]), hi = std::max(r_species[0], r_species[1]);
   const bool one_grid = lo == 0.0 || lo >= 0.45 * hi;
   for (std::size_t k = 0; k < n; ++k)

@@ -58,8 +58,7 @@ struct ModulusOptions {
   double a_max = 3.0;  ///< ... and its exponent is at most this (Sec. V: a ~ 1.1-1.5)
   /// Every fit for K uses the points up to the site's phi_J + this only: K is a local
   /// slope at 1 % above jamming, and far above it the overlaps bend the power law (Appendix
-  /// C; at delta = 0.15 a P_L fit running to phi_J + 0.13 read K 30 % below the data's
-  /// slope). A part starts above the phi_J of the transition it belongs to, so at a second
+  /// C). A part starts above the phi_J of the transition it belongs to, so at a second
   /// transition P_L's fit spans both (the paper's K_L) and P_S's is narrow.
   double narrow_range = 0.03;
   /// At a second transition P_S's fit has phi_J held at or above phi_J2 - phi_j_below (a

@@ -51,7 +51,7 @@ struct SecondTransitionOptions {
   double min_rise_share = 0.5;
   /// Half the span of that rise: a fixed span, not the peak's own width, since a rise made of
   /// many rearrangements is broad and its derivative ragged (the peak's half-widths lie inside
-  /// it); 0.03 holds most of the small particles' rise at the paper's rates at N = 2000.
+  /// it).
   double rise_window = 0.03;
   /// The top of the branch for that rise: the median of n_S over phi >= phi_max - this.
   double top_probe = 0.005;
@@ -67,7 +67,7 @@ struct SecondTransitionInput {
   std::vector<DerivativePeak> candidates;
   /// The rise a peak carries (min_rise_share) must be at least this many standard deviations
   /// of its noise (from the noise of n_S around the peak): the small particles' rise is broad
-  /// and ragged at N = 2000, so the derivative peak's own significance says little about it.
+  /// and ragged, so the derivative peak's own significance says little about it.
   double significance = 5.0;
 };
 

@@ -27,8 +27,7 @@ struct TransitionOptions {
   /// deviations of its own noise (BranchNoise::assess: the noise of n around the peak, the
   /// peak itself left out, so that a broad jump made of many rearrangements is not its own
   /// noise while a staircase of rearrangements beside a peak still is). 5 keeps false alarms
-  /// well below 1 in 400 branches of 250 frames of pure noise (the largest noise peak in the
-  /// PureNoise test's set-up reaches ~4.2).
+  /// on pure noise rare (the PureNoise test holds it to that).
   double significance = 5.0;
   /// The bases of a peak (for its prominence) are searched within +- this in phi, so that a
   /// broad smooth rise or far-away noise does not count as part of the peak.

@@ -164,7 +164,7 @@ int run(const Args& a) {
                  : std::string("phi_J free (phi_J = phi_min - exp(u) < every fitted phi, P0 = exp(v) > 0)"),
              a.relative ? "(model - P)/P" : "model - P");
   fmt::print("fitted points: phi > {:.6g} ({}) and above the last frame with {} <= 0: {} available\n",
-             so.phi_start ? *so.phi_start : *a.phi_j, edge_source, a.quantity, scan.n_available);
+             report.lower_edge, report.edge_source, a.quantity, scan.n_available);
   fmt::print("choice: {}\n", scan.choice);
   if (chosen) {
     const auto& f = chosen->fit;

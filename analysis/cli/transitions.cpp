@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include "analysis/cli/series_input.hpp"
 #include "analysis/cli/subcommand.hpp"
@@ -54,13 +55,13 @@ int run(const Args& a) {
   const auto branch = load_series_branch(a.input, "transitions", 10);
   auto opt = a.opt;
   const auto in = transition_input(branch, opt);
-  const TransitionsReport report{branch.path(), branch.phase, opt, analysis::find_transitions(in, opt),
-                                 fmt::format(
+  std::string jammed_side = fmt::format(
       "quantities at a transition come from the jammed side: frames with phi_J < phi <= phi_J + {} (the "
-      "peak's own, "
-      "mid-jump frame excluded), fitted linearly and extrapolated back to phi_J; E_kin/E_pot at the first of "
-      "them",
-      opt.jammed_side_window)};
+      "peak's own, mid-jump frame excluded), fitted linearly and extrapolated back to phi_J; E_kin/E_pot at "
+      "the first of them",
+      opt.jammed_side_window);
+  const TransitionsReport report{branch.path(), branch.phase, opt, analysis::find_transitions(in, opt),
+                                 std::move(jammed_side)};
   const auto& r = report.result;
 
   if (a.json) {

@@ -1,6 +1,7 @@
 """stages: one stage of one sweep point, as a job of workflow/Snakefile runs it
 (`workflow/stage.py STAGE POINT_DIR ...`). The point's parameters come from its point.json.
 
+    init         point.json (the point's parameters, from --point JSON)
     produce      jamlines-produce (under GNU time -> produce.time) -> run.h5, produce.done
                  (run.h5 there: --resume from run.h5.ckpt, else --force)
     trace        run.h5 -> trace.tsv
@@ -15,6 +16,7 @@ Every stage appends its wall time to stages.log. A stage that fails writes statu
 with --keep-going records each point's error and goes on with the others."""
 
 import argparse
+import json
 import os
 import signal
 import sys
@@ -24,7 +26,7 @@ from . import pipeline
 from .tools import RUNNING, ToolError, Tools, read_json, write_json
 
 TIME = "/usr/bin/time"  # Debian's GNU time (scripts/setup.sh installs it)
-STAGES = ("produce", "trace", "series", "transitions", "fit", "modulus", "summary")
+STAGES = ("init", "produce", "trace", "series", "transitions", "fit", "modulus", "summary")
 
 
 def produce_command(tools, p, h5, threads):
@@ -88,7 +90,10 @@ def run_produce(d, p, tools, threads):
     try:
         tools.run(timed(cmd, os.path.join(d, "produce.time")))
     except ToolError as e:
-        raise pipeline.StageError(f"produce: {e}") from None
+        why = str(e)
+        if why.startswith("time: "):  # named after GNU time, which ran it
+            why = why[len("time: "):]
+        raise pipeline.StageError(f"produce: {why}") from None
     # A new trajectory invalidates whatever was derived from an older one.
     for stale in [files.trace, files.series, files.transitions, files.modulus] + \
             [files.fit(q) for q in pipeline.FIT_QUANTITIES]:
@@ -98,9 +103,18 @@ def run_produce(d, p, tools, threads):
         f.write(" ".join(cmd) + "\n")
 
 
-def run_stage(stage, d, tools, threads=1, quantity=None, drop_h5=False):
+def run_stage(stage, d, tools, threads=1, quantity=None, drop_h5=False, point=None):
     files = pipeline.RunFiles(d, h5=os.path.join(d, "run.h5"))
-    if stage == "produce":
+    if stage == "init":
+        try:
+            params = json.loads(point or "")
+            if not isinstance(params, dict):
+                raise ValueError("not an object")
+        except ValueError as e:
+            raise pipeline.StageError(f"init: --point: not the point's parameters as JSON ({e})") from None
+        os.makedirs(d, exist_ok=True)
+        write_json(os.path.join(d, "point.json"), params)
+    elif stage == "produce":
         run_produce(d, read_json(os.path.join(d, "point.json")), tools, threads)
     elif stage == "trace":
         if os.path.exists(files.trace):
@@ -139,6 +153,7 @@ def main(argv=None):
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--quantity", help="fit: the quantity (P, P_L, P_S, P_LL, P_SS, P_LS)")
     ap.add_argument("--drop-h5", action="store_true", help="summary: delete run.h5")
+    ap.add_argument("--point", help="init: the content of point.json (JSON)")
     a = ap.parse_args(argv)
     d = a.point_dir
     name = os.path.basename(os.path.normpath(d)) + (f" {a.stage}" + (f" {a.quantity}" if a.quantity else ""))
@@ -154,10 +169,10 @@ def main(argv=None):
     error = None
     try:
         tools = Tools(a.bin)
-        why = tools.check(need_producer=a.stage == "produce")
+        why = tools.check(need_producer=a.stage == "produce") if a.stage not in ("init", "summary") else None
         if why:
             raise pipeline.StageError(f"{a.stage}: {why}")
-        run_stage(a.stage, d, tools, a.threads, a.quantity, a.drop_h5)
+        run_stage(a.stage, d, tools, a.threads, a.quantity, a.drop_h5, a.point)
     except pipeline.StageError as e:
         error = str(e)
     except ToolError as e:
@@ -165,6 +180,8 @@ def main(argv=None):
     except OSError as e:
         error = f"{a.stage}: {e.filename or d}: {e.strerror}"
     seconds = time.monotonic() - t0
+    if a.stage == "init" and error is None:
+        return 0
     try:
         log_stage(d, a.stage if not a.quantity else f"fit_{a.quantity}", seconds, "ok" if error is None else "failed")
         if error is not None or a.stage == "summary":

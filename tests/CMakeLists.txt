@@ -30,7 +30,7 @@ jamlines_area_tests(analysis jamlines::analysis)
 if(TARGET producer_test_cli AND TARGET jamlines-produce)
   add_dependencies(producer_test_cli jamlines-produce)
 endif()
-# scripts/sweep.py and scripts/figures.py end to end on a micro sweep (Debian's /usr/bin/python3;
+# scripts/sweep.py (through workflow/Snakefile) and scripts/figures.py end to end on a micro sweep (Debian's /usr/bin/python3;
 # exit 77 = skipped when it or matplotlib/h5py is missing).
 if(EXISTS /usr/bin/python3)
   add_test(NAME scripts_figures COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_figures.py
@@ -39,3 +39,12 @@ else()
   add_test(NAME scripts_figures COMMAND sh -c "echo '/usr/bin/python3 not found: skipped'; exit 77")
 endif()
 set_tests_properties(scripts_figures PROPERTIES SKIP_RETURN_CODE 77 LABELS scripts TIMEOUT 300)
+# workflow/Snakefile run by snakemake itself (dry run, refusal with --keep-going, an interrupted
+# producer resumed); exit 77 = skipped when snakemake is missing.
+if(EXISTS /usr/bin/python3)
+  add_test(NAME scripts_workflow COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_workflow.py
+                                         ${PROJECT_BINARY_DIR}/bin)
+else()
+  add_test(NAME scripts_workflow COMMAND sh -c "echo '/usr/bin/python3 not found: skipped'; exit 77")
+endif()
+set_tests_properties(scripts_workflow PROPERTIES SKIP_RETURN_CODE 77 LABELS scripts TIMEOUT 300)

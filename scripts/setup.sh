@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # setup: install what is missing from Debian's packages (idempotent, quiet when all is
 # there), then configure and build a Release build in ./build with warnings on.
-# Usage: bash scripts/setup.sh [--no-build]
+# Usage: bash scripts/setup.sh [--no-build] [--slurm]
+#   --slurm  also install Debian's slurm-wlm and munge (a one-node Slurm for testing the workflow's
+#            Slurm profile: scripts/slurm_local.sh start calls this)
 # Environment: JAMLINES_BUILD_DIR (default build), JAMLINES_BUILD_TYPE (default Release),
 # JAMLINES_CMAKE_ARGS (more -D options, e.g. -DJAMLINES_SANITIZE=ON for .ci/run's second suite).
 set -euo pipefail
@@ -13,8 +15,17 @@ PACKAGES=(
   libgtest-dev libcli11-dev libomp-dev
   python3-numpy python3-scipy python3-h5py python3-matplotlib python3-mdanalysis
   lammps time
+  snakemake  # workflow/Snakefile (Debian's 7.21, under /usr/bin/python3); scripts/sweep.py runs it
   clang libclang-rt-dev  # libFuzzer and the sanitizers of scripts/fuzz.sh
 )
+BUILD=1
+for arg in "$@"; do
+  case $arg in
+    --no-build) BUILD=0 ;;
+    --slurm) PACKAGES+=(slurm-wlm munge) ;;
+    *) echo "setup: unknown option $arg (usage: setup.sh [--no-build] [--slurm])" >&2; exit 2 ;;
+  esac
+done
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -27,7 +38,7 @@ if [ ${#missing[@]} -gt 0 ]; then
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 fi
 
-[ "${1:-}" = "--no-build" ] && exit 0
+[ "$BUILD" = 0 ] && exit 0
 BUILD_DIR=${JAMLINES_BUILD_DIR:-build}
 mkdir -p "$BUILD_DIR"
 # shellcheck disable=SC2086  # JAMLINES_CMAKE_ARGS is a list of options

@@ -28,18 +28,18 @@ PROG=slurm_local.sh
 say() { echo "$PROG: $*" >&2; }
 
 alive() {  # alive PID NAME: the process PID exists and is NAME
-  [[ -n ${1:-} && -r /proc/$1/comm ]] && [[ $(cat "/proc/$1/comm") == "$2"* ]]
+  local comm
+  comm=$(cat "/proc/${1:-none}/comm" 2>/dev/null) && [[ -n ${1:-} && $comm == "$2"* ]]
 }
 
-install_missing() {
+install_missing() {  # through the project's setup script, which holds every install step
   local missing=() p
   for p in slurm-wlm munge; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
   done
   [[ ${#missing[@]} -eq 0 ]] && return 0
-  say "installing ${missing[*]}"
-  export DEBIAN_FRONTEND=noninteractive
-  if ! { apt-get update -qq && apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null; }; then
+  say "installing ${missing[*]} (scripts/setup.sh --no-build --slurm)"
+  if ! bash "$(dirname "$0")/setup.sh" --no-build --slurm; then
     say "cannot install ${missing[*]}"
     return 3
   fi

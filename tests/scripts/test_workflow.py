@@ -37,9 +37,9 @@ def snakemake(cfg, *extra, wait=True):
     cmd = ["snakemake", "--snakefile", SNAKEFILE, "--configfile", cfg, "--cores", "2", "--nocolor"] + list(extra)
     if not wait:
         return subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                start_new_session=True)
+                                start_new_session=True, cwd=os.path.dirname(cfg))
     t0 = time.monotonic()
-    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=os.path.dirname(cfg))
     print(f"$ snakemake {' '.join(extra)} -> {p.returncode} ({time.monotonic() - t0:.1f} s)", flush=True)
     return p
 

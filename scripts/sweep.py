@@ -142,7 +142,7 @@ def main(argv=None):
                  "--keep-going", "--rerun-incomplete", "--nocolor"]
     if args.dry_run:
         cmd.append("--dry-run")
-    if args.quiet:
+    if args.quiet:  # Snakemake's job and progress lines left out; errors stay
         cmd += ["--quiet", "all"]
     cmd += list(args.snakemake_arg)
 
@@ -150,18 +150,26 @@ def main(argv=None):
     interrupted = False
     proc = None
 
-    # SIGTERM (a batch system, kill PID) stops the sweep the way Ctrl-C does: snakemake stops its
-    # jobs, the producer writes its checkpoint, and the same command continues later.
-    def on_term(signum, frame):
+    # Ctrl-C or SIGTERM (a batch system, kill PID) stops the sweep: snakemake and its jobs run in a
+    # process group of their own, which gets SIGINT (even where this process was started with SIGINT
+    # ignored, as `cmd &` does): the producer writes its checkpoint, snakemake cancels the rest
+    # (scancel under a cluster profile), and the same command continues later.
+    def stop(signum=None, frame=None):
         nonlocal interrupted
         interrupted = True
         if proc is not None and proc.poll() is None:
-            proc.send_signal(signal.SIGINT)
+            try:
+                os.killpg(proc.pid, signal.SIGINT)
+            except OSError:
+                pass
 
-    signal.signal(signal.SIGTERM, on_term)
+    def child_setup():
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+    signal.signal(signal.SIGTERM, stop)
     try:
         try:
-            proc = subprocess.Popen(cmd, cwd=out)
+            proc = subprocess.Popen(cmd, cwd=out, start_new_session=True, preexec_fn=child_setup)
         except OSError as e:
             print(f"{PROG}: error: cannot start snakemake: {e.strerror}", file=sys.stderr)
             return 2
@@ -169,8 +177,8 @@ def main(argv=None):
             try:
                 rc = proc.wait()
                 break
-            except KeyboardInterrupt:  # the terminal's SIGINT reached snakemake too
-                interrupted = True
+            except KeyboardInterrupt:
+                stop()
     finally:
         os.remove(cfg_path)
     if interrupted:

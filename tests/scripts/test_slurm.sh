@@ -79,11 +79,15 @@ time_scale: 0.01
 figures: false
 EOF
 cd "$TMP" || exit 1
-timeout 600 snakemake --snakefile "$ROOT/workflow/Snakefile" --profile "$ROOT/workflow/profiles/slurm" \
+timeout 300 snakemake --snakefile "$ROOT/workflow/Snakefile" --profile "$ROOT/workflow/profiles/slurm" \
   --configfile "$TMP/grid.yaml" --nocolor >"$TMP/snakemake.log" 2>&1
 rc=$?
 check "snakemake --profile workflow/profiles/slurm exits 0" test "$rc" -eq 0
-[[ $rc -eq 0 ]] || tail -40 "$TMP/snakemake.log"
+if [[ $rc -ne 0 ]]; then
+  tail -40 "$TMP/snakemake.log"
+  squeue 2>&1 | head
+  tail -10 "$JAMLINES_SLURM_DIR/slurmctld.log" 2>/dev/null
+fi
 
 mapfile -t IDS < <(sed -n "s/^Submitted .*external jobid '\([0-9]*\).*/\1/p" "$TMP/snakemake.log")
 check "two Slurm jobs were submitted, one per point (${IDS[*]:-none})" test "${#IDS[@]}" -eq 2

@@ -2,8 +2,9 @@
 (`workflow/stage.py STAGE POINT_DIR ...`). The point's parameters come from its point.json.
 
     init         point.json (the point's parameters, from --point JSON)
-    produce      jamlines-produce (under GNU time -> produce.time) -> run.h5, produce.done
-                 (run.h5 there: --resume from run.h5.ckpt, else --force)
+    produce      jamlines-produce (under GNU time -> produce.time) -> run.h5, produce.done,
+                 produce.finished (run.h5 there: --resume from run.h5.ckpt; kept when
+                 produce.finished says the same command finished it; else --force)
     trace        run.h5 -> trace.tsv
     series       run.h5 -> series.tsv
     transitions  series.tsv -> transitions.json
@@ -83,8 +84,24 @@ def wall_seconds(d):
 
 
 def run_produce(d, p, tools, threads):
+    """Runs the producer (resuming from run.h5.ckpt when there). produce.finished, which no rule
+    declares, outlives Snakemake's clean-up of a failed cluster job (it deletes every output of the
+    point's group, produce.done too): a run.h5 that the same command finished is then kept, not
+    simulated again."""
     files = pipeline.RunFiles(d, h5=os.path.join(d, "run.h5"))
-    cmd = produce_command(tools, p, files.h5, threads)
+    base = produce_command(tools, p, files.h5, threads)
+    finished = os.path.join(d, "produce.finished")
+    stamp = os.path.join(d, "produce.done")
+    key = json.dumps(p, sort_keys=True) + "\n"  # the point's parameters (not the threads: same trajectory)
+    if os.path.exists(finished) and os.path.exists(files.h5) and not os.path.exists(files.h5 + ".ckpt"):
+        with open(finished) as f:
+            if f.read() == key:
+                with open(stamp, "w") as g:
+                    g.write(" ".join(base) + "  # run.h5 kept: finished before\n")
+                return
+    if os.path.exists(finished):
+        os.remove(finished)
+    cmd = list(base)
     if os.path.exists(files.h5):
         cmd.append("--resume" if os.path.exists(files.h5 + ".ckpt") else "--force")
     try:
@@ -99,7 +116,9 @@ def run_produce(d, p, tools, threads):
             [files.fit(q) for q in pipeline.FIT_QUANTITIES]:
         if os.path.exists(stale):
             os.remove(stale)
-    with open(os.path.join(d, "produce.done"), "w") as f:
+    with open(finished, "w") as f:
+        f.write(key)
+    with open(stamp, "w") as f:
         f.write(" ".join(cmd) + "\n")
 
 

@@ -120,6 +120,18 @@ def main():
         sessions = [x for x in open(os.path.join(point, "produce.time")) if len(x.split()) == 3]
         check(len(sessions) == 2, "produce.time has both producer sessions")
 
+        # A failed cluster job loses every output of its group (produce.done too): a run.h5 that
+        # the producer finished is kept, not simulated again.
+        for f in os.listdir(point):
+            if f not in ("point.json", "run.h5", "produce.finished", "produce.time", "stages.log", "status.json"):
+                os.remove(os.path.join(point, f))
+        p = snakemake(cfg2, "--keep-going")
+        check(p.returncode == 0 and "kept" in open(os.path.join(point, "produce.done")).read(),
+              "a finished run.h5 without produce.done is kept")
+        sessions = [x for x in open(os.path.join(point, "produce.time")) if len(x.split()) == 3]
+        check(len(sessions) == 2 and json.load(open(os.path.join(point, "status.json")))["status"] == "ok",
+              "no third producer session; the point is ok")
+
         # Finished: nothing to do; sweep.tsv (of the first grid) holds both points.
         p = snakemake(cfg, "--keep-going")
         check(p.returncode == 0 and "delta0.41_xs0.1_seed1" in open(os.path.join(out, "sweep.tsv")).read(),

@@ -13,6 +13,8 @@ threads: 1                 # OpenMP threads of the producer and of `jamlines ser
 bin: build/bin             # directory of jamlines and jamlines-produce (relative to where snakemake starts)
 drop_h5: false             # delete run.h5 once the point is analysed (trace.tsv and series.tsv stay)
 figures: true              # the whole-sweep figures (scripts/figures.py --sweep OUT --out OUT/figures)
+rerun_triggers: mtime      # a job runs again only when an output is missing or older than an input;
+                           # "all": Snakemake's default (also edits of the Snakefile's code, params)
 diagram: true              # OUT/diagram.tsv with scripts/diagram.py --sweep OUT --out ..., once that script exists
 
 # What a cluster scheduler is told per job (memory in MB, runtime in minutes). Left out, the

@@ -122,7 +122,7 @@ void print_text(const Summary& s) {
     row("phases", phases);
     row("velocities", s.has_velocity ? "yes" : "no");
   }
-  if (s.has_trace) row("trace", *s.has_trace ? "yes (/observables/trace)" : "no");
+  if (s.has_trace) row("trace", *s.has_trace ? "yes (/jamlines/trace)" : "no");
   if (s.parameters.all().empty()) {
     row("parameters", "(none stored in the file)");
   } else {

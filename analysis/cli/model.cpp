@@ -64,7 +64,7 @@ int restitution(const Args& a) {
   }
   fmt::print("# contact duration and restitution per pair type (Appendix A, eqs. A1-A5, Fig. 13)\n");
   fmt::print(
-      "# kappa_n = {}, gamma_n = {} (dimensionless); t_c in units of t_u; NA = overdamped (t_c imaginary)\n",
+      "# kappa_n = {}, gamma_n = {} m_u / t_u; t_c in units of t_u; NA = overdamped (t_c imaginary)\n",
       a.material.kappa_n, a.material.gamma_n);
   fmt::print("# overdamped below delta = {} (SS), {} (LS)\n", opt(ss, "{:.5f}"), opt(ls, "{:.5f}"));
   fmt::print("{:>8}\t{:>9}\t{:>9}\t{:>9}\t{:>7}\t{:>7}\t{:>7}\n", "delta", "t_c_LL", "t_c_LS", "t_c_SS",
@@ -90,10 +90,10 @@ std::function<int()> setup(CLI::App& sub) {
   f->add_flag("--json", a->json, "JSON instead of a table");
   auto* r = sub.add_subcommand("restitution",
                                "restitution e_ij and contact duration t_c^ij against delta (Fig. 13)");
-  r->add_option("--gamma-n", a->material.gamma_n, "normal damping (dimensionless)")
+  r->add_option("--gamma-n", a->material.gamma_n, "normal damping gamma_n, units of m_u / t_u")
       ->default_val(0.0136)
       ->check(CLI::Range(0.0, 1e6));
-  r->add_option("--kappa-n", a->material.kappa_n, "normal stiffness (dimensionless)")
+  r->add_option("--kappa-n", a->material.kappa_n, "normal stiffness kappa_n, units of kappa_u")
       ->default_val(1.0)
       ->check(CLI::Range(1e-12, 1e12));
   r->add_option("--delta-min", a->delta_min, "smallest size ratio")

@@ -1,5 +1,5 @@
 // modulus: `jamlines modulus FILE`: bulk moduli at phi_J + 0.01 of each transition (Sec. V,
-// Fig. 14): K_L and K_S from the species' power-law fits, K = K_L + K_S, and the contact
+// Figs. 11, 12, 14): K_L and K_S from the species' power-law fits, K = K_L + K_S, and the contact
 // types as shares of the species' stiffness (analysis/modulus.hpp says why), with statistical and
 // fit-range errors and the five-point cross-check K = phi dP/dphi, text or JSON.
 #include "analysis/modulus.hpp"
@@ -219,7 +219,7 @@ std::function<int()> setup(CLI::App& sub) {
   sub.add_flag("--relative", a->relative, "fit with relative residuals (model - P)/P");
   sub.add_flag("--curve", a->curve,
                "also K(phi) per frame from the fits (inside each fit's points) and the five-point derivative "
-               "(Figs. 9, 12)");
+               "(Figs. 11, 14)");
   sub.add_flag("--json", a->json, "JSON instead of text");
   sub.footer(
       "K_L and K_S come from power-law fits of P_L and P_S, K = K_L + K_S, and the contact-type moduli are "
@@ -234,7 +234,7 @@ std::function<int()> setup(CLI::App& sub) {
   return [a] { return run(*a); };
 }
 
-const Registration reg{"modulus", "bulk moduli K = phi dP/dphi per part at phi_J + 0.01 (Fig. 14)", setup};
+const Registration reg{"modulus", "bulk moduli K = phi dP/dphi per part at phi_J + 0.01 (Figs. 11, 12, 14)", setup};
 
 }  // namespace
 }  // namespace jamlines::cli

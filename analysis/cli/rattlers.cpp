@@ -26,8 +26,9 @@ struct RattlersArgs {
 std::function<int()> setup(CLI::App& sub) {
   auto a = std::make_shared<RattlersArgs>();
   sub.add_option("FILE", a->file, "trajectory: H5MD, LAMMPS dump or MercuryDPM .data")->required();
-  auto* fr = sub.add_option("--frame", a->frame, "frame index (0-based)")->check(integer_in(0));
-  auto* st = sub.add_option("--step", a->step, "the frame with this simulation step");
+  auto* fr = sub.add_option("--frame", a->frame, "frame index (0-based); one of --frame, --step is required")
+                 ->check(integer_in(0));
+  auto* st = sub.add_option("--step", a->step, "the frame with this simulation step (instead of --frame)");
   fr->excludes(st);
   st->excludes(fr);
   sub.add_option("-o,--output", a->output, "TSV to write, one row per particle ('-' for stdout)")->required();

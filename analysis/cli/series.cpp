@@ -69,7 +69,7 @@ std::function<int()> setup(CLI::App& sub) {
       ->default_val(4)
       ->check(integer_in(1, INT32_MAX));
   sub.add_flag("--damping", a->damping, "add the column P_damp, the dashpot part of the pressure");
-  sub.add_option("--threads", a->threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
+  sub.add_option("--threads", a->threads, "OpenMP threads (0 or absent: OMP_NUM_THREADS, else all cores)")
       ->check(integer_in(0, 4096));
   sub.add_option("--kappa-n", a->kappa_n, "normal stiffness when the file does not store kappa_n (default 1)");
   sub.add_option("--gamma-n", a->gamma_n, "normal damping when the file does not store gamma_n (for --damping)");

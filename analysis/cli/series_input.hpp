@@ -41,7 +41,8 @@ struct SeriesInputFlags {
            "whose series is computed first")
         ->required();
     sub.add_option("--phase", phase,
-                   "branch to analyse: unloading (default), loading, ..., or all (every frame)")
+                   "branch to analyse: unloading (default), loading, initial, compression, relaxation, unknown, or all "
+                   "(every frame)")
         ->check(CLI::Validator(
             [](std::string& p) -> std::string {
               const auto code = phase_from_string(p);

@@ -129,7 +129,7 @@ std::function<int()> setup(CLI::App& sub) {
   auto a = std::make_shared<Args>();
   a->input.add_to(sub);
   sub.add_flag("--json", a->json, "JSON instead of text (includes the derivative curves)");
-  sub.add_flag("--curves", a->curves, "text: also print dn_L/dphi and dn_S/dphi per frame (Fig. 3)");
+  sub.add_flag("--curves", a->curves, "text: also print dn_L/dphi and dn_S/dphi per frame (Fig. 4)");
   sub.add_option("--window", a->opt.jammed_side_window,
                  "jammed-side window: quantities from frames with phi_J < phi <= phi_J + window")
       ->default_val(analysis::TransitionOptions{}.jammed_side_window)

@@ -37,7 +37,7 @@ sys.path.insert(0, os.path.join(ROOT, "scripts"))
 from jamlines_py.pipeline import RunFiles, StageError, analyse  # noqa: E402
 from jamlines_py.sweeprow import columns, row as sweep_row  # noqa: E402
 from jamlines_py.tables import read_table, write_table  # noqa: E402
-from jamlines_py.tools import Tools  # noqa: E402
+from jamlines_py.tools import Tools, read_json  # noqa: E402
 
 SCENES = {  # name: (delta, X_S, seeds)
     "mono": (1.0, 0.0, 5),
@@ -246,22 +246,22 @@ def pressure_at(point_dir, phi):
     return None
 
 
+def point_row(pd):
+    """The sweep.tsv row of one finished point, from its own files (a directory's sweep.tsv may
+    list only the points of the sweep that wrote it last)."""
+    info = dict(read_json(os.path.join(pd, "point.json")), **read_json(os.path.join(pd, "status.json")))
+    return dict(zip([c[0] for c in columns()], sweep_row(pd, RunFiles(pd), info)))
+
+
 def per_seed(a, scene, knob, value, s):
     """{quantity: [values over seeds]}, cpu seconds per run."""
     delta, xs, _ = SCENES[scene]
     d = setting_dir(a.work, scene, s)
     vals = {q: [] for q in QUANTITIES}
     cpu = []
-    sweep_tsv = os.path.join(d, "sweep.tsv")
-    if not os.path.exists(sweep_tsv):
-        return vals, cpu
-    t = read_table(sweep_tsv)
-    for i, point in enumerate(t["point"]):
-        seed = int(t["seed"][i])
-        if point != point_name(delta, xs, seed) or t["status"][i] != "ok" or seed > seeds_of(scene, s):
-            continue
-        pd = os.path.join(d, point)
-        row = {c: t[c][i] for c in t.names}
+    for seed in done_seeds(a.work, scene, s):
+        pd = os.path.join(d, point_name(delta, xs, seed))
+        row = point_row(pd)
         if knob == "dphi" and value != BASE["dphi"]:
             # Every quantity from the thinned frames; the cost stays the base run's.
             thin, pd = thinned_point(pd, int(round(value / BASE["dphi"])), a.bin, row)
@@ -293,7 +293,11 @@ def mean_sem(v):
     return m, math.sqrt(var / len(v))
 
 
-REFERENCES = (("quasistatic", ("protocol", "quasistatic")), ("dem --time-scale 3", ("time_scale", 3.0)))
+REFERENCES = (("quasistatic", ("protocol", "quasistatic")), ("dem --time-scale 3", ("time_scale", 3.0)),
+              ("dem, the paper's settings", ("time_scale", 1.0)))
+# Each reference's columns in the long table (the first present one is the primary).
+REFERENCE_COLUMNS = {"dem --time-scale 3": ("reference_dem", "error_dem"),
+                     "dem, the paper's settings": ("reference_base", "error_base")}
 TOLERANCE_QUANTITIES = ("phi_J", "phi_J2", "phi_tilde_J", "Z_tilde_J", "K")
 
 
@@ -329,11 +333,14 @@ def table_rows(a):
             for q, (_, unit, _) in QUANTITIES.items():
                 m, e = mean_sem(vals[q])
                 r, re = refs[primary][q]
-                rd = refs.get("dem --time-scale 3", {}).get(q, (None, None))[0]
-                rows.append({"scene": scene, "knob": knob, "value": v, "protocol": s["protocol"],
-                             "n_seeds": len(vals[q]), "cpu_s": mean_sem(cpu)[0], "quantity": q, "unit": unit,
-                             "mean": m, "sem": e, "reference_from": primary, "reference": r, "reference_sem": re,
-                             "error": _diff(m, r), "reference_dem": rd, "error_dem": _diff(m, rd)})
+                row = {"scene": scene, "knob": knob, "value": v, "protocol": s["protocol"],
+                       "n_seeds": len(vals[q]), "cpu_s": mean_sem(cpu)[0], "quantity": q, "unit": unit,
+                       "mean": m, "sem": e, "reference_from": primary, "reference": r, "reference_sem": re,
+                       "error": _diff(m, r)}
+                for name, (rc, ec) in REFERENCE_COLUMNS.items():
+                    rr = refs.get(name, {}).get(q, (None, None))[0]
+                    row[rc], row[ec] = rr, _diff(m, rr)
+                rows.append(row)
     return rows
 
 
@@ -353,9 +360,9 @@ def cheapest_rows(rows):
     and whether all stay within the tolerances (the README's per-scene choice)."""
     out = []
     for scene in SCENES:
-        for ref, err_key, ref_key in (("quasistatic", "error", "reference"),
-                                      ("dem --time-scale 3", "error_dem", "reference_dem")):
-            mine = [r for r in rows if r["scene"] == scene and (ref == r["reference_from"] or err_key == "error_dem")]
+        for ref, err_key, ref_key in (("quasistatic", "error", "reference"),) + tuple(
+                (name, ec, rc) for name, (rc, ec) in REFERENCE_COLUMNS.items()):
+            mine = [r for r in rows if r["scene"] == scene and (ref == r["reference_from"] or err_key != "error")]
             settings_seen = {}
             for r in mine:
                 settings_seen.setdefault((r["knob"], r["value"]), {})[r["quantity"]] = r
@@ -408,7 +415,9 @@ LONG_COLUMNS = [
     ("reference_sem", "see unit", "the reference's standard error over seeds"),
     ("error", "see unit", "mean - reference (systematic)"),
     ("reference_dem", "see unit", "the slowest DEM setting's mean (--time-scale 3; NA until it has run)"),
-    ("error_dem", "see unit", "mean - reference_dem")]
+    ("error_dem", "see unit", "mean - reference_dem"),
+    ("reference_base", "see unit", "the paper's settings' mean (N = 2000, --time-scale 1, --dt-factor 50, DEM)"),
+    ("error_base", "see unit", "mean - reference_base: what the shortcut changes against the paper's protocol")]
 
 
 def table(a):
@@ -419,7 +428,8 @@ def table(a):
                 LONG_COLUMNS, [[r[c[0]] for c in LONG_COLUMNS] for r in rows],
                 [made, "base: N = 2000, --time-scale 1, --dt-factor 50, dphi = 1e-3, DEM"])
     cheap = os.path.join(os.path.dirname(a.out), "speed_vs_error_cheapest.tsv")
-    cols = [("scene", "-", "scene"), ("reference", "-", "quasistatic (zero-rate limit) or dem --time-scale 3"),
+    cols = [("scene", "-", "scene"), ("reference", "-", "quasistatic (zero-rate limit), dem --time-scale 3 (the "
+                                                       "slowest DEM) or the paper's settings"),
             ("knob", "-", "setting changed from the paper's"), ("value", "-", "its value"),
             ("cpu_s", "s", "mean producer CPU seconds per run")] + \
         [(f"error_{q}", "kappa_n / (2 r_L)" if q == "K" else "dimensionless", f"mean - reference of {q}")
@@ -448,7 +458,7 @@ def plot(a, rows):
             continue
         fig, axes = plt.subplots(2, 4, figsize=(16, 7))
         floor = 1e-6  # |error| below this is drawn at it (log axis)
-        ref_key = {"quasistatic": ("protocol", "quasistatic"), "dem --time-scale 3": ("time_scale", 3.0)}
+        ref_key = dict(REFERENCES)
         for ax, q in zip(axes.flat, qs):
             # The reference setting itself (error 0 by definition) is not drawn.
             pts = [r for r in mine if r["quantity"] == q and (r["knob"], r["value"]) != ref_key[r["reference_from"]]]

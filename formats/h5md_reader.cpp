@@ -13,7 +13,6 @@
 
 #include "formats/error.hpp"
 #include "formats/hdf5_handle.hpp"
-#include "formats/journal_driver.hpp"
 #include "formats/read_options.hpp"
 
 namespace jamlines {
@@ -264,8 +263,8 @@ void H5mdReader::Impl::open_file() {
   }
   file = File(hdf5::open_read(path));
   if (!file) {
-    // A writer in SWMR mode that was killed (or is still running) leaves the file marked
-    // as open for writing; SWMR read access opens it as it is on disk.
+    // A writer of the older SWMR layout that was killed (or is still running) leaves the
+    // file marked as open for writing; SWMR read access opens it as it is on disk.
     const std::string first = hdf5::last_error();
     file = File(hdf5::open_swmr_read(path));
     if (!file) {
@@ -274,10 +273,6 @@ void H5mdReader::Impl::open_file() {
     }
     warnings.push_back("file was not closed by its writer (killed, or still writing): reading the frames it completed");
   }
-  if (const std::size_t n = hdf5::orphan_journal_records(path); n > 0)
-    warnings.push_back("its killed writer left " + std::to_string(n) + " metadata writes in " + hdf5::journal_path(path) +
-                       ": applied in memory (other HDF5 tools do not see them until jamlines-produce --resume, or "
-                       "H5mdWriter::reopen, writes them into the file)");
 }
 
 void H5mdReader::Impl::read_h5md_metadata() {

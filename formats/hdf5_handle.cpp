@@ -1,8 +1,6 @@
 // hdf5_handle: the shared HDF5 helpers (error stack, existence checks, attributes).
 #include "formats/hdf5_handle.hpp"
 
-#include "formats/journal_driver.hpp"
-
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
@@ -26,15 +24,11 @@ std::string last_error() {
   return msg;
 }
 
-hid_t open_read(const std::string& path) {
-  const PropList fapl(H5Pcreate(H5P_FILE_ACCESS));
-  if (!fapl || !use_journal_driver(fapl.get())) return H5I_INVALID_HID;
-  return H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get());
-}
+hid_t open_read(const std::string& path) { return H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT); }
 
 hid_t open_swmr_read(const std::string& path) {
   const PropList fapl(H5Pcreate(H5P_FILE_ACCESS));
-  if (!fapl || !use_journal_driver(fapl.get()) || H5Pset_metadata_read_attempts(fapl.get(), 16) < 0)
+  if (!fapl || H5Pset_metadata_read_attempts(fapl.get(), 16) < 0)
     return H5I_INVALID_HID;
   return H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl.get());
 }

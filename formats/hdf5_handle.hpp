@@ -57,11 +57,10 @@ void silence_errors();
 /// not found" ("" when the stack is empty); clears the stack.
 std::string last_error();
 
-/// Opens `path` read-only through the journaling driver (journal_driver.hpp), which
-/// overlays what a killed writer's journal holds.
+/// Opens `path` read-only.
 hid_t open_read(const std::string& path);
-/// Opens `path` read-only with SWMR read access (and the journaling driver) (a file a SWMR writer left open: killed or
-/// still writing), with few metadata read attempts: HDF5 retries a block whose checksum
+/// Opens `path` read-only with SWMR read access (a file of the older SWMR layout whose
+/// writer was killed or is still writing), with few metadata read attempts: HDF5 retries a block whose checksum
 /// fails with a sleep that doubles each time, which with the default 100 SWMR attempts
 /// never ends for a block that is really damaged (seen once after a SIGKILL in the kill
 /// test); 16 attempts sleep at most ~65 us, enough for a writer that is mid-flush.

@@ -1,6 +1,8 @@
 // checkpoint: a versioned little-endian binary file with a trailing checksum.
 #include "producer/checkpoint.hpp"
 
+#include "formats/test_point.hpp"
+
 #include <bit>
 #include <cstdio>
 #include <cstring>
@@ -119,13 +121,17 @@ void save_checkpoint(const std::string& path, const Checkpoint& c) {
     std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
     if (!f) throw std::runtime_error(fmt::format("{}: cannot write checkpoint", tmp));
     f.write(kMagic, sizeof kMagic);
+    f.flush();
+    test_point("checkpoint:writing");  // kill tests (formats/test_point.hpp): a half-written temporary
     f.write(o.data().data(), static_cast<std::streamsize>(o.data().size()));
     f.write(reinterpret_cast<const char*>(&sum), sizeof sum);
     f.flush();
     if (!f) throw std::runtime_error(fmt::format("{}: cannot write checkpoint (disk full?)", tmp));
   }
+  test_point("checkpoint:written");
   if (std::rename(tmp.c_str(), path.c_str()) != 0)
     throw std::runtime_error(fmt::format("{}: cannot rename checkpoint into place", path));
+  test_point("checkpoint:renamed");
 }
 
 Checkpoint load_checkpoint(const std::string& path) {

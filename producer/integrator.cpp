@@ -1,6 +1,8 @@
 // integrator: the velocity-Verlet step with affine box motion (see integrator.hpp).
 #include "producer/integrator.hpp"
 
+#include "formats/test_point.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -72,7 +74,9 @@ void Dynamics::build_list() {
   } else if (list_.domains() > 1 && prm_.balance_domains) {
     list_.set_shares(balancer_.next_shares(list_.shares()));
   }
+  test_point("list:build");  // a kill test's pause (formats/test_point.hpp); no-op otherwise
   list_.build(p_, box_);
+  test_point("list:built");
   near_stale_ = true;  // a near list is a subset of the list it was filtered from
   // The domains' ranges may have moved: a domain's force buffer is zero outside its own
   // range only up to the particles it owned (the kick zeroes those), so the next force

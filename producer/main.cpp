@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
@@ -172,6 +173,9 @@ int main(int argc, char** argv) {
     }
   }
   o.command_line = join_command_line(argc, argv);
+  // A file-size limit (ulimit -f) then fails the write with EFBIG, reported like a full
+  // disk, instead of killing the run with SIGXFSZ mid-write.
+  std::signal(SIGXFSZ, SIG_IGN);
   try {
     jamlines::producer::run(o);  // validates every option first, before any work
   } catch (const std::invalid_argument& e) {

@@ -3,6 +3,7 @@
 // trace, checkpoints, progress and signals.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -51,6 +52,8 @@ class QuasistaticRun {
   /// Bisection between the last jammed state (saved in jammed_) and the unjammed phi_lo.
   void refine_phi_j(double phi_lo);
   void write_checkpoint(std::size_t next_state);
+  /// Room for every state's trace sample and frame, plus the bisection's (bounded).
+  H5mdWriterOptions output_room() const;
   void progress(std::size_t index, bool last);
   [[noreturn]] void interrupted(std::size_t next_state);
 
@@ -99,7 +102,7 @@ void QuasistaticRun::start() {
   pl.v_ini = 0.0;  // no dynamics: the start is the positions alone
   box0_ = place_randomly(p_, pl, rng_);
   phi_ = pl.phi_ini;
-  H5mdWriterOptions wo;
+  H5mdWriterOptions wo = output_room();
   wo.overwrite = o_.force;
   writer_ = std::make_unique<H5mdWriter>(o_.output, info_, wo);
 }
@@ -115,7 +118,7 @@ void QuasistaticRun::resume() {
   if (next_ == 0 || next_ > states_.size())
     throw std::runtime_error(fmt::format("{}: state {} is not a state of this protocol", ckpt_, next_));
   phi_ = states_[next_ - 1].phi;
-  writer_ = reopen_output(o_.output, c);
+  writer_ = reopen_output(o_.output, c, output_room());
   iterations_ = c.dynamics_steps;
   last_frame_step_ = c.last_frame_step;
   trace_since_frame_ = std::move(c.trace_since_frame);
@@ -224,6 +227,23 @@ void QuasistaticRun::refine_phi_j(double phi_lo) {
   }
   p_ = unjammed;
   phi_ = phi_unjammed;
+}
+
+H5mdWriterOptions QuasistaticRun::output_room() const {
+  H5mdWriterOptions o = output_columns();
+  o.observables.insert(o.observables.end(), {"minimiser_iterations", "minimiser_force_ratio", "minimiser_converged"});
+  std::size_t frames = 0;
+  double gap = 0.0;  // the widest step between unloading states: where the bisection starts
+  for (std::size_t k = 0; k < states_.size(); ++k) {
+    frames += states_[k].frame ? 1 : 0;
+    if (k > 0 && states_[k].phase == Phase::Unloading) gap = std::max(gap, std::abs(states_[k - 1].phi - states_[k].phi));
+  }
+  // The bisection halves that gap until it is below --refine-phi-j: one frame per halving at most.
+  const double tol = o_.quasistatic.refine_phi_j;
+  const std::size_t bisection = tol > 0.0 && gap > tol ? static_cast<std::size_t>(std::ceil(std::log2(gap / tol))) + 1 : 0;
+  o.frame_capacity = frames + bisection;
+  o.trace_capacity = states_.size() + bisection;
+  return o;
 }
 
 void QuasistaticRun::write_checkpoint(std::size_t next_state) {

@@ -120,7 +120,7 @@ void run(const RunOptions& o) {
     Particles state = particles;
     dyn = std::make_unique<Dynamics>(std::move(particles), Box(c.ref_edges), dp);
     dyn->restore(state, c.scale, c.rate, c.order, c.dynamics_steps);
-    writer = reopen_output(o.output, c);
+    writer = reopen_output(o.output, c, output_options(pr));
     step = c.step;
     last_frame_step = c.last_frame_step;
     trace_since_frame = std::move(c.trace_since_frame);
@@ -135,7 +135,7 @@ void run(const RunOptions& o) {
     pl.v_ini = o.v_ini;
     const Box box = place_randomly(particles, pl, rng);
     dyn = std::make_unique<Dynamics>(std::move(particles), box, dp);
-    H5mdWriterOptions wo;
+    H5mdWriterOptions wo = output_options(pr);
     wo.overwrite = o.force;
     writer = std::make_unique<H5mdWriter>(o.output, info, wo);
   }

@@ -170,8 +170,24 @@ void require_same_parameters(const Checkpoint& c, const std::string& fp) {
         first_difference(c.fingerprint, fp)));
 }
 
-std::unique_ptr<H5mdWriter> reopen_output(const std::string& output, const Checkpoint& c) {
-  std::unique_ptr<H5mdWriter> w = H5mdWriter::reopen(output, c.frames_written);
+H5mdWriterOptions output_columns() {
+  H5mdWriterOptions o;
+  o.observables = {"volume_fraction", "kinetic_energy", "potential_energy", "pressure", "pressure_damping", "strain_rate"};
+  o.trace_columns = {"volume_fraction", "kinetic_energy", "potential_energy", "pressure", "pressure_damping", "phase",
+                     "contacts"};
+  return o;
+}
+
+H5mdWriterOptions output_options(const Protocol& pr) {
+  H5mdWriterOptions o = output_columns();
+  // Five phase ends, step 0 (a frame when the initial phase is empty), the targets of both branches.
+  o.frame_capacity = static_cast<std::size_t>(6 + 2 * pr.frame_targets());
+  o.trace_capacity = static_cast<std::size_t>(pr.total_steps() / pr.trace_every() + 1);
+  return o;
+}
+
+std::unique_ptr<H5mdWriter> reopen_output(const std::string& output, const Checkpoint& c, const H5mdWriterOptions& room) {
+  std::unique_ptr<H5mdWriter> w = H5mdWriter::reopen(output, c.frames_written, room);
   for (const auto& t : c.trace_since_frame) w->append_trace(t.step, t.time, t.values);
   w->flush();
   return w;

@@ -41,9 +41,14 @@ std::string first_difference(const std::string& a, const std::string& b);
 /// Throws std::invalid_argument naming the first differing parameter when the checkpoint
 /// was written with other parameters than those of fingerprint `fp`.
 void require_same_parameters(const Checkpoint& c, const std::string& fp);
+/// The columns both drivers write: observables of a frame, columns of a trace sample.
+H5mdWriterOptions output_columns();
+/// The output of the dynamic protocol: room for every frame its schedule can write (phase
+/// ends and phi targets on both branches) and every trace sample, allocated up front.
+H5mdWriterOptions output_options(const Protocol& pr);
 /// The output of a resumed run as its checkpoint left it: the frames it counts, and the
-/// trace samples after the last of them appended again.
-std::unique_ptr<H5mdWriter> reopen_output(const std::string& output, const Checkpoint& c);
+/// trace samples after the last of them appended again; `room` as the run was started with.
+std::unique_ptr<H5mdWriter> reopen_output(const std::string& output, const Checkpoint& c, const H5mdWriterOptions& room);
 /// "1h02m", "3m05s", "12s" ("?" for a negative or non-finite time), for progress lines.
 std::string duration(double seconds);
 

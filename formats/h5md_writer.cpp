@@ -166,6 +166,15 @@ Column create_doubles(hid_t loc, const std::string& name, std::vector<hsize_t> t
   return create_column(loc, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &kNaN, std::move(tail), rows, capacity, path);
 }
 
+/// Grows an empty column to `rows` rows, which allocates and fills its chunk.
+void allocate(Column& c, hsize_t rows, const std::string& path) {
+  if (rows == 0) return;
+  std::vector<hsize_t> dims{rows};
+  dims.insert(dims.end(), c.tail.begin(), c.tail.end());
+  if (H5Dset_extent(c.ds.get(), dims.data()) < 0) fail(path, "cannot allocate room (a full disk?)");
+  c.rows = rows;
+}
+
 /// Rows and room of a dataset; fixed when it is laid out as create_column does.
 Column open_column(hid_t loc, const std::string& name, const std::string& path) {
   const PropList dapl = direct_access();
@@ -317,11 +326,16 @@ struct H5mdWriter::Impl {
       const double v = it != f.observables.end() ? it->second : kNaN;
       put(col, at, 1, H5T_NATIVE_DOUBLE, &v, path, "observable " + name);
     }
+  }
+
+  /// The frame's element position: value, step and time, which publish it. MDAnalysis
+  /// counts the frames by position/value and iterates until position/step ends: the two
+  /// must grow in the same flush (their object headers lie side by side: one write).
+  void write_position(const Frame& f, hsize_t at) {
+    put(position, at, 1, H5T_NATIVE_DOUBLE, f.position.data(), path, "position");
     put(step, at, 1, H5T_NATIVE_INT64, &f.step, path, "step");
     put(time, at, 1, H5T_NATIVE_DOUBLE, &f.time, path, "time");
   }
-
-  void write_position(const Frame& f, hsize_t at) { put(position, at, 1, H5T_NATIVE_DOUBLE, f.position.data(), path, "position"); }
 
   /// Samples `s` from row `at` of the trace (NaN where a sample lacks a column).
   void write_samples(hsize_t at, const std::vector<Sample>& s) {
@@ -398,10 +412,16 @@ std::unique_ptr<Impl> build(const std::string& path, const RunInfo& info, const 
   }
   const hsize_t n = w.n, room = s.frames;
   {
+    // Empty first, allocated after, time first (the group's first link allocates its
+    // symbol table node right behind it): the object headers of value and step then lie
+    // side by side, and the flush that publishes a frame writes them in one write, value
+    // first (time before both: a longer time is harmless). MDAnalysis counts frames by
+    // value and iterates until step ends, so it must never see step longer than value.
     Group pos = create_group(all.get(), "position", path);
-    w.step = create_column(pos.get(), "step", H5T_STD_I64LE, H5T_NATIVE_INT64, &kNoStep, {}, frames, room, path);
-    w.time = create_doubles(pos.get(), "time", {}, frames, room, path);
-    w.position = create_doubles(pos.get(), "value", {n, 3}, frames, room, path);
+    w.time = create_doubles(pos.get(), "time", {}, 0, room, path);
+    w.position = create_doubles(pos.get(), "value", {n, 3}, 0, room, path);
+    w.step = create_column(pos.get(), "step", H5T_STD_I64LE, H5T_NATIVE_INT64, &kNoStep, {}, 0, room, path);
+    for (Column* c : {&w.position, &w.step, &w.time}) allocate(*c, frames, path);
   }
   auto link_axes = [&](const Group& g) {
     hard_link(f, std::string(kPosition) + "/step", g.get(), "step", path);

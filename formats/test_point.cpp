@@ -31,11 +31,14 @@ struct Config {
   }
 };
 
-/// The whole file replaced by `text` (a reader after a kill sees the last one whole).
+/// The note in place of the previous one, padded to one fixed size: one pwrite, so that a
+/// kill leaves the one or the other whole.
 void note(const std::string& file, const std::string& text) {
-  const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT, 0644);
   if (fd < 0) return;
-  if (::write(fd, text.data(), text.size()) < 0) {
+  std::string line = text;
+  line.resize(96, ' ');
+  if (::pwrite(fd, line.data(), line.size(), 0) < 0) {
   }  // a test aid: a failed note only makes the test's table vaguer
   ::close(fd);
 }

@@ -39,3 +39,12 @@ else()
   add_test(NAME scripts_figures COMMAND sh -c "echo '/usr/bin/python3 not found: skipped'; exit 77")
 endif()
 set_tests_properties(scripts_figures PROPERTIES SKIP_RETURN_CODE 77 LABELS scripts TIMEOUT 300)
+# Crash safety end to end: jamlines-produce killed (SIGKILL) six times at random moments and
+# in frame writes, checkpoints, list builds and file rebuilds; the file must read in jamlines,
+# h5py and MDAnalysis and resume to the uninterrupted run's bits (bench/kill_campaign.py;
+# its 50-kill campaign is bench/results/kill_campaign.md); ~1 min.
+if(EXISTS /usr/bin/python3)
+  add_test(NAME scripts_kill_campaign COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/kill_campaign.py --kills 6
+                                              --seed 7 --bin ${PROJECT_BINARY_DIR}/bin)
+  set_tests_properties(scripts_kill_campaign PROPERTIES LABELS scripts TIMEOUT 600)
+endif()

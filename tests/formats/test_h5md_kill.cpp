@@ -1,6 +1,7 @@
-// H5MD crash consistency with a real SIGKILL: a forked writer appends frames (and trace
+// H5MD crash safety with a real SIGKILL: a forked writer appends frames (and trace
 // samples) in a loop and is killed at random moments, then resumed with reopen(); after
-// every kill each frame the file reports reads back bit-exact.
+// every kill each frame the file reports reads back bit-exact. The writer starts with the
+// default room, so kills also land in the rebuilds that grow it.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -35,14 +36,12 @@ double trace_value(std::size_t k) { return 1.0 / (1.0 + static_cast<double>(k));
 /// The child: creates (or resumes) the file and appends frames until killed. Reports on
 /// `fd` an 8-byte count after the constructor (frames kept) and after every append
 /// (frames complete). Never returns.
-[[noreturn]] void writer_child(const std::string& path, bool create, std::size_t keep, bool swmr, int fd) {
+[[noreturn]] void writer_child(const std::string& path, bool create, std::size_t keep, int fd) {
   try {
     std::unique_ptr<H5mdWriter> w;
     if (create) {
       H5mdWriterOptions opt;
       opt.overwrite = true;
-      opt.swmr = swmr;
-      opt.deflate_level = 1;
       w = std::make_unique<H5mdWriter>(path, make_run(120, 80), opt);
     } else {
       w = H5mdWriter::reopen(path, keep);
@@ -72,7 +71,7 @@ long long last_report(int fd, long long first) {
 /// Even cycles kill at a random moment after fork (possibly while the file is created or
 /// reopened and truncated), odd cycles a random moment after the writer is ready, so
 /// that frames are written whatever the machine's load.
-int kill_cycles(const std::string& path, int cycles, bool swmr, unsigned seed, bool verbose) {
+int kill_cycles(const std::string& path, int cycles, unsigned seed, bool verbose) {
   std::mt19937 rng(seed);
   std::uniform_int_distribution<int> delay_us(0, 30000);  // after the writer is ready
   std::uniform_int_distribution<int> start_us(0, 120000);  // after fork (opening takes ~10-80 ms)
@@ -85,7 +84,7 @@ int kill_cycles(const std::string& path, int cycles, bool swmr, unsigned seed, b
     const pid_t pid = fork();
     if (pid == 0) {
       close(fds[0]);
-      writer_child(path, !created, keep, swmr, fds[1]);
+      writer_child(path, !created, keep, fds[1]);
     }
     close(fds[1]);
     long long first = -1;
@@ -172,121 +171,44 @@ TEST(H5mdKill, CompleteFramesSurviveSigkillAndResume) {
   // JAMLINES_KILL_KEEP=DIR keeps a copy of every file that failed to read, for h5debug.
   const char* env = std::getenv("JAMLINES_KILL_CYCLES");
   const int cycles = env != nullptr ? std::atoi(env) : 10;
-  const bool swmr = std::getenv("JAMLINES_KILL_NO_SWMR") == nullptr;
   const unsigned seed = std::getenv("JAMLINES_KILL_SEED") != nullptr ? static_cast<unsigned>(std::atoi(std::getenv("JAMLINES_KILL_SEED"))) : 20240501u;
-  const int bad = kill_cycles(tmp.file("killed.h5"), cycles, swmr, seed, env != nullptr);
+  const int bad = kill_cycles(tmp.file("killed.h5"), cycles, seed, env != nullptr);
   EXPECT_EQ(bad, 0) << bad << " of " << cycles << " killed files had lost or wrong frames";
 }
 
-/// Writes frames [from, to) of kLargeIndexParticles particles, with a trace sample each.
-constexpr std::size_t kLargeIndexParticles = 10;
-void append_frames(H5mdWriter& w, std::size_t from, std::size_t to) {
-  for (std::size_t k = from; k < to; ++k) {
-    const Frame f = make_frame(k, kLargeIndexParticles);
-    w.append_trace(f.step, f.time, {{"x", trace_value(k)}});
-    w.append(f);
-  }
-}
-
-// A stress run, not part of the suite (run it with --gtest_also_run_disabled_tests;
-// JAMLINES_KILL_CYCLES sets the count, 400 by default, ~8 min). With 9000 frames the chunk
-// indexes' data blocks hold 512 frames (~8 KiB): a kill inside their in-place rewrite
-// tears them unless journal_driver repairs them. Before the journal, the same loop in a
-// standalone harness (built against the old library) lost
-// a whole block of complete frames in 6 of 400 cycles ("frame 10228: cannot read velocity (HDF5: incorrect
-// metadata checksum)"); the suite's 10 short cycles above almost never hit it.
-TEST(H5mdKill, DISABLED_LargeIndexBlocksSurviveSigkill) {
-  TempDir tmp;
-  const std::string path = tmp.file("large.h5");
-  const char* env = std::getenv("JAMLINES_KILL_CYCLES");
-  const int cycles = env != nullptr ? std::atoi(env) : 400;
-  constexpr std::size_t kStart = 9000;
-  {
-    H5mdWriterOptions opt;
-    opt.overwrite = true;
-    H5mdWriter w(path, make_run(5, 5), opt);
-    append_frames(w, 0, kStart);
-  }
-  std::mt19937 rng(7);
-  std::size_t frames = kStart;
-  int bad = 0;
-  for (int cycle = 0; cycle < cycles; ++cycle) {
-    int fds[2];
-    ASSERT_EQ(pipe(fds), 0);
-    const pid_t pid = fork();
-    ASSERT_GE(pid, 0);
-    if (pid == 0) {
-      close(fds[0]);
-      try {
-        auto w = H5mdWriter::reopen(path, frames);
-        if (write(fds[1], "r", 1) != 1) _exit(4);
-        append_frames(*w, frames, std::numeric_limits<std::size_t>::max());
-      } catch (const std::exception&) {
-        _exit(3);
-      }
-      _exit(5);
-    }
-    close(fds[1]);
-    char ready = 0;
-    const bool started = read(fds[0], &ready, 1) == 1;
-    close(fds[0]);
-    std::this_thread::sleep_for(std::chrono::microseconds(std::uniform_int_distribution<int>(0, 20000)(rng)));
-    kill(pid, SIGKILL);
-    int status = 0;
-    waitpid(pid, &status, 0);
-    ASSERT_TRUE(started && WIFSIGNALED(status)) << "cycle " << cycle << ": the writer failed, status " << WEXITSTATUS(status);
-    try {
-      H5mdReader r(path);
-      const std::size_t t = r.frame_count();
-      EXPECT_GE(t, frames) << "cycle " << cycle;
-      // A torn block holds up to 512 frames: check the last 600 (and the trace's length).
-      for (std::size_t k = t > 600 ? t - 600 : 0; k < t; ++k)
-        if (r.read_frame(k).position != make_frame(k, kLargeIndexParticles).position) {
-          ADD_FAILURE() << "cycle " << cycle << ": frame " << k << " differs";
-          ++bad;
-          break;
-        }
-      const auto trace = r.read_trace();
-      EXPECT_GE((trace.count("x") ? trace.at("x").size() : 0) + 1, t) << "cycle " << cycle;
-      frames = t;
-    } catch (const FormatError& e) {
-      ADD_FAILURE() << "cycle " << cycle << ": " << e.what();
-      ++bad;
-      break;  // the file is lost
-    }
-  }
-  EXPECT_EQ(bad, 0) << bad << " of " << cycles << " cycles lost frames";
-}
-
-TEST(H5mdKill, AppendingWhileAnotherProcessHoldsTheFileSaysSo) {
-  // HDF5 locks the file for every process that opens it without SWMR; reopen() must then
-  // fail with a line that names the file and the cause, not a bare HDF5 lock error.
+TEST(H5mdKill, ASecondWriterIsRefusedWhileReadersMayRead) {
+  // The writer's lock keeps out a second writer (a --resume of a run still going) with a
+  // line naming the file; readers (jamlines, h5py) open the file meanwhile.
   TempDir tmp;
   const std::string path = tmp.file("held.h5");
-  {
-    H5mdWriterOptions opt;
-    opt.overwrite = true;
-    H5mdWriter w(path, make_run(3, 2), opt);
-    w.append(make_frame(0, 5));
-  }
   int ready[2], done[2];
   ASSERT_EQ(::pipe(ready), 0);
   ASSERT_EQ(::pipe(done), 0);
   const pid_t pid = ::fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
-    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-    const char c = f >= 0 ? 'y' : 'n';
-    (void)!::write(ready[1], &c, 1);
-    char x;
-    (void)!::read(done[0], &x, 1);  // hold the file until the parent has tried
+    char c = 'y';
+    try {
+      H5mdWriterOptions opt;
+      opt.overwrite = true;
+      H5mdWriter w(path, make_run(3, 2), opt);
+      w.append(make_frame(0, 5));
+      (void)!::write(ready[1], &c, 1);
+      char x;
+      (void)!::read(done[0], &x, 1);  // hold the file until the parent has tried
+    } catch (const std::exception&) {
+      c = 'n';
+      (void)!::write(ready[1], &c, 1);
+    }
     ::_exit(0);
   }
   char c = 0;
   ASSERT_EQ(::read(ready[0], &c, 1), 1);
   std::string message;
+  std::size_t frames_read = 0;
   if (c == 'y') {
     try {
+      frames_read = H5mdReader(path).frame_count();
       H5mdWriter::reopen(path, 1);
     } catch (const FormatError& e) {
       message = e.what();
@@ -295,10 +217,10 @@ TEST(H5mdKill, AppendingWhileAnotherProcessHoldsTheFileSaysSo) {
   (void)!::write(done[1], "x", 1);
   int status = 0;
   ::waitpid(pid, &status, 0);
-  ASSERT_EQ(c, 'y') << "the child could not open the file";
-  if (message.empty()) GTEST_SKIP() << "HDF5 file locking is off here (HDF5_USE_FILE_LOCKING=FALSE?)";
+  ASSERT_EQ(c, 'y') << "the child could not write the file";
+  EXPECT_EQ(frames_read, 1u);
   EXPECT_NE(message.find(path), std::string::npos) << message;
-  EXPECT_NE(message.find("another process has the file open"), std::string::npos) << message;
+  EXPECT_NE(message.find("being written by another process"), std::string::npos) << message;
   EXPECT_EQ(message.find('\n'), std::string::npos) << message;
   H5mdReader r(path);  // the failed attempt changed nothing
   EXPECT_EQ(r.frame_count(), 1u);

@@ -4,6 +4,7 @@
 #include <hdf5.h>
 
 #include <cmath>
+#include <filesystem>
 #include <cstdio>
 #include <cstdlib>
 #include <chrono>
@@ -101,19 +102,20 @@ TEST_P(H5mdWriterOptionsTest, RoundTripsBitExact) {
   EXPECT_EQ(r.read_frame(0).velocity.empty(), !GetParam().options.write_velocities);
 }
 
-H5mdWriterOptions with(int deflate, bool velocities, bool swmr) {
+H5mdWriterOptions with(bool velocities, std::size_t frames, std::vector<std::string> observables = {}) {
   H5mdWriterOptions o;
-  o.deflate_level = deflate;
   o.write_velocities = velocities;
-  o.swmr = swmr;
+  o.frame_capacity = frames;
+  o.observables = std::move(observables);
   return o;
 }
 
 INSTANTIATE_TEST_SUITE_P(Options, H5mdWriterOptionsTest,
-                         ::testing::Values(OptionCase{"defaults", {}}, OptionCase{"no_compression", with(0, true, true)},
-                                           OptionCase{"level9", with(9, true, true)},
-                                           OptionCase{"no_velocities", with(4, false, true)},
-                                           OptionCase{"old_format_no_swmr", with(1, true, false)}),
+                         ::testing::Values(OptionCase{"defaults", {}}, OptionCase{"no_velocities", with(false, 0)},
+                                           OptionCase{"exact_room", with(true, 3)},
+                                           OptionCase{"room_for_one", with(true, 1)},
+                                           OptionCase{"declared_observables",
+                                                      with(true, 8, {"pressure", "kinetic_energy", "unused"})}),
                          [](const auto& p) { return std::string(p.param.name); });
 
 TEST(H5mdWriter, SameRunTwiceGivesTheSameBytes) {
@@ -236,102 +238,39 @@ TEST(H5mdWriter, ReopenToZeroFramesAndItsErrors) {
   H5mdReader r(path);
   ASSERT_EQ(r.frame_count(), 1u);
   expect_same_frame(r.read_frame(0), make_frame(9, 3), 0);
-  EXPECT_TRUE(r.read_trace().empty());  // no sample is at or before a kept frame
+  for (const auto& [name, v] : r.read_trace()) EXPECT_TRUE(v.empty()) << name;  // none at or before a kept frame
 }
 
-TEST(H5mdWriter, ReopenCompletesWhatAKilledWriterHalfCreated) {
-  // A writer killed while creating an observable or a trace column leaves a group
-  // without its value or its step/time links: the reader skips it, reopen completes it.
+TEST(H5mdWriter, NewColumnsAndMoreRoomRebuildTheFile) {
+  // A file built with room for 2 frames and no declared columns: the first frame, the
+  // third (more room), a new observable and a new trace column each rebuild it.
   TempDir tmp;
   const std::string path = tmp.file("run.h5");
-  const RunInfo info = make_run(3, 2);
-  const auto written = write_run(path, info, 2);
+  H5mdWriterOptions opt;
+  opt.frame_capacity = 2;
+  opt.trace_capacity = 1;
+  std::vector<Frame> written;
   {
-    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-    ASSERT_GE(f, 0);
-    EXPECT_GE(H5Ldelete(f, "/observables/pressure/step", H5P_DEFAULT), 0);
-    EXPECT_GE(H5Ldelete(f, "/observables/kinetic_energy/value", H5P_DEFAULT), 0);
-    EXPECT_GE(H5Ldelete(f, "/jamlines/trace/phi/time", H5P_DEFAULT), 0);  // E_kin owns the axis
-    H5Fclose(f);
-  }
-  {
-    H5mdReader r(path);
-    EXPECT_EQ(r.warnings().size(), 2u);  // pressure, kinetic_energy
-    ASSERT_EQ(r.frame_count(), 2u);
-    EXPECT_EQ(r.read_frame(1).position, written[1].position);
-    EXPECT_EQ(r.read_frame(1).observables.count("pressure"), 0u);
-    EXPECT_EQ(r.read_trace().count("phi"), 0u);
-  }
-  {
-    auto w = H5mdWriter::reopen(path, 2);
-    w->append_trace(200, 1.0, {{"phi", 0.5}, {"E_kin", 0.25}});
-    w->append(make_frame(2, 5));
-  }
-  H5mdReader r(path);
-  EXPECT_TRUE(r.warnings().empty()) << r.warnings().front();
-  ASSERT_EQ(r.frame_count(), 3u);
-  EXPECT_EQ(r.read_frame(0).observables.at("pressure"), written[0].observables.at("pressure"));
-  EXPECT_EQ(r.read_frame(1).observables.count("kinetic_energy"), 0u);  // its values were lost
-  expect_same_frame(r.read_frame(2), make_frame(2, 5), 2);
-  const auto trace = r.read_trace();
-  ASSERT_EQ(trace.at("phi").size(), 5u);
-  EXPECT_EQ(trace.at("phi")[4], 0.5);
-  EXPECT_EQ(trace.at("phi")[0], 0.3 - 50e-4);
-}
-
-TEST(H5mdWriter, ReopenRecreatesAColumnWhoseHeaderWasNeverWritten) {
-  // SWMR orders appends, not object creation: a writer killed while it created a column
-  // can leave the link on disk without the dataset's header (seen in the kill test as
-  // "cannot open dataset value (HDF5: bad object header version number)" on every later
-  // resume). Here the headers of an observable's and a trace column's value are zeroed.
-  TempDir tmp;
-  const std::string path = tmp.file("run.h5");
-  const RunInfo info = make_run(3, 2);
-  const auto written = write_run(path, info, 2);
-  std::vector<haddr_t> headers;
-  {
-    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-    ASSERT_GE(f, 0);
-    // E_kin owns the trace's step and time (the first column), phi links to them.
-    for (const char* p : {"/observables/kinetic_energy/value", "/jamlines/trace/phi/value", "/jamlines/trace/E_kin/value"}) {
-      H5O_info_t oi;
-      ASSERT_GE(H5Oget_info_by_name2(f, p, &oi, H5O_INFO_BASIC, H5P_DEFAULT), 0) << p;
-      headers.push_back(oi.addr);
+    H5mdWriter w(path, make_run(3, 2), opt);
+    for (std::size_t k = 0; k < 5; ++k) {
+      Frame f = make_frame(k, 5);
+      if (k == 3) f.observables["late"] = 7.0;
+      w.append_trace(f.step, f.time, k == 4 ? std::map<std::string, double>{{"x", 1.0}, {"y", 2.0}}
+                                           : std::map<std::string, double>{{"x", 0.5}});
+      w.append(f);
+      written.push_back(f);
+      EXPECT_EQ(w.frames_written(), k + 1);
     }
-    H5Fclose(f);
-  }
-  {
-    std::fstream io(path, std::ios::in | std::ios::out | std::ios::binary);
-    const char zeros[16] = {};
-    for (const haddr_t a : headers) io.seekp(static_cast<std::streamoff>(a)).write(zeros, sizeof zeros);
-  }
-  {
-    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-    ASSERT_GE(f, 0);
-    H5E_BEGIN_TRY { EXPECT_LT(H5Dopen2(f, "/observables/kinetic_energy/value", H5P_DEFAULT), 0) << "not damaged"; }
-    H5E_END_TRY;
-    H5Fclose(f);
-  }
-  {
-    auto w = H5mdWriter::reopen(path, 2);
-    w->append_trace(200, 1.0, {{"phi", 0.5}, {"E_kin", 0.25}});
-    w->append(make_frame(2, 5));
   }
   H5mdReader r(path);
-  EXPECT_TRUE(r.warnings().empty()) << r.warnings().front();
-  ASSERT_EQ(r.frame_count(), 3u);
-  EXPECT_EQ(r.read_frame(1).position, written[1].position);
-  EXPECT_EQ(r.read_frame(1).observables.count("kinetic_energy"), 0u);  // the column starts afresh
-  EXPECT_EQ(r.read_frame(2).observables.at("kinetic_energy"), make_frame(2, 5).observables.at("kinetic_energy"));
+  ASSERT_EQ(r.frame_count(), 5u);
+  for (std::size_t k = 0; k < 5; ++k) expect_same_frame(r.read_frame(k), written[k], k);
+  EXPECT_EQ(r.read_frame(2).observables.count("late"), 0u);  // NaN before it appeared
   const auto trace = r.read_trace();
-  ASSERT_EQ(trace.at("phi").size(), 5u);
-  EXPECT_TRUE(std::isnan(trace.at("phi")[0]));
-  EXPECT_EQ(trace.at("phi")[4], 0.5);
-  ASSERT_EQ(trace.at("E_kin").size(), 5u);
-  EXPECT_TRUE(std::isnan(trace.at("E_kin")[0]));
-  EXPECT_EQ(trace.at("E_kin")[4], 0.25);
-  EXPECT_EQ(trace.at("step")[4], 200.0);
-  EXPECT_EQ(trace.at("step")[0], -50.0);  // the axis kept its published samples
+  ASSERT_EQ(trace.at("x").size(), 5u);
+  EXPECT_TRUE(std::isnan(trace.at("y")[3]));
+  EXPECT_EQ(trace.at("y")[4], 2.0);
+  EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
 }
 
 // ---- The layout on disk (SCHEMA.md), checked with the HDF5 C API ----
@@ -395,7 +334,8 @@ TEST(H5mdLayout, MatchesSchema) {
   EXPECT_EQ(address(f, "/particles/all/box/edges/time"), address(f, "/particles/all/position/time"));
   EXPECT_EQ(address(f, "/jamlines/trace/E_kin/step"), address(f, "/jamlines/trace/phi/step"));
 
-  // position: float64, [T][N][3], one frame per chunk, unlimited frames, deflated.
+  // position: float64, [T][N][3], unfiltered, one chunk spanning the whole room
+  // (maxdims), allocated up front; the oldest file format (superblock 0).
   const hid_t pos = open_ds(f, "/particles/all/position/value");
   EXPECT_EQ(dims(pos), (std::vector<hsize_t>{3, 7, 3}));
   const hid_t pt = H5Dget_type(pos);
@@ -404,21 +344,24 @@ TEST(H5mdLayout, MatchesSchema) {
   const hid_t dcpl = H5Dget_create_plist(pos);
   hsize_t chunk[3];
   ASSERT_EQ(H5Pget_chunk(dcpl, 3, chunk), 3);
-  EXPECT_EQ(chunk[0], 1u);
-  EXPECT_EQ(chunk[1], 7u);
-  EXPECT_EQ(chunk[2], 3u);
-  EXPECT_GT(H5Pall_filters_avail(dcpl), 0);
-  unsigned flags = 0, cd[4];
-  std::size_t ncd = 4;
-  EXPECT_GE(H5Pget_filter_by_id2(dcpl, H5Z_FILTER_DEFLATE, &flags, &ncd, cd, 0, nullptr, nullptr), 0);
-  EXPECT_EQ(cd[0], 4u);
+  EXPECT_EQ(H5Pget_nfilters(dcpl), 0);
+  H5D_alloc_time_t alloc;
+  H5Pget_alloc_time(dcpl, &alloc);
+  EXPECT_EQ(alloc, H5D_ALLOC_TIME_EARLY);
   H5Pclose(dcpl);
   const hid_t ps = H5Dget_space(pos);
   hsize_t maxd[3];
   H5Sget_simple_extent_dims(ps, nullptr, maxd);
-  EXPECT_EQ(maxd[0], H5S_UNLIMITED);
+  EXPECT_EQ(chunk[0], maxd[0]);
+  EXPECT_GE(maxd[0], 3u);
+  EXPECT_EQ(chunk[1], 7u);
+  EXPECT_EQ(chunk[2], 3u);
   H5Sclose(ps);
+  EXPECT_EQ(H5Dget_storage_size(pos), maxd[0] * 7 * 3 * sizeof(double));
   H5Dclose(pos);
+  H5F_info2_t fi;
+  ASSERT_GE(H5Fget_info2(f, &fi), 0);
+  EXPECT_EQ(fi.super.version, 0u);
 
   // species int32 [N], radius float64 [N]; phase int32.
   const hid_t sp = open_ds(f, "/particles/all/species");

@@ -17,7 +17,11 @@
 #include "formats/h5md_writer.hpp"
 
 #include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
+
+#include <fmt/core.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -591,6 +595,31 @@ Spec spec_of_file(const std::string& path) {
   return s;
 }
 
+/// Bytes a file built with `s` for `n` particles allocates (its chunks; metadata aside).
+double room_bytes(const Spec& s, std::size_t n) {
+  const double frame = 8.0 * (3.0 * static_cast<double>(n) * (s.velocities ? 2 : 1) + 9 + 2 + static_cast<double>(s.observables.size())) + 4;
+  const double sample = 8.0 * (2.0 + static_cast<double>(s.trace.size()));
+  return frame * static_cast<double>(s.frames) + (s.trace.empty() ? 0.0 : sample * static_cast<double>(s.samples));
+}
+
+/// Refuses, before HDF5 writes anything, a room that the disk (or the file-size limit)
+/// cannot hold: the whole room is written when it is allocated.
+void require_space(const std::string& path, const Spec& s, std::size_t n) {
+  const double need = room_bytes(s, n) + (1 << 20);
+  const std::filesystem::path dir = std::filesystem::absolute(path).parent_path();
+  struct statvfs v {};
+  double have = std::numeric_limits<double>::infinity();
+  if (::statvfs(dir.c_str(), &v) == 0) have = static_cast<double>(v.f_bavail) * static_cast<double>(v.f_frsize);
+  struct rlimit lim {};
+  const bool limited = ::getrlimit(RLIMIT_FSIZE, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY;
+  if (need > have || (limited && need > static_cast<double>(lim.rlim_cur)))
+    throw FormatError(path, fmt::format("needs {:.1f} MB for its room of {} frames and {} trace samples, but {} {:.1f} MB: "
+                                        "free space or write elsewhere",
+                                        need / 1e6, s.frames, s.trace.empty() ? 0 : s.samples,
+                                        need > have ? "the disk has" : "the file-size limit (ulimit -f) is",
+                                        (need > have ? have : static_cast<double>(lim.rlim_cur)) / 1e6));
+}
+
 /// Room for `need` rows: the room given, doubled (at least) when it is too small.
 std::size_t grown(std::size_t room, std::size_t need, std::size_t fallback) {
   if (room == 0) room = fallback;
@@ -615,7 +644,15 @@ void rebuild_file(const std::string& path, std::size_t keep, std::size_t cut, Sp
     const std::size_t frames = keep + (extra != nullptr ? 1 : 0), samples = cut + pending.size();
     s.frames = grown(s.frames, frames, kDefaultFrames);
     s.samples = grown(s.samples, samples, kDefaultSamples);
-    auto b = build(tmp, reader.info(), s, frames, samples);
+    require_space(path, s, reader.info().size());
+    std::unique_ptr<Impl> b;
+    try {
+      b = build(tmp, reader.info(), s, frames, samples);
+    } catch (const FormatError& e) {
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw FormatError(path, "cannot rebuild with room for its rows: " + e.problem());
+    }
     auto write = [&](const Frame& fr, hsize_t at) {
       b->write_frame_values(fr, at);
       b->write_position(fr, at);

@@ -21,7 +21,13 @@ std::string last_error() {
   std::string msg;
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, take_innermost, &msg);
   H5Eclear2(H5E_DEFAULT);
-  return msg;
+  // A failed system call comes as several lines with a timestamp: keep its cause.
+  const std::string tag = "error message = '";
+  if (const std::size_t at = msg.find(tag); at != std::string::npos) {
+    const std::size_t end = msg.find('\'', at + tag.size());
+    msg = msg.substr(0, msg.find(':')) + ": " + msg.substr(at + tag.size(), end - at - tag.size());
+  }
+  return msg.substr(0, msg.find('\n'));
 }
 
 hid_t open_read(const std::string& path) { return H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT); }

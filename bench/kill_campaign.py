@@ -155,7 +155,20 @@ def kill_at_point(proc, point_file, point, timeout):
     return True
 
 
-def one_kill(args, i, region, rng, ref, ref_seconds, work):
+def frames_of(path):
+    try:
+        with h5py.File(path, "r") as f:
+            return f["particles/all/position/value"].shape[0]
+    except Exception:  # being rebuilt, or not there yet
+        return -1
+
+
+def wait_for_frames(proc, path, frames):
+    while proc.poll() is None and frames_of(path) < frames:
+        time.sleep(0.02)
+
+
+def one_kill(args, i, region, rng, ref, ref_frames, work):
     out = os.path.join(work, f"k{i}.h5")
     point_file = os.path.join(work, f"k{i}.point")
     pause, extra = REGIONS[region]
@@ -167,8 +180,10 @@ def one_kill(args, i, region, rng, ref, ref_seconds, work):
         # The rebuild that allocates the frames, at the first frame (after the first checkpoint).
         kill_at_point(proc, point_file, "rebuild:written", 120)
     else:
-        # Somewhere in the run after its first checkpoint (paused regions make it longer).
-        time.sleep(rng.uniform(0.0, 0.8 * ref_seconds * (1.5 if pause else 1.0)))
+        # Anywhere in the run: once it has written a random share of its frames (read as a
+        # reader would, while it writes), a random moment later.
+        wait_for_frames(proc, out, int(rng.uniform(0.0, 0.95) * ref_frames))
+        time.sleep(rng.uniform(0.0, 0.05))
     if proc.poll() is not None and proc.returncode != -signal.SIGKILL:
         return dict(region=region, where="finished before the kill", frames="-", jamlines="-", h5py="-",
                     mdanalysis="-", resume="-", ok=None)
@@ -223,14 +238,13 @@ def main():
     work = tempfile.mkdtemp(prefix="jamlines_kill_")
     try:
         ref = os.path.join(work, "ref.h5")
-        t0 = time.monotonic()
         subprocess.run([os.path.join(args.bin, "jamlines-produce")] + run_args(args, ref), check=True)
-        ref_seconds = time.monotonic() - t0
+        ref_frames = frames_of(ref)
         regions = list(REGIONS)
         rows = []
         i = 0
         while sum(r["ok"] is not None for r in rows) < args.kills and i < 3 * args.kills:
-            row = one_kill(args, i, regions[i % len(regions)], rng, ref, ref_seconds, work)
+            row = one_kill(args, i, regions[i % len(regions)], rng, ref, ref_frames, work)
             rows.append(row)
             i += 1
             print(f"{i - 1:3d} {row['region']:<10} {row['where']:<40} frames {row['frames']!s:>4}  jamlines {row['jamlines']}  "
@@ -249,8 +263,9 @@ def main():
             f.write(f"Command: `{' '.join(['bench/kill_campaign.py'] + sys.argv[1:])}`  \nCommit: {commit}  \n")
             f.write(f"Run: `jamlines-produce {' '.join(run_args(args, 'OUT'))}`  \n")
             f.write("Regions: the run paused (JAMLINES_TEST_PAUSE) at the named points of frame writes, checkpoint writes "
-                    "or neighbour-list builds, so that the kill lands there mostly; random: no pause; resume: a random "
-                    "kill, then the resume killed inside its rebuild of the file. Where: the last point the run passed "
+                    "or neighbour-list builds, so that the kill lands there mostly, once a random share of its frames "
+                    "is written; random: no pause; rebuild: killed inside the rebuild that allocates the frames (its "
+                    "first frame); resume: a random kill, then the resume killed inside its rebuild of the file. Where: the last point the run passed "
                     "(`in X`: paused at X when killed).\n\n")
             f.write(f"**{summary}.**\n\n")
             f.write("| # | region | where | frames left | jamlines | h5py | MDAnalysis | resume vs uninterrupted |\n")

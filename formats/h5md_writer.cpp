@@ -140,8 +140,10 @@ std::vector<hsize_t> chunk_of(hsize_t capacity, const std::vector<hsize_t>& tail
   return chunk;
 }
 
-/// A dataset [rows][tail...] with room for `capacity` rows, its storage allocated and
-/// filled with `fill` now (when rows > 0: HDF5 allocates no chunk of an empty dataset).
+/// A dataset [rows][tail...] with room for `capacity` rows, its one chunk allocated and
+/// filled with `fill` at its first write (the builder writes every row it makes visible).
+/// Not H5D_ALLOC_TIME_EARLY: with it HDF5 prepares a chunk-sized fill buffer on every
+/// extent change (0.4 s per frame of 6000 particles in a room of 300).
 Column create_column(hid_t loc, const std::string& name, hid_t file_type, hid_t fill_type, const void* fill,
                      std::vector<hsize_t> tail, hsize_t rows, hsize_t capacity, const std::string& path) {
   std::vector<hsize_t> dims{rows}, maxdims{capacity};
@@ -151,7 +153,7 @@ Column create_column(hid_t loc, const std::string& name, hid_t file_type, hid_t 
   const Dataspace space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), maxdims.data()));
   const PropList dcpl = untimed(H5P_DATASET_CREATE);
   if (!space || !dcpl || H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()) < 0 ||
-      H5Pset_alloc_time(dcpl.get(), H5D_ALLOC_TIME_EARLY) < 0 || H5Pset_fill_time(dcpl.get(), H5D_FILL_TIME_ALLOC) < 0 ||
+      H5Pset_alloc_time(dcpl.get(), H5D_ALLOC_TIME_INCR) < 0 || H5Pset_fill_time(dcpl.get(), H5D_FILL_TIME_ALLOC) < 0 ||
       H5Pset_fill_value(dcpl.get(), fill_type, fill) < 0)
     fail(path, "cannot prepare dataset " + name);
   const PropList dapl = direct_access();
@@ -170,7 +172,7 @@ Column create_doubles(hid_t loc, const std::string& name, std::vector<hsize_t> t
   return create_column(loc, name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &kNaN, std::move(tail), rows, capacity, path);
 }
 
-/// Grows an empty column to `rows` rows, which allocates and fills its chunk.
+/// Grows an empty column to `rows` rows (its chunk is allocated at the first write).
 void allocate(Column& c, hsize_t rows, const std::string& path) {
   if (rows == 0) return;
   std::vector<hsize_t> dims{rows};

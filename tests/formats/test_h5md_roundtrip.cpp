@@ -345,9 +345,9 @@ TEST(H5mdLayout, MatchesSchema) {
   hsize_t chunk[3];
   ASSERT_EQ(H5Pget_chunk(dcpl, 3, chunk), 3);
   EXPECT_EQ(H5Pget_nfilters(dcpl), 0);
-  H5D_alloc_time_t alloc;
-  H5Pget_alloc_time(dcpl, &alloc);
-  EXPECT_EQ(alloc, H5D_ALLOC_TIME_EARLY);
+  H5D_fill_time_t fill_time;
+  H5Pget_fill_time(dcpl, &fill_time);
+  EXPECT_EQ(fill_time, H5D_FILL_TIME_ALLOC);
   H5Pclose(dcpl);
   const hid_t ps = H5Dget_space(pos);
   hsize_t maxd[3];

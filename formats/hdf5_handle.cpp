@@ -1,8 +1,6 @@
 // hdf5_handle: the shared HDF5 helpers (error stack, existence checks, attributes).
 #include "formats/hdf5_handle.hpp"
 
-#include "formats/journal_driver.hpp"
-
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
@@ -23,18 +21,20 @@ std::string last_error() {
   std::string msg;
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, take_innermost, &msg);
   H5Eclear2(H5E_DEFAULT);
-  return msg;
+  // A failed system call comes as several lines with a timestamp: keep its cause.
+  const std::string tag = "error message = '";
+  if (const std::size_t at = msg.find(tag); at != std::string::npos) {
+    const std::size_t end = msg.find('\'', at + tag.size());
+    msg = msg.substr(0, msg.find(':')) + ": " + msg.substr(at + tag.size(), end - at - tag.size());
+  }
+  return msg.substr(0, msg.find('\n'));
 }
 
-hid_t open_read(const std::string& path) {
-  const PropList fapl(H5Pcreate(H5P_FILE_ACCESS));
-  if (!fapl || !use_journal_driver(fapl.get())) return H5I_INVALID_HID;
-  return H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get());
-}
+hid_t open_read(const std::string& path) { return H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT); }
 
 hid_t open_swmr_read(const std::string& path) {
   const PropList fapl(H5Pcreate(H5P_FILE_ACCESS));
-  if (!fapl || !use_journal_driver(fapl.get()) || H5Pset_metadata_read_attempts(fapl.get(), 16) < 0)
+  if (!fapl || H5Pset_metadata_read_attempts(fapl.get(), 16) < 0)
     return H5I_INVALID_HID;
   return H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl.get());
 }

@@ -6,6 +6,7 @@ point reported with its error, then every figure's PNG and TSV (columns, finite 
 Usage: test_figures.py BIN_DIR   (the directory holding jamlines and jamlines-produce)
 Exit status 77 (ctest SKIP_RETURN_CODE) when numpy, h5py or matplotlib is missing."""
 
+import json
 import math
 import os
 import shutil
@@ -133,13 +134,22 @@ def main():
         check(t["status"] == ["ok"], "the point's status is ok")
         check(t["N_L"][0] + t["N_S"][0] == 200, "N_L + N_S = N")
         check(abs(t["x_s"][0] - 0.3) < 0.02, f"realised X_S near 0.3 ({t['x_s'][0]})")
-        for c in ("phi_J_1", "phi_tilde_1", "phi_tilde_L_1", "phi_tilde_S_1", "Z_tilde_LL_1", "alpha_LL_1", "a",
-                  "P0", "K_1", "K_err_1", "K_L_1", "K_S_1"):
+        for c in ("phi_J_1", "phi_tilde_1", "phi_tilde_L_1", "phi_tilde_S_1", "Z_tilde_LL_1", "alpha_LL_1",
+                  "K_1", "K_err_1", "K_L_1", "K_S_1"):
             check(finite_column(t, c), f"sweep.tsv: {c} finite")
+        # The fit of P: its values, or none when it fails its transition check (which fit_P.json then says).
+        with open(os.path.join(point, "fit_P.json")) as f:
+            fit_check = (json.load(f).get("chosen") or {}).get("transition_check")
+        if t["fit_status"][0] == "outside-transition":
+            check(fit_check not in (None, "ok"), f"an outside-transition fit fails its check ({fit_check})")
+            check(t["a"][0] is None or not math.isfinite(t["a"][0]), "no exponent from an outside-transition fit")
+        else:
+            check(finite_column(t, "a") and finite_column(t, "P0"), "sweep.tsv: a and P0 finite")
         check(0.6 < t["phi_J_1"][0] < 0.82, f"phi_J_1 inside the cycle ({t['phi_J_1'][0]})")
         k_sum = t["K_L_1"][0] + t["K_S_1"][0]
         check(abs(t["K_1"][0] - k_sum) <= 1e-9 * abs(k_sum), f"K_1 = K_L_1 + K_S_1 ({t['K_1'][0]} vs {k_sum})")
-        check(t["fit_status"][0] in ("converged", "no-choice", "did-not-converge"), "fit status recorded")
+        check(t["fit_status"][0] in ("converged", "no-choice", "did-not-converge", "outside-transition"),
+              "fit status recorded")
 
         # Resuming: nothing is redone, outputs keep their modification times.
         stamps = {f: os.path.getmtime(os.path.join(point, f)) for f in ("run.h5", "series.tsv", "modulus.json")}

@@ -1,5 +1,5 @@
 // contact_network: every pair with overlap alpha > 0 (minimum image) of one snapshot,
-// found with size-aware cell lists, typed LL / LS / SS (SPEC.md 2 and 4).
+// found with size-aware cell lists, typed LL / LS / SS (docs/conventions.md §2 and 4).
 #pragma once
 
 #include <array>

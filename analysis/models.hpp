@@ -21,7 +21,7 @@ double furnas_phi(double phi_rcp, double x_s);
 enum class PairType { LL = 0, LS = 1, SS = 2 };
 const char* to_string(PairType t);
 
-/// Material constants of the linear spring-dashpot law, dimensionless (SPEC.md 1-2).
+/// Material constants of the linear spring-dashpot law, dimensionless (docs/conventions.md §1-§2).
 struct ContactMaterial {
   double kappa_n = 1.0;     ///< normal stiffness, units of kappa_u
   double gamma_n = 0.0136;  ///< normal damping (absolute, force per velocity), units of m_u / t_u

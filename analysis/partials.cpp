@@ -152,7 +152,7 @@ void Partials::compute(const Box& box, std::span<const double> radius, std::span
     sum_fl[t] += fl;
     add_dyad(q.stress_by_type[t], fl, c.normal);
     if (options_.damping) {
-      // d(alpha)/dt = -(v_i - v_j + rate l) . n_ij (SPEC.md 2, with the affine part of the
+      // d(alpha)/dt = -(v_i - v_j + rate l) . n_ij (docs/conventions.md §2, with the affine part of the
       // relative velocity when v is peculiar); f = gamma_n d(alpha)/dt n_ij.
       const Vec3& vi = velocity[c.i];
       const Vec3& vj = velocity[c.j];

@@ -1,4 +1,4 @@
-// partials: the per-snapshot quantities of SPEC.md 4: non-rattler fractions, packing
+// partials: the per-snapshot quantities of docs/conventions.md §4: non-rattler fractions, packing
 // fractions, partial contact numbers (eqs. 4-7), overlaps, stress and pressures per contact
 // type (Appendix B), energies.
 #pragma once

@@ -1,4 +1,4 @@
-// rattlers: non-rattlers as the k-core of the contact graph (SPEC.md 4, paper Sec. IV),
+// rattlers: non-rattlers as the k-core of the contact graph (docs/conventions.md §4, paper Sec. IV),
 // with Boost.Graph's core_numbers.
 #pragma once
 

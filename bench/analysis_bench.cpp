@@ -6,7 +6,7 @@
 //
 // Configurations (no producer needed): uniform random positions at phi_hi, relaxed crudely
 // by steepest descent on the elastic energy (60 steps, each particle moved by at most a
-// tenth of its radius per step), then 700 frames that follow the cosine protocol of SPEC.md
+// tenth of its radius per step), then 700 frames that follow the cosine protocol of docs/conventions.md §3
 // 3 affinely, phi_hi -> phi_lo -> phi_hi ... (loading then unloading), with 1e-4 r noise
 // and small random velocities. phi ranges: delta = 0.73: 0.60 .. 0.75;
 // delta = 0.15: 0.70 .. 0.88 (X_S = 0.3 both).
@@ -72,7 +72,7 @@ Run make_run(std::size_t n, double delta, double x_s, double phi_lo, double phi_
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   std::normal_distribution<double> g(0.0, 1.0);
-  const double ratio = x_s / ((1.0 - x_s) * delta * delta * delta);  // N_S / N_L (SPEC.md 1)
+  const double ratio = x_s / ((1.0 - x_s) * delta * delta * delta);  // N_S / N_L (docs/conventions.md §1)
   const auto n_large = static_cast<std::size_t>(std::llround(static_cast<double>(n) / (1.0 + ratio)));
   Run run;
   run.phi_lo = phi_lo;

@@ -16,7 +16,7 @@ namespace jamlines {
 /// Species code as stored in /particles/all/species: 0 large, 1 small.
 enum class Species : std::uint8_t { Large = 0, Small = 1 };
 
-/// Protocol phase of a frame (SPEC.md section 3), stored as int32 in /observables/phase.
+/// Protocol phase of a frame (docs/conventions.md §3), stored as int32 in /observables/phase.
 /// Foreign dumps carry no phase: Unknown.
 enum class Phase : std::int32_t {
   Unknown = -1,
@@ -78,7 +78,7 @@ struct RunInfo {
 /// "kinetic_energy", "potential_energy", "pressure"), dimensionless.
 struct Frame {
   std::int64_t step = 0;
-  double time = 0.0;  ///< dimensionless time (units of t_u, SPEC.md section 1)
+  double time = 0.0;  ///< dimensionless time (units of t_u, docs/conventions.md §1)
   Phase phase = Phase::Unknown;
   Box box;
   std::vector<Vec3> position;  ///< units of 2 r_L, wrapped into [0, L)

@@ -1,4 +1,4 @@
-// contact_model: the frictionless linear spring-dashpot normal force (SPEC.md 2, paper
+// contact_model: the frictionless linear spring-dashpot normal force (docs/conventions.md §2, paper
 // Sec. II.B) as a small evaluator with a Params struct of derived constants (t_c, e, dt).
 #pragma once
 
@@ -13,14 +13,14 @@ namespace jamlines::producer {
 enum class PairType : int { LL = 0, LS = 1, SS = 2 };
 const char* to_string(PairType t);
 
-/// Material constants of the contact law, dimensionless (SPEC.md 1-2).
+/// Material constants of the contact law, dimensionless (docs/conventions.md §1-§2).
 struct ContactMaterial {
   double kappa_n = 1.0;     ///< normal stiffness, units of kappa_u (= 1 by the choice of units)
   double gamma_n = 0.0136;  ///< normal dashpot, absolute (force per velocity), units of m_u / t_u
   bool clip_tensile = false;  ///< clip the (slightly tensile) dashpot force at zero; off as in the paper
 };
 
-/// The evaluator: f_ij = (kappa_n alpha + gamma_n d(alpha)/dt) n_ij on particle i (SPEC.md 2,
+/// The evaluator: f_ij = (kappa_n alpha + gamma_n d(alpha)/dt) n_ij on particle i (docs/conventions.md §2,
 /// paper Sec. II.B). Params holds what the pair loop and the protocol need, derived once.
 struct ContactModel {
   struct Params {

@@ -1,5 +1,5 @@
 // observables: the scalars written with every frame and trace sample, computed from the
-// positions and velocities exactly as they are written (SPEC.md 3-4).
+// positions and velocities exactly as they are written (docs/conventions.md §3-§4).
 #pragma once
 
 #include <cstddef>
@@ -17,7 +17,7 @@ struct Observables {
   double volume_fraction = 0.0;   ///< phi = sum (4/3) pi r^3 / V
   double kinetic_energy = 0.0;    ///< sum m v^2 / 2, v relative to the affine flow
   double potential_energy = 0.0;  ///< sum over contacts kappa_n alpha^2 / 2
-  double pressure = 0.0;          ///< static elastic P = (1/3V) sum kappa_n alpha |l| (SPEC.md 4)
+  double pressure = 0.0;          ///< static elastic P = (1/3V) sum kappa_n alpha |l| (docs/conventions.md §4)
   double pressure_damping = 0.0;  ///< dashpot part (1/3V) sum gamma_n d(alpha)/dt |l|
   std::size_t contacts = 0;       ///< pairs with alpha > 0
 };

@@ -309,7 +309,7 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
     const double wy = dvy[q] * by[q];
     const double wz = dvz[q] * bz[q];
     const double vn = ((wx + wy) + wz) * inv;                     // (v_i - v_j) . n_ij
-    const double alpha = brs[q] - r;                              // overlap, SPEC.md 2
+    const double alpha = brs[q] - r;                              // overlap, docs/conventions.md §2
     const double alpha_dot = coincident ? -dvx[q] : -vn - rate * r;  // affine relative velocity rate x_ij along n: rate r
     const double fn = Model::normal_force_select(prm, alpha, alpha_dot);
     const double s = fn * inv;

@@ -1,4 +1,4 @@
-// placement: the random start of SPEC.md 3 step 1: uniform positions at phi_ini (overlaps
+// placement: the random start of docs/conventions.md §3 step 1: uniform positions at phi_ini (overlaps
 // allowed) and uniform random velocities, from a seeded, serialisable generator.
 #pragma once
 

@@ -1,4 +1,4 @@
-// protocol: the phases of SPEC.md 3 (paper Sec. II.C) as a box-scale schedule over steps,
+// protocol: the phases of docs/conventions.md §3 (paper Sec. II.C) as a box-scale schedule over steps,
 // and which steps write a frame or a trace sample.
 #pragma once
 

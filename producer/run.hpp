@@ -20,7 +20,7 @@ namespace jamlines::producer {
 enum class ProtocolKind { Dem, Quasistatic };
 const char* to_string(ProtocolKind k);  ///< "dem", "quasistatic"
 
-/// Every option of jamlines-produce, with the defaults of the paper (SPEC.md 1-3).
+/// Every option of jamlines-produce, with the defaults of the paper (docs/conventions.md §1-§3).
 struct RunOptions {
   ProtocolKind protocol_kind = ProtocolKind::Dem;  ///< --protocol
   QuasistaticOptions quasistatic;                  ///< with ProtocolKind::Quasistatic

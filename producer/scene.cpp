@@ -1,4 +1,4 @@
-// scene: counts from N_S / N_L = X_S / ((1 - X_S) delta^3) and N_L + N_S = N (SPEC.md 1).
+// scene: counts from N_S / N_L = X_S / ((1 - X_S) delta^3) and N_L + N_S = N (docs/conventions.md §1).
 #include "producer/scene.hpp"
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// scene: (N, delta, X_S) -> particle counts, radii and masses (SPEC.md section 1).
+// scene: (N, delta, X_S) -> particle counts, radii and masses (docs/conventions.md §1).
 #pragma once
 
 #include <cstdint>

@@ -340,7 +340,7 @@ class Figures:
                             label=gs[0]["label"] if not filled else None)
 
     # =========================================================================================
-    # Fig. 1: N_L, N_S against X_S (SPEC.md 1, the producer's rounding)
+    # Fig. 1: N_L, N_S against X_S (docs/conventions.md §1, the producer's rounding)
     def fig01(self):
         stem = "fig01_particle_numbers"
         n = self.args.scene_n
@@ -369,7 +369,7 @@ class Figures:
             ("delta", D, "size ratio r_S / r_L"), ("x_s_requested", D, "requested X_S"),
             ("x_s", D, "realised X_S = N_S delta^3 / (N_L + N_S delta^3)"), ("N_L", "-", "large particles"),
             ("N_S", "-", "small particles")], rows,
-            notes=[f"N = {n}; N_L rounded to the nearest integer as jamlines-produce does (SPEC.md 1)",
+            notes=[f"N = {n}; N_L rounded to the nearest integer as jamlines-produce does (docs/conventions.md §1)",
                    "the paper's inset (3D pictures of packings at phi_max) is not drawn"])
 
     # Fig. 2: phi(t) and E_kin/E_pot(t) from the fine trace, arrows at the transitions
@@ -470,7 +470,7 @@ class Figures:
         self.save(fig, stem, "fractions of large and small particles in the jammed network against phi", [
             ("run", "-", "run name"), ("delta", D, "size ratio"), ("x_s", D, "realised X_S"),
             ("phi", D, "volume fraction"), ("n_L", D, "large non-rattlers / N_L"), ("n_S", D, "small non-rattlers / N_S")],
-            rows, notes=["unloading branch; non-rattlers = the 4-core of the contact graph (SPEC.md 4)",
+            rows, notes=["unloading branch; non-rattlers = the 4-core of the contact graph (docs/conventions.md §4)",
                          "arrows: phi_J of the first (open) and second (solid) transition"])
 
     # Fig. 4: dn/dphi (five-point) with the peaks
@@ -630,7 +630,7 @@ class Figures:
         allcols = self._sweep_cols(cols)
         notes = self._sweep_notes()
         if fl is not None:
-            notes.append(f"Furnas lines (SPEC.md 6) meet at X_S* = {fl[2]['x_star']:.4f}, phi = "
+            notes.append(f"Furnas lines (docs/conventions.md §6) meet at X_S* = {fl[2]['x_star']:.4f}, phi = "
                          f"{fl[2]['phi_at_x_star']:.4f}")
             allcols.append(("phi_furnas", D, f"Furnas model with phi_RCP = {furnas} (jamlines model furnas)"))
             rows = [r + [math.nan] for r in rows]
@@ -755,7 +755,7 @@ class Figures:
                 ("phi", D, "volume fraction")] + [(p, PU, f"pressure {p}") for p in parts]
         self.save(fig, stem, title, cols, rows,
                   notes=["unloading branch; static (elastic) stress; P_L = P_LL + P_LS/2, P_S = P_SS + P_LS/2 "
-                         "so that P_L + P_S = P (SPEC.md 4; Appendix B counts mixed contacts twice)",
+                         "so that P_L + P_S = P (docs/conventions.md §4; Appendix B counts mixed contacts twice)",
                          "arrows: phi_J of the first (open) and second (solid) transition"])
 
     def fig10(self):
@@ -862,7 +862,7 @@ class Figures:
                       "K_S and K where the diagram reads them (phi_J + 0.01), so the panels trace the moduli along "
                       "the first (open) and second (solid) transition lines; the numbers are the requested X_S",
                       "error bars: standard error over seeds, vertical (K) and horizontal (phi_J); K_mono = 0.76 is "
-                      "the paper's monodisperse value (SPEC.md 5 on the factor between codes)"])
+                      "the paper's monodisperse value (docs/conventions.md §5 on the factor between codes)"])
 
     def fig14_diagram(self):
         """Fig. 14 from the diagram: the contact-type moduli K_LL, K_SS, K_LS at phi_J + 0.01 against X_S."""
@@ -1079,7 +1079,7 @@ class Figures:
             ("delta", D, "size ratio"), ("e_LL", D, "LL restitution"), ("e_LS", D, "LS restitution"),
             ("e_SS", D, "SS restitution (NA: overdamped, t_c imaginary)")],
             [[delta[i], es["LL"][i], es["LS"][i], es["SS"][i]] for i in range(delta.size)],
-            notes=[f"jamlines model restitution, kappa_n = 1, gamma_n = {self.args.gamma_n} (SPEC.md 2, Appendix A)"])
+            notes=[f"jamlines model restitution, kappa_n = 1, gamma_n = {self.args.gamma_n} (docs/conventions.md §2, Appendix A)"])
 
     # Fig. 17: P_ij against <alpha_ij>
     def fig17(self):

@@ -3,7 +3,7 @@
 
 Reads DIR/transitions.json, DIR/fit_P.json and DIR/modulus.json written by `jamlines
 transitions|fit|modulus --json` and prints phi_J, phi~_J, Z~ at jamming, the exponent a and
-K at phi_J + 0.01 with their errors, next to the paper's reference values (SPEC.md 5).
+K at phi_J + 0.01 with their errors, next to the paper's reference values (docs/conventions.md §5).
 With the main job's scene, each number also gets the seed-to-seed spread measured at the
 same settings (data/accuracy/main_job_spread.tsv, bench/accuracy/main_job_spread.py).
 Standard library only, so any python3 runs it."""
@@ -64,7 +64,7 @@ def main():
     tr = load(d / "transitions.json")
     fit = load(d / "fit_P.json")
     mod = load(d / "modulus.json")
-    print(f"summary of {d} (unloading branch; SPEC.md 5 conventions)")
+    print(f"summary of {d} (unloading branch; docs/conventions.md §5 conventions)")
     for key in ("first", "second"):
         t = tr.get(key)
         if not t:

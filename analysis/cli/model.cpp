@@ -1,5 +1,5 @@
 // model: `jamlines model furnas|restitution`: the closed forms of the paper as tables, the
-// Furnas lines against X_S (Sec. III, SPEC.md 6) and e_ij, t_c^ij against delta (Appendix A,
+// Furnas lines against X_S (Sec. III, docs/conventions.md §6) and e_ij, t_c^ij against delta (Appendix A,
 // Fig. 13), as text or JSON.
 #include <fmt/core.h>
 

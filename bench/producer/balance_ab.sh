@@ -31,7 +31,7 @@ for point in $POINTS; do
   read -r ts trace < <("$PY" - "$delta" "$xs" <<'PYEOF'
 import math, sys
 delta, xs = float(sys.argv[1]), float(sys.argv[2])
-# dt = t_c / 50 of the fastest contact present (SPEC.md 2): SS for these scenes
+# dt = t_c / 50 of the fastest contact present (docs/conventions.md §2): SS for these scenes
 m = math.pi / 6 * delta ** 3
 mred = m / 2
 g = 0.0136

@@ -2,7 +2,7 @@
 """bench_util: arithmetic and log parsing for bench/producer/run_bench.sh.
 
 Subcommands (each prints one line of tab-separated key=value pairs, or a table):
-  scene N DELTA XS [DT_FACTOR GAMMA_N]   counts, dt and the paper's (phi0, phimax), SPEC.md 1-2
+  scene N DELTA XS [DT_FACTOR GAMMA_N]   counts, dt and the paper's (phi0, phimax), docs/conventions.md §1-§2
   lammps LOGFILE                          timing of the LAST run in a LAMMPS log
   produce ERRFILE                         steps, frames and list builds from jamlines-produce's "done:" line
   rss TIMEFILE                            peak resident memory from /usr/bin/time -v
@@ -21,7 +21,7 @@ import sys
 
 
 def scene(n, delta, xs, dt_factor=50.0, gamma_n=0.0136):
-    """Counts as producer/scene.cpp rounds them, and dt = t_c / dt_factor (SPEC.md 2)."""
+    """Counts as producer/scene.cpp rounds them, and dt = t_c / dt_factor (docs/conventions.md §2)."""
     d3 = delta ** 3
     f_large = (1.0 - xs) * d3 / ((1.0 - xs) * d3 + xs)
     n_large = int(math.floor(f_large * n + 0.5))  # llround for positive values

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # run_bench.sh: the producer's speed benchmark of issue 3 ("Speed: model only what the
 # scene needs"). For each (delta, X_S) it runs, in one go, on the same scene and schedule
-# (SPEC.md 1-3, producer/protocol.cpp):
+# (docs/conventions.md §1-§3, producer/protocol.cpp):
 #   - jamlines-produce on 1 and 2 threads,
 #   - bench/producer_floor: the producer's force loop over a fixed contact list plus the
 #     integration (the floor), and the library's Dynamics::step without protocol/output,

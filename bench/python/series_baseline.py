@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """series_baseline: what a researcher would write without jamlines, as the speed baseline
 of bench/analysis_bench: the per-frame quantities of `jamlines series` (same columns, same
-conventions: SPEC.md 4) from a jamlines H5MD file, with scipy's periodic cKDTree for the
+conventions: docs/conventions.md §4) from a jamlines H5MD file, with scipy's periodic cKDTree for the
 contacts and an iterative numpy rattler removal.
 
 Run with /usr/bin/python3 (Debian's numpy, scipy and h5py).

@@ -149,7 +149,7 @@ def points(dirs):
 
 
 def is_mono_large(p):
-    """No small particles: the same run at every delta (SPEC.md 1: X_S = 0)."""
+    """No small particles: the same run at every delta (docs/conventions.md §1: X_S = 0)."""
     return p["N_S"] == 0 or p["x_s_requested"] <= MONO_TOL
 
 

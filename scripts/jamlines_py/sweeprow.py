@@ -111,7 +111,7 @@ def crystal_max(series_path):
 
 
 def x_s_of(n_l, n_s, delta):
-    """SPEC.md 1: X_S = N_S delta^3 / (N_L + N_S delta^3)."""
+    """docs/conventions.md §1: X_S = N_S delta^3 / (N_L + N_S delta^3)."""
     if n_l is None or delta is None:
         return None
     d3 = delta ** 3

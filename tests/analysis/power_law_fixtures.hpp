@@ -11,7 +11,7 @@
 
 namespace jamlines::analysis::testing {
 
-constexpr PowerLawParams kTrue{0.6450, 1.25, 2.5};  // monodisperse-like (SPEC.md 5)
+constexpr PowerLawParams kTrue{0.6450, 1.25, 2.5};  // monodisperse-like (docs/conventions.md §5)
 
 inline std::vector<double> grid(double from, double to, double h) {
   std::vector<double> x;

@@ -1,5 +1,5 @@
-// models: Furnas (Sec. III, SPEC.md 6) and Appendix A's contact duration and restitution
-// (SPEC.md 2 check values, Fig. 13).
+// models: Furnas (Sec. III, docs/conventions.md §6) and Appendix A's contact duration and restitution
+// (docs/conventions.md §2 check values, Fig. 13).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -18,7 +18,7 @@ TEST(Furnas, MeetingPointForRcp064) {
   EXPECT_NEAR(furnas_large_skeleton(0.64, xs), furnas_small_matrix(0.64, xs), 1e-14);
   EXPECT_NEAR(furnas_phi(0.64, xs), 0.64 / (1 - 0.36 / 1.36), 1e-14);
   EXPECT_NEAR(furnas_phi(0.64, xs), 0.8704, 1e-4);  // "phi ~ 0.87" of the paper
-  // Monodisperse ends and the rattler-free variant (phi_RCP = 0.61, SPEC.md 6).
+  // Monodisperse ends and the rattler-free variant (phi_RCP = 0.61, docs/conventions.md §6).
   EXPECT_DOUBLE_EQ(furnas_phi(0.64, 0.0), 0.64);
   EXPECT_DOUBLE_EQ(furnas_phi(0.64, 1.0), 0.64);
   EXPECT_NEAR(furnas_x_star(0.61), 0.39 / 1.39, 1e-15);

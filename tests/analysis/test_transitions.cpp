@@ -23,7 +23,7 @@ double logistic(double phi, double phi0, double width) {
   return 1.0 / (1.0 + std::exp(-(phi - phi0) / width));
 }
 
-// Unloading frames from phi_max down to phi_0, every ~dphi (SPEC.md 3), optionally jittered
+// Unloading frames from phi_max down to phi_0, every ~dphi (docs/conventions.md §3), optionally jittered
 // so the grid is non-uniform, in time order (phi decreasing), as series.tsv holds them.
 std::vector<double> unloading_grid(double phi0, double phimax, double dphi, double jitter, unsigned seed) {
   std::mt19937 rng(seed);
@@ -37,7 +37,7 @@ std::vector<double> unloading_grid(double phi0, double phimax, double dphi, doub
 // Shapes of Fig. 4 (n_L, n_S against phi).
 struct Shape {
   const char* name;
-  double phi0, phimax;    // protocol range (SPEC.md 1)
+  double phi0, phimax;    // protocol range (docs/conventions.md §1)
   double jump_l, jump_s;  // where n_L and n_S jump
   double height_s;        // n_S jump height
   double smooth_s;        // smooth n_S rise between the two jumps (Fig. 4(a))

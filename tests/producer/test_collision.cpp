@@ -1,5 +1,5 @@
 // Two-particle head-on collisions LL, LS, SS at several delta reproduce the contact
-// duration t_c and restitution e of SPEC.md 2 (eqs. A1, A5) with gamma_b = 0.
+// duration t_c and restitution e of docs/conventions.md §2 (eqs. A1, A5) with gamma_b = 0.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// contact_model: t_c, e and the dt rule against SPEC.md 2 check values and eq. (A1-A5).
+// contact_model: t_c, e and the dt rule against docs/conventions.md §2 check values and eq. (A1-A5).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -24,7 +24,7 @@ Scene scene_of(std::int64_t nl, std::int64_t ns, double delta) {
 }  // namespace
 
 TEST(ContactModel, CheckValuesOfSpecAtDelta015) {
-  // SPEC.md 2: gamma_n = 0.0136, delta = 0.15: t_c^SS ~ 0.096, e_SS ~ 0.478, e_LS ~ 0.60, e_LL ~ 0.96.
+  // docs/conventions.md §2: gamma_n = 0.0136, delta = 0.15: t_c^SS ~ 0.096, e_SS ~ 0.478, e_LS ~ 0.60, e_LL ~ 0.96.
   const auto p = make_contact_params(scene_of(80, 5920, 0.15), {}, 50.0);
   EXPECT_NEAR(p.t_c[2], 0.096, 0.001);
   EXPECT_NEAR(p.restitution[2], 0.478, 0.002);
@@ -77,7 +77,7 @@ TEST(ContactModel, RejectsBadParametersNamingTheFlag) {
   ContactMaterial m;
   m.gamma_n = -1.0;
   EXPECT_THROW((void)make_contact_params(s, m, 50.0), std::invalid_argument);
-  // e_SS becomes imaginary below delta ~ 0.056 (SPEC.md 2): overdamped SS contacts.
+  // e_SS becomes imaginary below delta ~ 0.056 (docs/conventions.md §2): overdamped SS contacts.
   try {
     (void)make_contact_params(scene_of(10, 10, 0.05), {}, 50.0);
     FAIL();

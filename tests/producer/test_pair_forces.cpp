@@ -84,7 +84,7 @@ Forces library_forces(const Particles& p, const Box& box, const ContactModel::Pa
   return r;
 }
 
-/// Every pair, scalar, in the simplest form of SPEC.md 2.
+/// Every pair, scalar, in the simplest form of docs/conventions.md §2.
 Forces brute_forces(const Particles& p, const Box& box, const ContactModel::Params& m, double rate, double margin) {
   const MinimumImage mi(box);
   Forces r;

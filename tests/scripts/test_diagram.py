@@ -60,7 +60,7 @@ def write_json(path, obj):
 
 
 def counts(n, delta, xs):
-    """N_L, N_S as the producer rounds them (SPEC.md 1)."""
+    """N_L, N_S as the producer rounds them (docs/conventions.md §1)."""
     d3 = delta ** 3
     nl = int(math.floor(n * (1 - xs) * d3 / ((1 - xs) * d3 + xs) + 0.5)) if xs < 1 else 0
     return nl, n - nl

@@ -121,17 +121,25 @@ int main(int argc, char** argv) {
   app.add_option("--period", o.protocol.period, "period T of the cosine loading and unloading, units of t_u (paper: ~12000)");
   app.add_option("--loading-fraction", o.protocol.loading_fraction,
                  "the loading half of the cosine cycle lasts this fraction of T/2, the unloading half T/2 (the "
-                 "transitions are read on unloading); 1: the paper's symmetric cycle");
+                 "transitions are read on unloading); 1: the paper's symmetric cycle. 0.1 moves no quantity read on "
+                 "unloading beyond the seed spread (monodisperse and delta = 0.41; "
+                 "data/accuracy/speed_vs_error.tsv) and saves ~40 % of a run");
   app.add_option("--t-initial", o.protocol.t_initial, "duration of the random start at phi_ini, units of t_u");
   app.add_option("--t-compression", o.protocol.t_compression, "duration of the compression phi_ini -> phi_0, units of t_u");
   app.add_option("--t-relaxation", o.protocol.t_relaxation, "duration of the relaxation at phi_0, units of t_u");
   app.add_option("--time-scale", o.protocol.time_scale,
-                 "factor on every duration (period, phases, trace interval): < 1 for quick runs");
+                 "factor on every duration (period, phases, trace interval); 1: the paper's rate. Faster cycles "
+                 "jam looser: at 0.1, phi~_J and Z~ at jamming come out ~0.07 and ~0.3 lower (phi_J and K within "
+                 "0.003 and 3 %), and the paper's rate is itself 0.04-0.05 and 0.3 below the quasi-static limit "
+                 "(--protocol quasistatic; data/accuracy/speed_vs_error.tsv)");
   app.add_option("--dphi", o.protocol.dphi, "snapshot spacing in phi on loading and unloading (dimensionless)");
   app.add_option("--trace-interval", o.protocol.trace_interval,
                  "time between samples of the fine trace (phi, energies, pressure), units of t_u (scaled by --time-scale)");
 
-  app.add_option("--dt-factor", o.dt_factor, "dt = t_c / dt-factor, t_c of the fastest contact type present (>= 5)");
+  app.add_option("--dt-factor", o.dt_factor,
+                 "dt = t_c / dt-factor, t_c of the fastest contact type present (>= 5); 50 is the paper's. 10 moves "
+                 "no measured quantity beyond the seed spread (monodisperse and delta = 0.41; "
+                 "data/accuracy/speed_vs_error.tsv) at a fifth of the cost");
   app.add_option("--kappa-n", o.material.kappa_n, "normal stiffness kappa_n, units of kappa_u (1 is the model; it defines the unit of force per length)");
   app.add_option("--gamma-n", o.material.gamma_n, "normal contact damping (absolute, force per velocity), units of m_u / t_u");
   app.add_option("--gamma-b", o.gamma_b, "background damping on the velocity relative to the affine flow, units of m_u / t_u")

@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # main_job: the default scene through the whole chain: produce -> series -> transitions ->
 # fits -> modulus, then a summary. Usage: bash scripts/main_job.sh [OUTDIR] [extra producer flags]
-# Defaults: N = 2000, delta = 0.41, X_S = 0.3, seed 1, the paper's protocol (--time-scale 1:
-# a faster one biases phi~_J and Z~ low, bench/accuracy), all cores. About a minute on 2 cores.
-# The summary gives each number with the seed-to-seed spread measured at these settings
-# (data/accuracy/main_job_spread.tsv).
+# Defaults: N = 2000, delta = 0.41, X_S = 0.3, seed 1, the paper's rate (--time-scale 1: a
+# faster cycle biases phi~_J and Z~ low) with the two shortcuts that change none of the
+# numbers beyond the seed spread (--dt-factor 10, --loading-fraction 0.1: the cheapest setting
+# within the tolerances of data/accuracy/speed_vs_error_cheapest.tsv), all cores. Well under a
+# minute on 2 cores. The summary gives each number with the seed-to-seed spread measured at
+# these settings (data/accuracy/main_job_spread.tsv).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-out/default}
@@ -13,8 +15,8 @@ BIN=${JAMLINES_BIN:-build/bin}
 THREADS=${JAMLINES_THREADS:-$(nproc)}
 mkdir -p "$OUT"
 
-echo "== 1/5 produce: N=2000 delta=0.41 X_S=0.3 (the paper's protocol, time-scale 1) -> $OUT/run.h5" >&2
-"$BIN/jamlines-produce" --n 2000 --delta 0.41 --xs 0.3 --seed 1 --time-scale 1 \
+echo "== 1/5 produce: N=2000 delta=0.41 X_S=0.3 (the paper's rate, dt = t_c/10, a fast loading half) -> $OUT/run.h5" >&2
+"$BIN/jamlines-produce" --n 2000 --delta 0.41 --xs 0.3 --seed 1 --time-scale 1 --dt-factor 10 --loading-fraction 0.1 \
   --threads "$THREADS" -o "$OUT/run.h5" --force "$@"
 echo "== 2/5 series -> $OUT/series.tsv" >&2
 "$BIN/jamlines" series "$OUT/run.h5" -o "$OUT/series.tsv" --threads "$THREADS"

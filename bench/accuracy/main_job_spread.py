@@ -1,9 +1,11 @@
 #!/usr/bin/python3
 """main_job_spread.py: the seed-to-seed spread of the main job's numbers at its settings, from
-the sweep points of the same scene (N = 2000, delta = 0.41, X_S = 0.3, the paper's protocol),
-for scripts/summarize_run.py to print next to each number.
+the sweep points of the same scene and settings (N = 2000, delta = 0.41, X_S = 0.3, the paper's
+rate with --dt-factor 10 --loading-fraction 0.1: the speed-against-error study's setting
+"combined"), for scripts/summarize_run.py to print next to each number.
 
-    bench/accuracy/main_job_spread.py [--sweep runs/paper] [--out data/accuracy/main_job_spread.tsv]
+    bench/accuracy/main_job_spread.py [--sweep runs/accuracy/d0.41_xs0.3/n2000_ts1_dt10_dem_load0.1]
+                                      [--out data/accuracy/main_job_spread.tsv]
 
 Reads SWEEP/sweep.tsv (scripts/sweep.py), keeps the ok points of that scene, and writes one
 row per quantity: mean, standard deviation over seeds, standard error and the number of
@@ -28,7 +30,8 @@ QUANTITIES = [("phi_J", "phi_J_1", "dimensionless"), ("phi_tilde_J", "phi_tilde_
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--sweep", default=os.path.join(ROOT, "runs", "paper"))
+    ap.add_argument("--sweep", default=os.path.join(ROOT, "runs", "accuracy", "d0.41_xs0.3",
+                                                    "n2000_ts1_dt10_dem_load0.1"))
     ap.add_argument("--out", default=os.path.join(ROOT, "data", "accuracy", "main_job_spread.tsv"))
     a = ap.parse_args()
     t = read_table(os.path.join(a.sweep, "sweep.tsv"))
@@ -55,7 +58,8 @@ def main():
                  ("sd", "see unit", "standard deviation over seeds (what one run may differ by)"),
                  ("sem", "see unit", "standard error of the mean"), ("n_seeds", "-", "seeds")],
                 rows, [f"made by: bench/accuracy/main_job_spread.py --sweep {a.sweep} (commit {commit})",
-                       "scene: N = 2000, delta = 0.41, X_S = 0.3, --time-scale 1 (scripts/main_job.sh)"])
+                       "scene: N = 2000, delta = 0.41, X_S = 0.3, --time-scale 1 --dt-factor 10 "
+                       "--loading-fraction 0.1 (scripts/main_job.sh)"])
     print(a.out)
     return 0
 

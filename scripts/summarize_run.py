@@ -102,7 +102,7 @@ def main():
                          for n in ("K", "K_L", "K_S") if n in parts)
         print(f"  {t['transition']} transition: at phi = {fmt(t.get('phi_eval'))} (phi_J + 0.01): {line}")
     print("  paper (N = 6000, full protocol): phi_J^mono ~ 0.64, phi~_J^mono ~ 0.61, Z_iso = 6, "
-          "a_mono ~ 1.25, K_mono ~ 0.76 (see README 'How close a default run comes')")
+          "a_mono ~ 1.25, K_mono ~ 0.76 (README, 'The paper's numbers, reproduced')")
 
 
 if __name__ == "__main__":

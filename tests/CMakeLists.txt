@@ -34,52 +34,33 @@ endforeach()
 if(TARGET producer_test_cli AND TARGET jamlines-produce)
   add_dependencies(producer_test_cli jamlines-produce)
 endif()
-# scripts/sweep.py (through workflow/Snakefile) and scripts/figures.py end to end on a micro sweep (Debian's /usr/bin/python3;
-# exit 77 = skipped when it or matplotlib/h5py is missing).
-if(EXISTS /usr/bin/python3)
-  add_test(NAME scripts_figures COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_figures.py
-                                        ${PROJECT_BINARY_DIR}/bin)
-else()
-  add_test(NAME scripts_figures COMMAND sh -c "echo '/usr/bin/python3 not found: skipped'; exit 77")
-endif()
-set_tests_properties(scripts_figures PROPERTIES SKIP_RETURN_CODE 77 LABELS scripts TIMEOUT 300)
+# A test run by Debian's /usr/bin/python3 (exit 77 = skipped: it, or a package it needs, is
+# missing): jamlines_python_test(NAME LABEL TIMEOUT SCRIPT [ARGS...]).
+function(jamlines_python_test name label timeout script)
+  if(EXISTS /usr/bin/python3)
+    add_test(NAME ${name} COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/${script} ${ARGN})
+  else()
+    add_test(NAME ${name} COMMAND sh -c "echo '/usr/bin/python3 not found: skipped'; exit 77")
+  endif()
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77 LABELS ${label} TIMEOUT ${timeout})
+endfunction()
+
+# scripts/sweep.py (through workflow/Snakefile) and scripts/figures.py end to end on a micro sweep.
+jamlines_python_test(scripts_figures scripts 300 tests/scripts/test_figures.py ${PROJECT_BINARY_DIR}/bin)
 # scripts/diagram.py (seed means and standard errors) and figures.py --diagram on a synthetic sweep of
 # hand-made point files: no simulation, a few seconds. jamlines (for the Furnas lines) when built.
-if(EXISTS /usr/bin/python3)
-  add_test(NAME scripts_diagram COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_diagram.py
-                                        ${PROJECT_BINARY_DIR}/bin)
-else()
-  add_test(NAME scripts_diagram COMMAND sh -c "echo '/usr/bin/python3 not found: skipped'; exit 77")
-endif()
-set_tests_properties(scripts_diagram PROPERTIES SKIP_RETURN_CODE 77 LABELS scripts TIMEOUT 120)
-
+jamlines_python_test(scripts_diagram scripts 120 tests/scripts/test_diagram.py ${PROJECT_BINARY_DIR}/bin)
 # docs/cli/*.md against the commands' --help (scripts/make_cli_docs.py --check): fails when a help
 # text, a description in docs/cli/src or the page list changed without regenerating docs/cli. The
 # example outputs are not compared (timings and numbers of a DEM run vary between builds).
-if(EXISTS /usr/bin/python3)
-  add_test(NAME docs_cli COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/make_cli_docs.py --check
-                                 --bin-dir ${PROJECT_BINARY_DIR}/bin)
-else()
-  add_test(NAME docs_cli COMMAND sh -c "echo '/usr/bin/python3 not found: skipped'; exit 77")
-endif()
-set_tests_properties(docs_cli PROPERTIES SKIP_RETURN_CODE 77 LABELS docs TIMEOUT 120)
-
+jamlines_python_test(docs_cli docs 120 scripts/make_cli_docs.py --check --bin-dir ${PROJECT_BINARY_DIR}/bin)
 # workflow/Snakefile run by snakemake itself (dry run, refusal with --keep-going, an interrupted
-# producer resumed); exit 77 = skipped when snakemake is missing.
-if(EXISTS /usr/bin/python3)
-  add_test(NAME scripts_workflow COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_workflow.py
-                                         ${PROJECT_BINARY_DIR}/bin)
-else()
-  add_test(NAME scripts_workflow COMMAND sh -c "echo '/usr/bin/python3 not found: skipped'; exit 77")
-endif()
-set_tests_properties(scripts_workflow PROPERTIES SKIP_RETURN_CODE 77 LABELS scripts TIMEOUT 300)
+# producer resumed); skipped when snakemake is missing.
+jamlines_python_test(scripts_workflow scripts 300 tests/scripts/test_workflow.py ${PROJECT_BINARY_DIR}/bin)
 
 # Crash safety end to end: jamlines-produce killed (SIGKILL) six times at random moments and
 # in frame writes, checkpoints, list builds and file rebuilds; the file must read in jamlines,
 # h5py and MDAnalysis and resume to the uninterrupted run's bits (bench/kill_campaign.py;
 # its 50-kill campaign is bench/results/kill_campaign.md); ~1 min.
-if(EXISTS /usr/bin/python3)
-  add_test(NAME scripts_kill_campaign COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/bench/kill_campaign.py --kills 6
-                                              --seed 7 --bin ${PROJECT_BINARY_DIR}/bin)
-  set_tests_properties(scripts_kill_campaign PROPERTIES LABELS scripts TIMEOUT 600)
-endif()
+jamlines_python_test(scripts_kill_campaign scripts 600 bench/kill_campaign.py --kills 6 --seed 7
+                     --bin ${PROJECT_BINARY_DIR}/bin)

@@ -614,12 +614,15 @@ void require_space(const std::string& path, const Spec& s, std::size_t n) {
   if (::statvfs(dir.c_str(), &v) == 0) have = static_cast<double>(v.f_bavail) * static_cast<double>(v.f_frsize);
   struct rlimit lim {};
   const bool limited = ::getrlimit(RLIMIT_FSIZE, &lim) == 0 && lim.rlim_cur != RLIM_INFINITY;
-  if (need > have || (limited && need > static_cast<double>(lim.rlim_cur)))
+  if (need > have || (limited && need > static_cast<double>(lim.rlim_cur))) {
+    const bool disk = need > have;
     throw FormatError(path, fmt::format("needs {:.1f} MB for its room of {} frames and {} trace samples, but {} {:.1f} MB: "
-                                        "free space or write elsewhere",
+                                        "{} or write elsewhere",
                                         need / 1e6, s.frames, s.trace.empty() ? 0 : s.samples,
-                                        need > have ? "the disk has" : "the file-size limit (ulimit -f) is",
-                                        (need > have ? have : static_cast<double>(lim.rlim_cur)) / 1e6));
+                                        disk ? "the disk has" : "the file-size limit (ulimit -f) is",
+                                        (disk ? have : static_cast<double>(lim.rlim_cur)) / 1e6,
+                                        disk ? "free space" : "raise the limit"));
+  }
 }
 
 /// Room for `need` rows: the room given, doubled (at least) when it is too small.

@@ -64,3 +64,6 @@ jamlines_python_test(scripts_workflow scripts 300 tests/scripts/test_workflow.py
 # its 50-kill campaign is bench/results/kill_campaign.md); ~1 min.
 jamlines_python_test(scripts_kill_campaign scripts 600 bench/kill_campaign.py --kills 6 --seed 7
                      --bin ${PROJECT_BINARY_DIR}/bin)
+# A file that the disk (here the file-size limit) cannot hold: one line, a non-zero exit, a readable file.
+add_test(NAME scripts_full_disk COMMAND sh ${PROJECT_SOURCE_DIR}/tests/scripts/test_full_disk.sh ${PROJECT_BINARY_DIR}/bin)
+set_tests_properties(scripts_full_disk PROPERTIES LABELS scripts TIMEOUT 120)

@@ -16,7 +16,7 @@
 //      one core to the other and back (written by one, read by the other, alternately;
 //      plain or non-temporal stores): what a halo exchange costs at best per step.
 // Prints the round trip, the barrier and the block hand-offs, then seconds of each step
-// pattern on 1 and 2 threads (twice each: the VM's speed drifts).
+// pattern on 1 and 2 threads (twice each: a machine's speed can drift).
 // Usage: core_transfer [steps=10000]
 #include <omp.h>
 

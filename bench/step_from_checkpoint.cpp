@@ -1,7 +1,7 @@
 // step_from_checkpoint: the integrator's steps (Dynamics::advance, calls of up to 64 steps as
 // the producer's run loop makes them) at a fixed box from the state of a jamlines-produce
 // checkpoint (OUTPUT.ckpt, e.g. left by interrupting a run with SIGINT in the cycle), timed
-// as the minimum over many short blocks: the host's speed drifts by more than the changes
+// as the minimum over many short blocks: a machine's speed can drift by more than the changes
 // being measured, and a slow stretch only makes blocks slower, so the fastest block is the
 // most repeatable figure. For A/B comparisons of the pair loop and the integrator
 // (producer/README_producer.md, "Performance"); not a test.

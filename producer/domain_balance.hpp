@@ -8,10 +8,10 @@
 
 namespace jamlines::producer {
 
-/// The host of this VM runs its two vCPUs at unequal speeds for minutes at a time (the
-/// slower at 0.70-0.78 of the faster in benchmark runs 20-22), and with equal domains a
-/// 2-thread step runs at the slower one's pace. This balancer sets the domains' shares of
-/// the particles (NeighborList::set_shares) from the busy time each thread spent in the
+/// The cores of a shared or virtual machine may run at unequal speeds for minutes at a
+/// time, and with equal domains a 2-thread step runs at the slower one's pace. This
+/// balancer sets the domains' shares of the particles (NeighborList::set_shares) from the
+/// busy time each thread spent in the
 /// steps since the last list build (drift, ghost slots, forces and kick; not the waits):
 /// thread t did share a_t of the particles at speed a_t / T_t, and the shares that would
 /// have finished together are proportional to those speeds. The new shares move half way

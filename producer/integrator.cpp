@@ -267,9 +267,8 @@ struct KickInput {
 /// from it, NearList::verlet_offset()). Kick and Drift together are one step's end and
 /// the next one's start in one pass over the particles: the same operations as the two
 /// passes, so the same bits (-ffp-contract=off), with one read of the arrays instead of
-/// two (the step's arrays, ~1.6 MB at N = 6000 by their sizes, exceed a Zen 5 core's 1 MB
-/// L2: at a fixed box, delta = 0.15, one thread took 124 against 130-132 us a step, two
-/// threads 1-2 % less). A function of
+/// two (the step's arrays, ~1.6 MB at N = 6000 by their sizes, exceed a typical core's L2;
+/// bench/step_from_checkpoint times the step). A function of
 /// its own with its arrays as restrict locals: as a lambda (captures by reference) GCC
 /// vectorised the drift with gathers, 3x slower.
 template <bool Kick, bool Drift, bool Near>
@@ -358,9 +357,8 @@ void sync_positions(const Packed4* __restrict P, double* __restrict x, double* _
 /// the next step's drift, writes no total forces of its own (the next kick does).
 /// Streaming stores where the machine has them: the block's lines are in the reader's
 /// cache from the step before, and a plain store waits for each of them to come back
-/// (~300 ns a line between this VM's cores); a streaming store writes the line whole and
-/// goes on (bench/core_transfer.cpp: 24 KB written by one core and read by the other in
-/// 2.8 against 7.1 us). Ends with a store fence, so that the release store that publishes
+/// (a cross-core transfer per line); a streaming store writes the line whole and goes on
+/// (bench/core_transfer.cpp measures both kinds of store). Ends with a store fence, so that the release store that publishes
 /// the block (publish_step) comes after it.
 void write_ghost_forces(const std::vector<std::uint32_t>& ex, const KickInput& kin, const Packed4* __restrict W,
                         double* __restrict gf) {

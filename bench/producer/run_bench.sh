@@ -27,7 +27,9 @@
 #                  script (under a minute on an idle machine); its numbers mean little
 #   --build DIR    build directory with bin/jamlines-produce and bin/producer_floor
 #                  (default: build-bench next to the source tree if it has them, else build)
-#   --out DIR      logs, data files and results.tsv (default BUILD/bench-producer)
+#   --out DIR      logs, data files and results.tsv (default BUILD/bench-producer);
+#                  a run without --quick also writes the final table, with a header
+#                  (command, commit, date, CPU, columns), to bench/results/producer_vs_lammps.tsv
 #   --skins        LAMMPS skins as multiples of the small diameter (default "0.07 0.14 0.28")
 #   --dphi         snapshot spacing of jamlines-produce (default 0.02)
 #   --repeat R     run every timed measurement R times and keep the fastest (default 1;
@@ -46,7 +48,7 @@
 #                  (producer/domain_balance.hpp), and its reference is the sum of the
 #                  jobs' speeds ("2T vs their sum"). The fastest of a point's 1-thread
 #                  runs, pinned or not, is the table's "fastest 1T" ("2T vs fastest 1T":
-#                  the speed-up that an unpinned run on a slowed vCPU does not inflate).
+#                  the speed-up that an unpinned run on a slowed CPU does not inflate).
 set -euo pipefail
 
 HERE="$(cd "$(dirname "$0")" && pwd)"
@@ -76,6 +78,7 @@ FLOOR_SAMPLE_STEPS=1000
 REPEAT=1
 WAIT_QUIET=0
 
+CMDLINE=$(printf '%q ' "$0" "$@")
 # --quick sets small defaults first; options given explicitly still win.
 for a in "$@"; do [ "$a" = --quick ] && QUICK=1; done
 if [ "$QUICK" = 1 ]; then
@@ -137,7 +140,7 @@ kv() {  # kv "k1=v1<TAB>k2=v2..." key -> value
 }
 now() { date +%s.%N; }
 # core_probe: seconds of one fixed loop pinned to each CPU (taskset), e.g. "cpu0 0.14 cpu1
-# 0.21": the host can run the VM's vCPUs at different speeds for minutes at a time, which
+# 0.21": a virtual or shared machine can run its CPUs at different speeds for minutes, which
 # decides both a 1-thread figure (the CPU the run lands on) and the 2-thread one (the
 # slower CPU holds the other thread back).
 core_probe() {
@@ -293,7 +296,7 @@ EOF
   POINT_FOREIGN=0
 
   # ---- jamlines-produce: full protocol minus the same protocol with a 2-step cycle,
-  # measured before and after LAMMPS (the table keeps the fastest of all runs: the host's
+  # measured before and after LAMMPS (the table keeps the fastest of all runs: the machine's
   # speed drifts over minutes, and LAMMPS's many settings are spread over the whole
   # window, so one early set of jamlines runs alone would be the less lucky sample).
   if [ "$USE_JAMLINES" = 1 ]; then
@@ -369,6 +372,46 @@ echo "run_bench.sh: load average after: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
 echo
 echo "N = $N; timed: the loading/unloading cycle, $CYCLE_STEPS steps per point (time scale = S dt / T, T = $PERIOD); jamlines dphi = $DPHI, trace every $TRACE_TU t_u; $(date -u '+%Y-%m-%d')"
 echo
-$PY "$UTIL" table "$RESULTS"
+TABLE=$($PY "$UTIL" table "$RESULTS")
+printf '%s\n' "$TABLE"
 echo
 echo "Core probe, seconds of one fixed loop pinned to each CPU (lower is faster; unequal CPUs cap the 2-thread speed-up near twice the slower one's share): $CORE_LOG"
+
+# The final table as bench/results/producer_vs_lammps.tsv (not for --quick, whose numbers
+# mean little): the docs quote this file, so it carries where and how it was measured.
+if [ "$QUICK" = 0 ]; then
+  TSV="$SRC/bench/results/producer_vs_lammps.tsv"
+  {
+    echo "# the producer's speed against LAMMPS (bench/README_bench_producer.md), written by bench/producer/run_bench.sh"
+    echo "# made by: ${CMDLINE% }"
+    echo "# commit: $(git -C "$SRC" rev-parse --short HEAD 2>/dev/null || echo unknown)$(git -C "$SRC" diff --quiet HEAD -- 2>/dev/null || echo ' (with uncommitted changes)')"
+    echo "# date: $(date -u '+%Y-%m-%d %H:%M UTC')"
+    echo "# cpu: $(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo | head -1) ($(nproc) CPUs)"
+    echo "# N = $N; timed: the loading/unloading cycle, $CYCLE_STEPS steps per point; jamlines dphi = $DPHI, trace every $TRACE_TU t_u; repeat = $REPEAT"
+    cat <<'EOF'
+# columns (name: meaning [unit]); speeds are over the timed cycle, 1T/2T = 1/2 threads:
+#   delta, X_S: the point's size ratio and small-particle volume concentration [-]
+#   jamlines 1T, jamlines 2T: jamlines-produce, unpinned [million particle-steps/s]
+#   2T speed-up: jamlines 2T / jamlines 1T [-]
+#   1T per CPU: 1 thread pinned to each CPU alone, cpu0 / cpu1 / ... [million particle-steps/s]
+#   1T on each CPU at once: the slower of 1-thread runs started on every CPU together [million particle-steps/s]
+#   2T vs that: jamlines 2T / 1T on each CPU at once [-]
+#   2T vs their sum: jamlines 2T / the sum of the runs at once [-]
+#   fastest 1T: the fastest 1-thread run of the point, pinned or not [million particle-steps/s]
+#   2T vs fastest 1T: jamlines 2T / fastest 1T [-]
+#   LAMMPS 1p (best): the fastest LAMMPS neighbour setting on 1 process, its style in brackets [million particle-steps/s]
+#   ratio 1T: jamlines 1T / LAMMPS 1p (best) [-]
+#   LAMMPS 2 ranks: LAMMPS on 2 MPI ranks with that setting [million particle-steps/s]
+#   ratio 2T: jamlines 2T / LAMMPS 2 ranks [-]
+#   floor 1T: force loop over a fixed list of touching pairs plus integration [million particle-steps/s]
+#   Dynamics::step 1T: the library step with list builds, no protocol or output [million particle-steps/s]
+#   full/floor 1T: floor 1T / jamlines 1T [-]
+#   cost vs 0.73: time per particle-step relative to delta = 0.73, 1 thread [-]
+#   RSS jamlines MB, RSS LAMMPS MB: peak resident set size (/usr/bin/time -v) [MB]
+#   others (cores): largest load of other processes during one of the point's measurements [cores]
+# NA: not measured (no lmp, no taskset, or the option that skips it)
+EOF
+    printf '%s\n' "$TABLE" | grep '^| ' | sed 's/^| //; s/ |$//; s/ | /\t/g'
+  } > "$TSV.tmp" && mv "$TSV.tmp" "$TSV"
+  echo "run_bench.sh: table written to $TSV" >&2
+fi

@@ -107,8 +107,8 @@ def main():
     bound = pair2 + halved / 2.0 + rest1
     # How the 2-thread run's waits for the other thread's forces are spread over its steps:
     # many short waits (the threads' steps differing by a few us) could be absorbed by a
-    # thread running ahead of the other by part of a step; a few long ones (a vCPU stalled
-    # by the host) could not.
+    # thread running ahead of the other by part of a step; a few long ones (a core taken away
+    # by the machine's scheduler) could not.
     d2 = best[2][2]
     print()
     for tid in range(2):

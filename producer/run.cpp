@@ -17,6 +17,7 @@
 #include "formats/snapshot.hpp"
 #include "producer/checkpoint.hpp"
 #include "producer/integrator.hpp"
+#include "producer/lammps_deck.hpp"
 #include "producer/observables.hpp"
 #include "producer/particles.hpp"
 #include "producer/run_setup.hpp"
@@ -85,7 +86,24 @@ void validate(const RunOptions& o) {
   }
 }
 
+void write_deck(const RunOptions& o) {
+  if (o.protocol_kind != ProtocolKind::Dem)
+    throw std::invalid_argument("--lammps-deck: writes the dem protocol only (LAMMPS has no FIRE-per-state driver here)");
+  if (!o.output.empty()) throw std::invalid_argument("--lammps-deck writes a deck instead of simulating: drop -o/--output");
+  if (o.resume) throw std::invalid_argument("--lammps-deck and --resume exclude each other");
+  const Setup s = make_setup(o);
+  // The start of run(): the same generator, placement and particle order.
+  Random rng(o.seed);
+  Particles particles = Particles::of_scene(s.scene);
+  PlacementParams pl;
+  pl.phi_ini = s.protocol.params().phi_ini;
+  pl.v_ini = o.v_ini;
+  const Box box = place_randomly(particles, pl, rng);
+  write_lammps_deck(o.lammps_deck, s, particles, box, o.force);
+}
+
 void run(const RunOptions& o) {
+  if (!o.lammps_deck.empty()) return write_deck(o);
   if (o.protocol_kind == ProtocolKind::Quasistatic) return run_quasistatic(o);
   validate(o);
   const Setup s = make_setup(o);

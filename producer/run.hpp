@@ -42,6 +42,9 @@ struct RunOptions {
   /// (domain_balance.hpp); false: equal shares. Changes the speed only, never the result.
   bool balance = true;
   std::string output;          ///< the H5MD file; its checkpoint is output + ".ckpt"
+  /// Write a LAMMPS deck of the scene and protocol into this directory instead of simulating
+  /// (lammps_deck.hpp); empty: simulate.
+  std::string lammps_deck;
   bool force = false;          ///< overwrite an existing output
   bool resume = false;         ///< continue from output + ".ckpt"
   bool quiet = false;          ///< no progress line
@@ -70,6 +73,10 @@ void validate(const RunOptions& options);
 /// run_quasistatic() (quasistatic_run.cpp). Throws std::invalid_argument for bad options,
 /// InstabilityError, Interrupted, jamlines::FormatError or std::runtime_error for I/O.
 void run(const RunOptions& options);
+
+/// For --lammps-deck: validates the options as run() would (the DEM protocol only), places
+/// the particles as run() does and writes the deck (lammps_deck.hpp) instead of simulating.
+void write_deck(const RunOptions& options);
 
 /// output + ".ckpt"
 std::string checkpoint_path(const std::string& output);

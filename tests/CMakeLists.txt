@@ -74,6 +74,18 @@ else()
 endif()
 set_tests_properties(scripts_workflow PROPERTIES SKIP_RETURN_CODE 77 LABELS scripts TIMEOUT 300)
 
+# jamlines-produce --lammps-deck end to end (issue 25 §3): the deck of N = 500, delta = 0.41,
+# X_S = 0.3 run by lmp serially and on 2 MPI ranks, its unloading dump read by jamlines series
+# and transitions, phi_J against jamlines-produce's within 0.01; ~1 min. Exit 77 = skipped
+# when lmp (Debian's lammps) is not installed.
+if(EXISTS /usr/bin/python3)
+  add_test(NAME scripts_lammps_deck COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_lammps_deck.py
+                                            ${PROJECT_BINARY_DIR}/bin)
+else()
+  add_test(NAME scripts_lammps_deck COMMAND sh -c "echo '/usr/bin/python3 not found: skipped'; exit 77")
+endif()
+set_tests_properties(scripts_lammps_deck PROPERTIES SKIP_RETURN_CODE 77 LABELS scripts TIMEOUT 300)
+
 # Crash safety end to end: jamlines-produce killed (SIGKILL) six times at random moments and
 # in frame writes, checkpoints, list builds and file rebuilds; the file must read in jamlines,
 # h5py and MDAnalysis and resume to the uninterrupted run's bits (bench/kill_campaign.py;

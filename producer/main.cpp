@@ -89,13 +89,13 @@ int main(int argc, char** argv) {
   app.add_option("--delta", o.scene.delta, "size ratio r_S / r_L, in (0, 1]");
   app.add_option("--xs", o.scene.x_s, "volume concentration of small particles X_S, in [0, 1]");
   app.add_option("--seed", o.seed, "random seed of the initial placement and velocities")->check(seed_range());
-  auto* output = app.add_option("-o,--output", o.output, "output H5MD file (its checkpoint is OUTPUT.ckpt)");
+  // Required unless --lammps-deck (checked in run(): validate() and write_deck()).
+  app.add_option("-o,--output", o.output, "output H5MD file (its checkpoint is OUTPUT.ckpt); required unless --lammps-deck");
   app.add_option("--lammps-deck", o.lammps_deck,
                  "instead of simulating, write DIR/in.jamlines: a LAMMPS deck of the same scene, start and protocol "
                  "(pair granular hooke, fix viscous, fix deform) that dumps loading.lammpstrj and unloading.lammpstrj "
                  "at the frames' steps; its comments say what differs (producer/README_producer.md)")
-      ->type_name("DIR")
-      ->excludes(output);
+      ->type_name("DIR");
 
   const std::map<std::string, jamlines::producer::ProtocolKind> kinds{
       {"dem", jamlines::producer::ProtocolKind::Dem}, {"quasistatic", jamlines::producer::ProtocolKind::Quasistatic}};

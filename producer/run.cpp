@@ -88,7 +88,7 @@ void validate(const RunOptions& o) {
 
 void write_deck(const RunOptions& o) {
   if (o.protocol_kind != ProtocolKind::Dem)
-    throw std::invalid_argument("--lammps-deck: writes the dem protocol only (LAMMPS has no FIRE-per-state driver here)");
+    throw std::invalid_argument("--lammps-deck writes the dem protocol only: --protocol quasistatic has no LAMMPS deck");
   if (!o.output.empty()) throw std::invalid_argument("--lammps-deck writes a deck instead of simulating: drop -o/--output");
   if (o.resume) throw std::invalid_argument("--lammps-deck and --resume exclude each other");
   const Setup s = make_setup(o);

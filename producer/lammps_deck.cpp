@@ -73,8 +73,8 @@ std::string header(const Setup& st) {
 # unloading {}; phi_ini = {}, phi0 = {}, phimax = {}, frames every dphi = {}.
 #
 # Same as jamlines-produce: the contact law f = kappa_n alpha + gamma_n d(alpha)/dt (pair granular
-# hooke with 'damping velocity', i.e. gamma_n absolute, not mass-scaled; no tangential force,
-# no tensile clipping), the background damping -gamma_b v on the velocity relative to the
+# hooke with 'damping velocity', i.e. gamma_n absolute, not mass-scaled; no tangential force;
+# --clip-tensile as 'limit_damping'), the background damping -gamma_b v on the velocity relative to the
 # affine flow (fix viscous: with fix deform 'remap x' LAMMPS stores exactly that velocity),
 # the box law L(step) of every phase (fix deform with a variable of the step), the time step,
 # and the steps of the frames (loading.steps, unloading.steps: the dumps' phi are the frames').
@@ -120,9 +120,9 @@ atom_modify     map array
 comm_modify     vel yes
 read_data       {data}
 # Frictionless linear spring-dashpot: kappa_n = {kn}, gamma_n = {gn} (absolute, units m_u/t_u).
-# 'tangential linear_nohistory 0 0' with zero friction adds no force and no torque.
+# 'tangential linear_nohistory 0 0' with zero friction adds no force and no torque.{clipnote}
 pair_style      granular
-pair_coeff      * * hooke {kn} {gn} tangential linear_nohistory 0.0 0.0 damping velocity
+pair_coeff      * * hooke {kn} {gn} tangential linear_nohistory 0.0 0.0 damping velocity{clip}
 # Skin as jamlines-produce's (units of 2 r_L); the result does not depend on it.
 neighbor        {skin} bin
 neigh_modify    delay 0 every 1 check yes
@@ -138,7 +138,9 @@ thermo_modify   norm no
 thermo          {thermo}
 )",
       fmt::arg("data", LammpsDeckFiles::data), fmt::arg("kn", num(st.contact.kappa_n)),
-      fmt::arg("gn", num(st.contact.gamma_n)), fmt::arg("skin", num(st.skin)), fmt::arg("gb", num(st.gamma_b)),
+      fmt::arg("gn", num(st.contact.gamma_n)),
+      fmt::arg("clipnote", st.contact.clip_tensile ? "\n# --clip-tensile: 'limit_damping' sets an attractive total normal force to zero." : ""),
+      fmt::arg("clip", st.contact.clip_tensile ? " limit_damping" : ""), fmt::arg("skin", num(st.skin)), fmt::arg("gb", num(st.gamma_b)),
       fmt::arg("dt", num(st.protocol.dt())), fmt::arg("vs", num(vsolid)),
       fmt::arg("thermo", std::max<std::int64_t>(1, st.protocol.total_steps() / 20)));
 }

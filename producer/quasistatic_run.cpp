@@ -1,8 +1,6 @@
 // quasistatic_run: the driver of the quasi-static protocol: start or resume, one affine
 // step and minimisation per state, the unloading branch's bisection to phi_J, frames and
 // trace, checkpoints, progress and signals.
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -10,14 +8,18 @@
 #include <filesystem>
 #include <fmt/core.h>
 #include <memory>
+#include <optional>
 
 #include "formats/h5md_writer.hpp"
 #include "producer/checkpoint.hpp"
+#include "producer/checkpoint_timer.hpp"
 #include "producer/elastic_forces.hpp"
 #include "producer/fire.hpp"
 #include "producer/observables.hpp"
 #include "producer/placement.hpp"
+#include "producer/progress.hpp"
 #include "producer/quasistatic.hpp"
+#include "producer/recorder.hpp"
 #include "producer/run.hpp"
 #include "producer/run_setup.hpp"
 #include "producer/signal_guard.hpp"
@@ -36,7 +38,6 @@ class QuasistaticRun {
   void run();
 
  private:
-  using clock = std::chrono::steady_clock;
   Box box_at(double phi) const {
     const double sc = s_.protocol.scale_of_phi(phi);
     const Vec3& e = box0_.edges();
@@ -70,17 +71,15 @@ class QuasistaticRun {
   Box box0_;          // the placement's box: every box is box0_ scaled
   double phi_ = 0.0;  // of the current positions
   ElasticForces forces_;
-  std::unique_ptr<H5mdWriter> writer_;
+  std::optional<Recorder> out_;
   std::size_t next_ = 0;          // the first state not done yet
   std::int64_t iterations_ = 0;   // minimiser iterations of the whole run: a frame's "step"
   std::int64_t unconverged_ = 0;  // states of this session that stopped at the iteration cap
   std::int64_t builds_before_ = 0;  // list builds before a resume
   bool was_jammed_ = false;         // the last unloading state done was jammed
-  std::int64_t last_frame_step_ = -1;
-  std::vector<TraceSample> trace_since_frame_;
-  double wall_before_ = 0.0;
-  clock::time_point t_start_ = clock::now(), t_ckpt_ = t_start_, t_prog_ = t_start_;
-  bool tty_ = isatty(STDERR_FILENO) != 0, progress_open_ = false;
+  CheckpointTimer timer_;
+  ProgressLine line_;
+  std::chrono::steady_clock::time_point t_start_ = std::chrono::steady_clock::now();  // of the session, for the ETA
 };
 
 QuasistaticRun::QuasistaticRun(const RunOptions& o)
@@ -92,7 +91,9 @@ QuasistaticRun::QuasistaticRun(const RunOptions& o)
       states_(quasistatic_states(s_.protocol)),
       rng_(o.seed),
       p_(Particles::of_scene(s_.scene)),
-      forces_(s_.contact, s_.skin) {}
+      forces_(s_.contact, s_.skin),
+      timer_(o.checkpoint_interval),
+      line_(o.quiet, o.progress_interval) {}
 
 void QuasistaticRun::start() {
   std::error_code ec;
@@ -102,9 +103,7 @@ void QuasistaticRun::start() {
   pl.v_ini = 0.0;  // no dynamics: the start is the positions alone
   box0_ = place_randomly(p_, pl, rng_);
   phi_ = pl.phi_ini;
-  H5mdWriterOptions wo = output_room();
-  wo.overwrite = o_.force;
-  writer_ = std::make_unique<H5mdWriter>(o_.output, info_, wo);
+  out_ = Recorder::create(o_.output, info_, output_room(), o_.force);
 }
 
 void QuasistaticRun::resume() {
@@ -118,11 +117,9 @@ void QuasistaticRun::resume() {
   if (next_ == 0 || next_ > states_.size())
     throw std::runtime_error(fmt::format("{}: state {} is not a state of this protocol", ckpt_, next_));
   phi_ = states_[next_ - 1].phi;
-  writer_ = reopen_output(o_.output, c, output_room());
+  out_ = Recorder::reopen(o_.output, c, output_room());
   iterations_ = c.dynamics_steps;
-  last_frame_step_ = c.last_frame_step;
-  trace_since_frame_ = std::move(c.trace_since_frame);
-  wall_before_ = c.wall_seconds;
+  timer_ = CheckpointTimer(o_.checkpoint_interval, c.wall_seconds);
   builds_before_ = c.list_builds;
   if (next_ > 0 && states_[next_ - 1].phase == Phase::Unloading) {
     // The bisection's start if that state was jammed, and the sign that the bisection is
@@ -158,7 +155,7 @@ FireResult QuasistaticRun::relax_at(double phi, bool minimise, bool interruptibl
 void QuasistaticRun::report(const QuasistaticState& st, std::size_t index, const FireResult& r) {
   if (r.converged || r.interrupted) return;
   ++unconverged_;
-  if (progress_open_) std::fputc('\n', stderr), progress_open_ = false;
+  line_.end();
   std::fprintf(stderr,
                "jamlines-produce: warning: state %zu (%s, phi = %.6f) stopped at --max-iterations %lld with max|F| = "
                "%.3g of the RMS contact force (tolerance %.3g); its frame is flagged minimiser_converged = 0\n",
@@ -182,8 +179,7 @@ void QuasistaticRun::record(const QuasistaticState& st, const FireResult& r, boo
   std::map<std::string, double> tv = values;
   tv["phase"] = static_cast<double>(static_cast<int>(st.phase));
   tv["contacts"] = static_cast<double>(ob.contacts);
-  writer_->append_trace(iterations_, t, tv);
-  trace_since_frame_.push_back({iterations_, t, tv});
+  out_->trace(iterations_, t, tv);
   if (!frame) return;
   Frame f;
   f.step = iterations_;
@@ -197,9 +193,7 @@ void QuasistaticRun::record(const QuasistaticState& st, const FireResult& r, boo
   f.observables["minimiser_iterations"] = static_cast<double>(r.iterations);
   f.observables["minimiser_force_ratio"] = r.force_ratio();
   f.observables["minimiser_converged"] = r.converged ? 1.0 : 0.0;
-  writer_->append(f);
-  last_frame_step_ = iterations_;
-  trace_since_frame_.clear();
+  out_->frame(f);
 }
 
 void QuasistaticRun::refine_phi_j(double phi_lo) {
@@ -222,7 +216,7 @@ void QuasistaticRun::refine_phi_j(double phi_lo) {
     }
   }
   if (!o_.quiet) {
-    if (progress_open_) std::fputc('\n', stderr), progress_open_ = false;
+    line_.end();
     std::fprintf(stderr, "phi_J refined to [%.7f, %.7f] (last jammed state written as a frame)\n", lo, hi);
   }
   p_ = unjammed;
@@ -247,17 +241,14 @@ H5mdWriterOptions QuasistaticRun::output_room() const {
 }
 
 void QuasistaticRun::write_checkpoint(std::size_t next_state) {
-  writer_->flush();
   Checkpoint c;
+  out_->store(c);
   c.fingerprint = fp_;
   c.step = static_cast<std::int64_t>(next_state);
   c.scale = std::cbrt(s_.protocol.params().phi_ini / phi_);
   c.ref_edges = box0_.edges();
   c.rng_state = rng_.state();
-  c.frames_written = writer_->frames_written();
-  c.last_frame_step = last_frame_step_;
-  c.trace_since_frame = trace_since_frame_;
-  c.wall_seconds = wall_before_ + std::chrono::duration<double>(clock::now() - t_start_).count();
+  c.wall_seconds = timer_.run_seconds();
   c.list_builds = builds_before_ + forces_.builds();
   store_particles(p_, c);
   c.dynamics_steps = iterations_;
@@ -265,35 +256,22 @@ void QuasistaticRun::write_checkpoint(std::size_t next_state) {
 }
 
 void QuasistaticRun::progress(std::size_t index, bool last) {
-  if (o_.quiet) return;
-  const auto now = clock::now();
-  const double since = std::chrono::duration<double>(now - t_prog_).count();
-  if (!last && since < (tty_ ? o_.progress_interval : 30.0 * o_.progress_interval)) return;
-  const double elapsed = std::chrono::duration<double>(now - t_start_).count();
+  if (line_.due(last) < 0.0) return;
+  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start_).count();
   const double done = static_cast<double>(index + 1 - next_);
   const double eta = elapsed / std::max(done, 1.0) * static_cast<double>(states_.size() - index - 1);
-  const std::string line = fmt::format("{:<11} phi {:.4f}  state {}/{}  {} minimiser iterations  ETA {}",
-                                       to_string(states_[index].phase), phi_, index + 1, states_.size(), iterations_,
-                                       duration(eta));
-  if (tty_) {
-    std::fprintf(stderr, "\r%-100s", line.c_str());
-    progress_open_ = true;
-  } else {
-    std::fprintf(stderr, "%s\n", line.c_str());
-  }
-  std::fflush(stderr);
-  t_prog_ = now;
+  line_.show(fmt::format("{:<11} phi {:.4f}  state {}/{}  {} minimiser iterations  ETA {}",
+                         to_string(states_[index].phase), phi_, index + 1, states_.size(), iterations_, duration(eta)));
 }
 
 void QuasistaticRun::interrupted(std::size_t next_state) {
   write_checkpoint(next_state);
-  if (progress_open_) std::fputc('\n', stderr);
+  line_.end();
   throw Interrupted(fmt::format("interrupted by signal {} at state {}: checkpoint written to {}; continue with --resume",
                                 SignalGuard::caught(), next_state, ckpt_));
 }
 
 void QuasistaticRun::run() {
-  validate(o_);
   if (o_.resume)
     resume();
   else
@@ -318,24 +296,23 @@ void QuasistaticRun::run() {
     was_jammed_ = st.phase == Phase::Unloading && is_jammed(r);
     record(st, r, st.frame);
     const bool phase_end = k + 1 == states_.size() || states_[k + 1].phase != st.phase;
-    const auto now = clock::now();
-    if (phase_end || std::chrono::duration<double>(now - t_ckpt_).count() >= o_.checkpoint_interval) {
+    if (phase_end || timer_.due()) {
       write_checkpoint(k + 1);
-      t_ckpt_ = now;
+      timer_.written();
     }
     progress(k, k + 1 == states_.size());
   }
-  writer_->flush();
-  if (progress_open_) std::fputc('\n', stderr);
-  const double wall = wall_before_ + std::chrono::duration<double>(clock::now() - t_start_).count();
+  out_->flush();
+  line_.end();
+  const double wall = timer_.run_seconds();
   if (!o_.quiet)
     std::fprintf(stderr,
                  "done: %zu states, %zu frames, %lld minimiser iterations, %lld neighbour-list builds, %lld states "
                  "not converged in this session, %s\n",
-                 states_.size(), writer_->frames_written(), static_cast<long long>(iterations_),
+                 states_.size(), out_->frames_written(), static_cast<long long>(iterations_),
                  static_cast<long long>(builds_before_ + forces_.builds()), static_cast<long long>(unconverged_),
                  duration(wall).c_str());
-  writer_.reset();
+  out_->close();
   std::error_code ec;
   std::filesystem::remove(ckpt_, ec);  // the run is complete
 }

@@ -66,15 +66,15 @@ class Interrupted : public std::runtime_error {
 /// exists only with --force or --resume, before any work.
 void validate(const RunOptions& options);
 
-/// Runs the protocol (or resumes it), after validate(); the quasi-static one in
-/// run_quasistatic() (quasistatic_run.cpp). Throws std::invalid_argument for bad options,
+/// Validates the options (validate()), then runs the protocol or resumes it; the
+/// quasi-static one in run_quasistatic() (quasistatic_run.cpp). Throws std::invalid_argument for bad options,
 /// InstabilityError, Interrupted, jamlines::FormatError or std::runtime_error for I/O.
 void run(const RunOptions& options);
 
 /// output + ".ckpt"
 std::string checkpoint_path(const std::string& output);
 
-/// run() for ProtocolKind::Quasistatic.
+/// run() for ProtocolKind::Quasistatic, after validate().
 void run_quasistatic(const RunOptions& options);
 
 }  // namespace jamlines::producer

@@ -18,13 +18,21 @@ const char* to_string(PairType t) {
   return "?";
 }
 
+void ContactMaterial::validate() const {
+  if (!(kappa_n > 0.0 && std::isfinite(kappa_n)))
+    throw std::invalid_argument(fmt::format("--kappa-n must be > 0, got {}", kappa_n));
+  if (!(gamma_n >= 0.0 && std::isfinite(gamma_n)))
+    throw std::invalid_argument(fmt::format("--gamma-n must be >= 0, got {}", gamma_n));
+}
+
 ContactModel::Params make_contact_params(const Scene& scene, const ContactMaterial& material, double dt_factor) {
+  // Preconditions only: the options are checked where they enter (ContactMaterial::validate()).
   if (!(material.kappa_n > 0.0 && std::isfinite(material.kappa_n)))
-    throw std::invalid_argument(fmt::format("--kappa-n must be > 0, got {}", material.kappa_n));
+    throw std::invalid_argument(fmt::format("make_contact_params: kappa_n = {} is not > 0", material.kappa_n));
   if (!(material.gamma_n >= 0.0 && std::isfinite(material.gamma_n)))
-    throw std::invalid_argument(fmt::format("--gamma-n must be >= 0, got {}", material.gamma_n));
+    throw std::invalid_argument(fmt::format("make_contact_params: gamma_n = {} is not >= 0", material.gamma_n));
   if (!(dt_factor >= 5.0 && std::isfinite(dt_factor)))
-    throw std::invalid_argument(fmt::format("--dt-factor must be >= 5, got {}", dt_factor));
+    throw std::invalid_argument(fmt::format("make_contact_params: dt_factor = {} is not >= 5", dt_factor));
 
   ContactModel::Params p;
   p.kappa_n = material.kappa_n;
@@ -61,7 +69,7 @@ ContactModel::Params make_contact_params(const Scene& scene, const ContactMateri
     }
   }
   // N >= 2 guarantees at least one present type (make_scene checks it).
-  if (!any) throw std::invalid_argument("scene has fewer than two particles: --n must be >= 2");
+  if (!any) throw std::invalid_argument("make_contact_params: the scene has fewer than two particles");
   p.dt = tc_min / dt_factor;
   return p;
 }

@@ -18,6 +18,7 @@ struct ContactMaterial {
   double kappa_n = 1.0;     ///< normal stiffness, units of kappa_u (= 1 by the choice of units)
   double gamma_n = 0.0136;  ///< normal dashpot, absolute (force per velocity), units of m_u / t_u
   bool clip_tensile = false;  ///< clip the (slightly tensile) dashpot force at zero; off as in the paper
+  void validate() const;  ///< throws std::invalid_argument naming the flag
 };
 
 /// The evaluator: f_ij = (kappa_n alpha + gamma_n d(alpha)/dt) n_ij on particle i (docs/conventions.md §2,

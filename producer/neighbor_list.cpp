@@ -21,7 +21,8 @@ constexpr int kMaxReach = 8;  // cells each way that a search stencil holds
 
 NeighborList::NeighborList(double skin, int threads, LargeSmallSide side)
     : skin_(skin), threads_(std::max(1, threads)), side_(side) {
-  if (!(skin > 0.0 && std::isfinite(skin))) throw std::invalid_argument(fmt::format("--skin must be > 0, got {}", skin));
+  if (!(skin > 0.0 && std::isfinite(skin)))  // a precondition: --skin is checked in make_setup()
+    throw std::invalid_argument(fmt::format("NeighborList: skin = {} is not > 0", skin));
 }
 
 void NeighborList::set_shares(std::vector<double> shares) {

@@ -64,7 +64,7 @@ class NeighborList {
   /// forced (tests and benchmarks: both give the same lists).
   enum class LargeSmallSide { Auto, FromLarge, FromSmall };
 
-  /// skin: extra distance beyond contact (units of 2 r_L); threads: OpenMP threads.
+  /// skin: extra distance beyond contact (units of 2 r_L), > 0; threads: OpenMP threads.
   NeighborList(double skin, int threads, LargeSmallSide side = LargeSmallSide::Auto);
 
   /// Builds the list for the current positions (in [0, L]) and box, and records them as

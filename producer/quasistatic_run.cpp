@@ -34,7 +34,7 @@ bool is_jammed(const FireResult& r) { return r.converged && !r.unjammed; }
 
 class QuasistaticRun {
  public:
-  explicit QuasistaticRun(const RunOptions& o);
+  QuasistaticRun(const RunOptions& o, Setup s);
   void run();
 
  private:
@@ -82,9 +82,9 @@ class QuasistaticRun {
   std::chrono::steady_clock::time_point t_start_ = std::chrono::steady_clock::now();  // of the session, for the ETA
 };
 
-QuasistaticRun::QuasistaticRun(const RunOptions& o)
+QuasistaticRun::QuasistaticRun(const RunOptions& o, Setup s)
     : o_(o),
-      s_(make_setup(o)),
+      s_(std::move(s)),
       info_(make_info(o, s_)),
       fp_(fingerprint(info_.parameters)),
       ckpt_(checkpoint_path(o.output)),
@@ -319,6 +319,6 @@ void QuasistaticRun::run() {
 
 }  // namespace
 
-void run_quasistatic(const RunOptions& options) { QuasistaticRun(options).run(); }
+void run_quasistatic(const RunOptions& options, Setup setup) { QuasistaticRun(options, std::move(setup)).run(); }
 
 }  // namespace jamlines::producer

@@ -67,9 +67,12 @@ struct Snapshot {
 
 std::string checkpoint_path(const std::string& output) { return output + ".ckpt"; }
 
-void validate(const RunOptions& o) {
+namespace {
+
+/// validate(), giving the Setup it derives, so that a run derives it once.
+Setup validated_setup(const RunOptions& o) {
   if (o.output.empty()) throw std::invalid_argument("-o/--output is required");
-  (void)make_setup(o);
+  Setup s = make_setup(o);
   namespace fs = std::filesystem;
   std::error_code ec;
   if (o.resume && o.force) throw std::invalid_argument("--resume and --force exclude each other");
@@ -85,15 +88,19 @@ void validate(const RunOptions& o) {
     throw std::invalid_argument(
         fmt::format("output {} exists: add --force to overwrite it or --resume to continue it", o.output));
   }
+  return s;
 }
 
+}  // namespace
+
+void validate(const RunOptions& o) { (void)validated_setup(o); }
 
 namespace {
 
 /// One run of the dynamic protocol; run() reads as its phases.
 class DemRun {
  public:
-  explicit DemRun(const RunOptions& o);
+  DemRun(const RunOptions& o, Setup s);
   void run();
 
  private:
@@ -135,9 +142,9 @@ class DemRun {
   std::vector<Dynamics::StepBox> boxes_;
 };
 
-DemRun::DemRun(const RunOptions& o)
+DemRun::DemRun(const RunOptions& o, Setup s)
     : o_(o),
-      s_(make_setup(o)),
+      s_(std::move(s)),
       pr_(s_.protocol),
       info_(make_info(o, s_)),
       fp_(fingerprint(info_.parameters)),
@@ -372,9 +379,9 @@ void DemRun::run() {
 }  // namespace
 
 void run(const RunOptions& o) {
-  validate(o);
-  if (o.protocol_kind == ProtocolKind::Quasistatic) return run_quasistatic(o);
-  DemRun(o).run();
+  Setup s = validated_setup(o);
+  if (o.protocol_kind == ProtocolKind::Quasistatic) return run_quasistatic(o, std::move(s));
+  DemRun(o, std::move(s)).run();
 }
 
 }  // namespace jamlines::producer

@@ -15,6 +15,8 @@
 
 namespace jamlines::producer {
 
+struct Setup;  // run_setup.hpp
+
 /// How the states between phi_0 and phi_max are reached: DEM dynamics at the protocol's
 /// rate (the paper's), or the quasi-static limit (quasistatic.hpp).
 enum class ProtocolKind { Dem, Quasistatic };
@@ -74,7 +76,7 @@ void run(const RunOptions& options);
 /// output + ".ckpt"
 std::string checkpoint_path(const std::string& output);
 
-/// run() for ProtocolKind::Quasistatic, after validate().
-void run_quasistatic(const RunOptions& options);
+/// run() for ProtocolKind::Quasistatic, with the Setup that validate() derived.
+void run_quasistatic(const RunOptions& options, Setup setup);
 
 }  // namespace jamlines::producer

@@ -31,6 +31,9 @@ const char* to_string(ProtocolKind k) { return k == ProtocolKind::Quasistatic ? 
 
 Setup make_setup(const RunOptions& o) {
   Scene scene = make_scene(o.scene);
+  o.material.validate();
+  if (!(o.dt_factor >= 5.0 && std::isfinite(o.dt_factor)))
+    throw std::invalid_argument(fmt::format("--dt-factor must be >= 5, got {}", o.dt_factor));
   const ContactModel::Params contact = make_contact_params(scene, o.material, o.dt_factor);
   const double gb = gamma_b_of(o);
   if (!(gb >= 0.0 && std::isfinite(gb))) throw std::invalid_argument(fmt::format("--gamma-b must be >= 0, got {}", gb));

@@ -72,7 +72,7 @@ TEST(ContactModel, RejectsBadParametersNamingTheFlag) {
     (void)make_contact_params(s, {}, 4.9);
     FAIL();
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("--dt-factor"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("dt_factor"), std::string::npos);
   }
   ContactMaterial m;
   m.gamma_n = -1.0;

@@ -15,6 +15,8 @@
 
 namespace jamlines::producer {
 
+struct Setup;  // run_setup.hpp
+
 /// How the states between phi_0 and phi_max are reached: DEM dynamics at the protocol's
 /// rate (the paper's), or the quasi-static limit (quasistatic.hpp).
 enum class ProtocolKind { Dem, Quasistatic };
@@ -69,8 +71,8 @@ class Interrupted : public std::runtime_error {
 /// exists only with --force or --resume, before any work.
 void validate(const RunOptions& options);
 
-/// Runs the protocol (or resumes it), after validate(); the quasi-static one in
-/// run_quasistatic() (quasistatic_run.cpp). Throws std::invalid_argument for bad options,
+/// Validates the options (validate()), then runs the protocol or resumes it; the
+/// quasi-static one in run_quasistatic() (quasistatic_run.cpp). Throws std::invalid_argument for bad options,
 /// InstabilityError, Interrupted, jamlines::FormatError or std::runtime_error for I/O.
 void run(const RunOptions& options);
 
@@ -81,7 +83,7 @@ void write_deck(const RunOptions& options);
 /// output + ".ckpt"
 std::string checkpoint_path(const std::string& output);
 
-/// run() for ProtocolKind::Quasistatic.
-void run_quasistatic(const RunOptions& options);
+/// run() for ProtocolKind::Quasistatic, with the Setup that validate() derived.
+void run_quasistatic(const RunOptions& options, Setup setup);
 
 }  // namespace jamlines::producer

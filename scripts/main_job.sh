@@ -4,7 +4,7 @@
 # Defaults: N = 2000, delta = 0.41, X_S = 0.3, seed 1, the paper's rate (--time-scale 1: a
 # faster cycle biases phi~_J and Z~ low) with the two shortcuts that change none of the
 # numbers beyond the seed spread (--dt-factor 10, --loading-fraction 0.1: the cheapest setting
-# within the tolerances of data/accuracy/speed_vs_error_cheapest.tsv), all cores. Well under a
+# within the tolerances of data/accuracy/speed_vs_error_cheapest.tsv), all cores. About a
 # minute on 2 cores. The summary gives each number with the seed-to-seed spread measured at
 # these settings (data/accuracy/main_job_spread.tsv).
 set -euo pipefail

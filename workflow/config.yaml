@@ -15,7 +15,7 @@ drop_h5: false             # delete run.h5 once the point is analysed (trace.tsv
 figures: true              # the whole-sweep figures (scripts/figures.py --sweep OUT --out OUT/figures)
 rerun_triggers: mtime      # a job runs again only when an output is missing or older than an input;
                            # "all": Snakemake's default (also edits of the Snakefile's code, params)
-diagram: true              # OUT/diagram.tsv with scripts/diagram.py --sweep OUT --out ..., once that script exists
+diagram: true              # OUT/diagram.tsv and OUT/diagram_summary.tsv by scripts/diagram.py OUT
 
 # What a cluster scheduler is told per job (memory in MB, runtime in minutes). Left out, the
 # Snakefile asks 3 times the producer's expected time (N x time_scale) and 1000 MB + N/4 MB.

@@ -197,11 +197,6 @@ def run(a):
     return 0
 
 
-def series_rows(path):
-    t = read_table(path)
-    return t
-
-
 def thin_series(src, dst, step):
     """Writes src with every `step`-th unloading frame kept (snapshot spacing step * dphi)."""
     lines = open(src).read().splitlines(True)

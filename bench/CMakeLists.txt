@@ -9,16 +9,10 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/producer_floor.cpp AND TARGET jamlines::pr
    AND EXISTS ${PROJECT_SOURCE_DIR}/producer/placement.hpp)
   add_executable(producer_floor producer_floor.cpp)
   target_link_libraries(producer_floor PRIVATE jamlines::producer CLI11::CLI11 fmt::fmt jamlines_warnings)
+  target_compile_options(producer_floor PRIVATE -ffp-contract=off -fopenmp-simd)  # as the producer's kernels
   # Dynamics::step at a fixed box from a checkpoint, fastest of many blocks (A/B of kernels).
   add_executable(step_from_checkpoint step_from_checkpoint.cpp)
   target_link_libraries(step_from_checkpoint PRIVATE jamlines::producer CLI11::CLI11 jamlines_warnings)
-endif()
-
-# The cost of moving data between two cores (the limit of the producer's 2-thread speed-up).
-add_executable(core_transfer core_transfer.cpp)
-target_link_libraries(core_transfer PRIVATE OpenMP::OpenMP_CXX Threads::Threads jamlines_warnings)
-if(JAMLINES_NATIVE AND JAMLINES_HAS_MARCH_NATIVE)
-  target_compile_options(core_transfer PRIVATE -march=native)
 endif()
 
 # Analysis: contact search, k-core, partials and `jamlines series` against the Python

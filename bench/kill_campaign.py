@@ -45,7 +45,7 @@ REGIONS = {
 
 def run_args(args, out):
     return ["--n", str(args.n), "--delta", "0.41", "--xs", "0.3", "--seed", "3", "--time-scale", args.time_scale,
-            "--threads", "1", "-o", out, "--quiet"]
+            "-o", out, "--quiet"]
 
 
 def same(a, b):

@@ -28,7 +28,6 @@
 #include <string>
 #include <vector>
 
-#include <omp.h>
 
 #include "producer/contact_model.hpp"
 #include "producer/integrator.hpp"
@@ -57,7 +56,6 @@ struct FloorOptions {
   double v_ini = PlacementParams{}.v_ini;  ///< units of 2 r_L / t_u
   int samples = 5;          ///< floor measurements along the loading/unloading cycle
   int sample_steps = 1000;  ///< steps of each floor measurement
-  int threads = 1;
   double gamma_n = ContactMaterial{}.gamma_n;  ///< units of m_u / t_u
   double gamma_b = DynamicsParams{}.gamma_b;   ///< units of m_u / t_u
   double dt_factor = 50.0;
@@ -76,16 +74,13 @@ double time_floor(Particles p, const Box& box, const NeighborList& list, const D
   const std::size_t n = p.size();
   const double dt = prm.contact.dt, hdt = 0.5 * dt, gb = prm.gamma_b;
   const double lx = box.edge(0), ly = box.edge(1), lz = box.edge(2);
-  Packed4Array pos4(n), vel4(n);
-  std::vector<Packed4Array> force;
+  Packed4Array pos4(n), vel4(n), force(n);
   double r_max = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     pos4[i] = Packed4{{p.x[i], p.y[i], p.z[i], p.radius[i]}};
     vel4[i] = Packed4{{p.vx[i], p.vy[i], p.vz[i], 0.0}};
     r_max = std::max(r_max, p.radius[i]);
   }
-  fill_ghosts(list, n, pos4);  // room for the list's ghost slots (thread domains)
-  fill_ghosts(list, n, vel4);
   PairForceInput in;
   in.position = pos4.data();
   in.velocity = vel4.data();
@@ -106,72 +101,41 @@ double time_floor(Particles p, const Box& box, const NeighborList& list, const D
   const double* __restrict rad = p.radius.data();
   Packed4* __restrict P = pos4.data();
   Packed4* __restrict W = vel4.data();
-  const int nt = prm.threads;
-
-  const std::size_t nd = list.domains();
-  prepare_force_buffers(n + list.ghosts(), nd, force);
   // The production pair loop runs over a near list (near_list.hpp): here one that holds
   // every pair of the fixed list (a shell just below its skin), built once.
   NearList near(0.999 * list.skin());
-  near.prepare(n, nd);
-  for (std::size_t d = 0; d < nd; ++d) near.build_domain(in, list, d);
-  near.set_reference_box(box);
+  near.prepare(n);
+  near.build(in, list);
 
   const auto t0 = Clock::now();
   for (int s = 0; s < steps; ++s) {
     double max_p2 = 0.0;
-#pragma omp parallel num_threads(nt) reduction(max : max_p2)
-    {
-      const auto tn = static_cast<std::size_t>(omp_get_num_threads());
-      for (std::size_t d = static_cast<std::size_t>(omp_get_thread_num()); d < nd; d += tn)
-        for (int sp = 0; sp < 2; ++sp) {
-          std::size_t begin, end;
-          list.range(d, sp, begin, end);
 #pragma omp simd reduction(max : max_p2)
-          for (std::size_t i = begin; i < end; ++i) {
-            const double h = hdt * im[i];
-            const double ax = h * fx[i], ay = h * fy[i], az = h * fz[i];
-            const double wx = vx[i] + ax, wy = vy[i] + ay, wz = vz[i] + az;
-            vx[i] = wx, vy[i] = wy, vz[i] = wz;
-            const double qx = wx + ax, qy = wy + ay, qz = wz + az;
-            W[i] = Packed4{{qx, qy, qz, 0.0}};
-            const double nx = wrap_once(x[i] + dt * wx, lx);
-            const double ny = wrap_once(y[i] + dt * wy, ly);
-            const double nz = wrap_once(z[i] + dt * wz, lz);
-            x[i] = nx, y[i] = ny, z[i] = nz;
-            P[i] = Packed4{{nx, ny, nz, rad[i]}};
-            max_p2 = std::max(max_p2, qx * qx + qy * qy + qz * qz);
-          }
-        }
+    for (std::size_t i = 0; i < n; ++i) {
+      const double h = hdt * im[i];
+      const double ax = h * fx[i], ay = h * fy[i], az = h * fz[i];
+      const double wx = vx[i] + ax, wy = vy[i] + ay, wz = vz[i] + az;
+      vx[i] = wx, vy[i] = wy, vz[i] = wz;
+      const double qx = wx + ax, qy = wy + ay, qz = wz + az;
+      W[i] = Packed4{{qx, qy, qz, 0.0}};
+      const double nx = wrap_once(x[i] + dt * wx, lx);
+      const double ny = wrap_once(y[i] + dt * wy, ly);
+      const double nz = wrap_once(z[i] + dt * wz, lz);
+      x[i] = nx, y[i] = ny, z[i] = nz;
+      P[i] = Packed4{{nx, ny, nz, rad[i]}};
+      max_p2 = std::max(max_p2, qx * qx + qy * qy + qz * qz);
     }
     // The integrator's touch margin (integrator.cpp): |alpha_dot| dt / 2 at a fixed box.
     in.touch_margin = 1.01 * std::sqrt(max_p2) * dt;
-#pragma omp parallel num_threads(nt)
-    {
-      const auto tn = static_cast<std::size_t>(omp_get_num_threads());
-      const auto tid = static_cast<std::size_t>(omp_get_thread_num());
-      if (nd > 1) {
-        for (std::size_t d = tid; d < nd; d += tn) copy_ghosts(list, d, n, P), copy_ghosts(list, d, n, W);
-#pragma omp barrier
-        for (std::size_t d = 0; d < nd; ++d)
-          if (d % tn != tid) prefetch_ghosts(list, d, n, P), prefetch_ghosts(list, d, n, W);
-      }
-      for (std::size_t d = tid; d < nd; d += tn) {
-        contact_forces_domain(in, list, prm.contact, d, force[d], nullptr, &near);
-        const Packed4* F = force[d].data();
-        for (int sp = 0; sp < 2; ++sp) {
-          std::size_t begin, end;
-          list.range(d, sp, begin, end);
+    contact_forces_rows(in, list, prm.contact, force.data(), nullptr, &near, false);
+    const Packed4* F = force.data();
 #pragma omp simd
-          for (std::size_t i = begin; i < end; ++i) {
-            const double tx = F[i].v[0] - gb * W[i].v[0], ty = F[i].v[1] - gb * W[i].v[1];
-            const double tz = F[i].v[2] - gb * W[i].v[2];
-            fx[i] = tx, fy[i] = ty, fz[i] = tz;
-            const double h = hdt * im[i];
-            vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
-          }
-        }
-      }
+    for (std::size_t i = 0; i < n; ++i) {
+      const double tx = F[i].v[0] - gb * W[i].v[0], ty = F[i].v[1] - gb * W[i].v[1];
+      const double tz = F[i].v[2] - gb * W[i].v[2];
+      fx[i] = tx, fy[i] = ty, fz[i] = tz;
+      const double h = hdt * im[i];
+      vx[i] += h * tx, vy[i] += h * ty, vz[i] += h * tz;
     }
   }
   const double sec = seconds_since(t0);
@@ -206,7 +170,6 @@ int run(const FloorOptions& o) {
   // The producer's rule (run.cpp): the skin in units of the smallest diameter present.
   prm.skin = o.skin * 2.0 * (scene.n_small > 0 ? scene.r_small : scene.r_large);
   prm.near_shell = o.near_shell * 2.0 * (scene.n_small > 0 ? scene.r_small : scene.r_large);
-  prm.threads = o.threads;
   const Protocol pr(o.protocol, scene, prm.contact.dt);
 
   // Preparation (untimed): the producer's start and schedule up to the end of relaxation.
@@ -243,10 +206,10 @@ int run(const FloorOptions& o) {
     k0 = k + 1;
     if (next < sample_at.size() && k == sample_at[next]) {
       ++next;
-      const Particles& state = dyn.state();  // internal order: the thread domains are slabs
-      NeighborList touching(1e-9, o.threads);  // the list needs skin > 0: 1e-9 keeps the touching pairs
+      const Particles& state = dyn.particles();
+      NeighborList touching(1e-9);  // the list needs skin > 0: 1e-9 keeps the touching pairs
       touching.build(state, dyn.box());
-      NeighborList padded(prm.skin, o.threads);
+      NeighborList padded(prm.skin);
       padded.build(state, dyn.box());
       contacts += 2.0 * static_cast<double>(touching.pairs()) / n_part;
       padded_pairs += 2.0 * static_cast<double>(padded.pairs()) / n_part;
@@ -258,12 +221,12 @@ int run(const FloorOptions& o) {
   const double ns = static_cast<double>(o.samples);
   const double floor_ps = n_part * ns * o.sample_steps;
   fmt::print(
-      "n={}\tn_large={}\tn_small={}\tdelta={}\tx_s={:.6f}\tphi0={}\tphimax={}\tdt={:.9g}\tthreads={}\tskin={}\t"
+      "n={}\tn_large={}\tn_small={}\tdelta={}\tx_s={:.6f}\tphi0={}\tphimax={}\tdt={:.9g}\tskin={}\t"
       "cycle_steps={}\tsamples={}\tsample_steps={}\tmean_sample_phi={:.4f}\tcontacts_per_particle={:.4f}\t"
       "list_pairs_per_particle={:.4f}\tfloor_psps={:.6e}\tfloor_skin_psps={:.6e}\tdynamics_psps={:.6e}\t"
       "dynamics_rebuilds={}\tprep_seconds={:.3f}\n",
       scene.n(), scene.n_large, scene.n_small, o.delta, scene.x_s, pr.params().phi0, pr.params().phimax,
-      prm.contact.dt, o.threads, prm.skin, n_load, o.samples, o.sample_steps, phi_sum / ns, contacts / ns,
+      prm.contact.dt, prm.skin, n_load, o.samples, o.sample_steps, phi_sum / ns, contacts / ns,
       padded_pairs / ns, floor_ps / t_floor, floor_ps / t_floor_skin, n_part * static_cast<double>(n_load) / t_dyn,
       rebuilds, prep_seconds);
   return 0;
@@ -294,7 +257,6 @@ int main(int argc, char** argv) {
   app.add_option("--sample-steps", o.sample_steps, "steps of each floor measurement")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000000));
-  app.add_option("--threads", o.threads, "OpenMP threads")->capture_default_str()->check(CLI::Range(1, 1024));
   app.add_option("--gamma-n", o.gamma_n, "normal dashpot gamma_n, units of m_u / t_u")->capture_default_str();
   app.add_option("--gamma-b", o.gamma_b, "background damping gamma_b, units of m_u / t_u")
       ->capture_default_str()

@@ -6,7 +6,7 @@
 // most repeatable figure. For A/B comparisons of the pair loop and the integrator
 // (producer/README_producer.md, "Performance"); not a test.
 //
-// Usage: step_from_checkpoint CKPT --n N --delta D --xs X [--threads T] [--blocks B] [--no-balance]
+// Usage: step_from_checkpoint CKPT --n N --delta D --xs X [--blocks B]
 //          [--steps S] [--skin F] [--near-shell F] [--dt-factor F] [--builds]
 // --builds times the neighbour-list build at that state instead (steps = builds per block).
 // The scene flags must be those of the run that wrote CKPT (the particle count is checked).
@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
   using namespace jamlines::producer;
   std::string path;
   SceneParams sp;
-  int threads = 1, blocks = 40, steps = 100, warm = 200;
+  int blocks = 40, steps = 100, warm = 200;
   bool builds = false;
   double skin = RunOptions{}.skin, near_shell = RunOptions{}.near_shell, dt_factor = RunOptions{}.dt_factor;
   CLI::App app{"step_from_checkpoint: minimum time per Dynamics::step at a fixed box from a checkpoint's state"};
@@ -40,7 +40,6 @@ int main(int argc, char** argv) {
   app.add_option("--n", sp.n, "N of the run that wrote it")->required();
   app.add_option("--delta", sp.delta, "delta of that run")->required();
   app.add_option("--xs", sp.x_s, "X_S of that run")->required();
-  app.add_option("--threads", threads, "OpenMP threads")->capture_default_str()->check(CLI::Range(1, 1024));
   app.add_option("--blocks", blocks, "timed blocks (the minimum is reported)")->capture_default_str()->check(CLI::Range(1, 100000));
   app.add_option("--steps", steps, "steps per block")->capture_default_str()->check(CLI::Range(1, 100000000));
   app.add_option("--warm", warm, "untimed steps first")->capture_default_str()->check(CLI::Range(0, 100000000));
@@ -50,8 +49,6 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--builds", builds, "time NeighborList::build at the state (a copy of the dynamics' list) instead of the step");
   app.add_option("--dt-factor", dt_factor, "dt = t_c / dt-factor (as jamlines-produce)")->capture_default_str();
-  bool no_balance = false;
-  app.add_flag("--no-balance", no_balance, "equal thread domains (no DomainBalancer; producer/domain_balance.hpp)");
   CLI11_PARSE(app, argc, argv);
   try {
     const Checkpoint c = load_checkpoint(path);
@@ -64,13 +61,10 @@ int main(int argc, char** argv) {
     const double unit = scene.n_small > 0 ? 2.0 * scene.r_small : 2.0 * scene.r_large;
     dp.skin = skin * unit;
     dp.near_shell = near_shell * unit;
-    dp.threads = threads;
-    dp.balance_domains = !no_balance;
     const jamlines::Box box({c.ref_edges[0] * c.scale, c.ref_edges[1] * c.scale, c.ref_edges[2] * c.scale});
     Dynamics d(p, box, dp);
     // Blocks of steps at the fixed box in one Dynamics::advance call each, as the producer's
-    // run loop makes them (up to 64 steps a call; with threads > 1 one parallel region
-    // between list builds).
+    // run loop makes them (up to 64 steps a call).
     const Dynamics::StepBox fixed{d.scale(), d.scale(), 0.0};
     const std::vector<Dynamics::StepBox> boxes(64, fixed);
     auto run_steps = [&](int count) {
@@ -89,14 +83,13 @@ int main(int argc, char** argv) {
       double sum = 0.0;
       for (int b = 0; b < blocks; ++b) {
         const auto t0 = std::chrono::steady_clock::now();
-        for (int s = 0; s < steps; ++s) list.build(d.state(), d.box());
+        for (int s = 0; s < steps; ++s) list.build(d.particles(), d.box());
         const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / steps;
         best = std::min(best, t);
         sum += t;
       }
-      std::printf("%s: %d thread(s): %.1f us per list build (fastest of %d blocks of %d; mean %.1f us), %zu pairs, "
-                  "%zu ghosts\n",
-                  path.c_str(), threads, best * 1e6, blocks, steps, sum / blocks * 1e6, list.pairs(), list.ghosts());
+      std::printf("%s: %.1f us per list build (fastest of %d blocks of %d; mean %.1f us), %zu pairs\n", path.c_str(),
+                  best * 1e6, blocks, steps, sum / blocks * 1e6, list.pairs());
       return 0;
     }
     double total = 0.0;
@@ -108,12 +101,10 @@ int main(int argc, char** argv) {
       total += t;
     }
     if (!std::isfinite(d.particles().x[0])) throw std::runtime_error("the dynamics became non-finite");
-    std::printf("%s: %d thread(s): %.1f us per step (fastest of %d blocks of %d; mean %.1f us), %.3e particle-steps/s, %lld list "
-                "builds, %lld near-list builds, domain 0's share %.3f "
-                "(%lld changes)\n",
-                path.c_str(), threads, best * 1e6, blocks, steps, total / blocks * 1e6, static_cast<double>(sp.n) / best,
-                static_cast<long long>(d.list().builds()), static_cast<long long>(d.near_builds()),
-                d.list().shares().empty() ? 1.0 : d.list().shares()[0], static_cast<long long>(d.balancer().changes()));
+    std::printf("%s: %.1f us per step (fastest of %d blocks of %d; mean %.1f us), %.3e particle-steps/s, %lld list "
+                "builds, %lld near-list builds\n",
+                path.c_str(), best * 1e6, blocks, steps, total / blocks * 1e6, static_cast<double>(sp.n) / best,
+                static_cast<long long>(d.list().builds()), static_cast<long long>(d.near_builds()));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "step_from_checkpoint: %s\n", e.what());
     return 1;

@@ -113,7 +113,6 @@ void save_checkpoint(const std::string& path, const Checkpoint& c) {
   o.pod(c.list_builds);
   for (const auto* v : {&c.x, &c.y, &c.z, &c.vx, &c.vy, &c.vz, &c.fx, &c.fy, &c.fz}) o.vec(*v);
   o.pod(c.dynamics_steps);
-  o.vec(c.order);
   const std::uint64_t sum = fnv1a(o.data());
 
   const std::string tmp = path + ".tmp";
@@ -175,7 +174,6 @@ Checkpoint load_checkpoint(const std::string& path) {
   c.list_builds = in.pod<std::int64_t>();
   for (auto* v : {&c.x, &c.y, &c.z, &c.vx, &c.vy, &c.vz, &c.fx, &c.fy, &c.fz}) *v = in.vec();
   c.dynamics_steps = in.pod<std::int64_t>();
-  c.order = in.vec<std::uint32_t>();
   if (!in.done()) throw std::runtime_error(fmt::format("{}: checkpoint has trailing data", path));
   return c;
 }

@@ -24,8 +24,8 @@ struct TraceSample {
 /// prediction), box scale and rate, step, the random generator, the output bookkeeping and
 /// a fingerprint of the run's parameters (a resume with other parameters is refused).
 struct Checkpoint {
-  static constexpr std::uint32_t kVersion = 2;  // 2: the dynamics' step count and particle order
-  std::string fingerprint;  ///< canonical text of the run's parameters, threads included
+  static constexpr std::uint32_t kVersion = 3;  // 3: one thread, no particle order
+  std::string fingerprint;  ///< canonical text of the run's parameters
   std::int64_t step = 0;
   double scale = 1.0;  ///< box edges = scale * reference edges
   double rate = 0.0;   ///< L'/L at `step`, units of 1/t_u
@@ -40,11 +40,7 @@ struct Checkpoint {
   // Particle state, in the particles' own order; radii, masses and species are rebuilt
   // from the scene.
   std::vector<double> x, y, z, vx, vy, vz, fx, fy, fz;
-  // The integrator's internal order and its step count (Dynamics::order(), steps()):
-  // with threads > 1 a resumed run needs both to repartition the thread domains exactly
-  // as the uninterrupted one (empty order: one thread).
-  std::int64_t dynamics_steps = 0;
-  std::vector<std::uint32_t> order;
+  std::int64_t dynamics_steps = 0;  ///< the integrator's step count (Dynamics::steps())
 };
 
 /// Writes `path` atomically (a temporary file renamed over it), so a kill during the write

@@ -8,7 +8,7 @@
 
 namespace jamlines::producer {
 
-ElasticForces::ElasticForces(const ContactModel::Params& model, double skin) : model_(model), list_(skin, 1) {}
+ElasticForces::ElasticForces(const ContactModel::Params& model, double skin) : model_(model), list_(skin) {}
 
 bool ElasticForces::moved_too_far(const Particles& p, const Box& box) const {
   const double allowed = list_.allowed_displacement(box);
@@ -56,7 +56,7 @@ ElasticSums ElasticForces::evaluate(Particles& p, const Box& box) {
   in.box = box;
   ContactSums sums;
   contact_forces(in, list_, model_, out_, &sums);
-  const Packed4Array& f = out_[0];
+  const Packed4Array& f = out_;
   for (std::size_t i = 0; i < p.size(); ++i) p.fx[i] = f[i].v[0], p.fy[i] = f[i].v[1], p.fz[i] = f[i].v[2];
   ElasticSums e{sums.potential_energy, sums.virial, sums.contacts, 0.0};
   if (e.contacts > 0) e.rms_contact_force = std::sqrt(2.0 * model_.kappa_n * e.energy / static_cast<double>(e.contacts));

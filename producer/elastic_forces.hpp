@@ -25,8 +25,7 @@ struct ElasticSums {
 
 /// F_i = sum_j kappa_n alpha_ij n_ij (paper eq. 2 without the dashpot) on every particle,
 /// from the producer's pair loop (pair_forces.hpp) with zero velocities and no affine
-/// rate, so that the DEM and the quasi-static protocols share one contact law. One thread
-/// (a sweep scales by running points in parallel). Keeps its own Verlet list, rebuilt when
+/// rate, so that the DEM and the quasi-static protocols share one contact law. Keeps its own Verlet list, rebuilt when
 /// a particle has moved further than the list allows since its build, or after
 /// invalidate() (the box changed).
 class ElasticForces {
@@ -52,7 +51,7 @@ class ElasticForces {
   NeighborList list_;
   bool stale_ = true;
   Packed4Array pos4_, vel4_;
-  std::vector<Packed4Array> out_;
+  Packed4Array out_;
 };
 
 }  // namespace jamlines::producer

@@ -159,13 +159,6 @@ int main(int argc, char** argv) {
                  "steps, in units of the smallest diameter present (below --skin; 0: none). Speed only: the result "
                  "does not depend on it");
 
-  bool no_balance = false;
-  app.add_flag("--no-balance", no_balance,
-               "equal thread domains, instead of shares that follow the threads' measured speed (set at each "
-               "neighbour-list build). Speed only: the result does not depend on it");
-  app.add_option("--threads", o.threads,
-                 "OpenMP threads (results are bit-identical for the same seed and threads); on a machine shared with "
-                 "other jobs use 1 thread or set OMP_WAIT_POLICY=passive, or waiting threads spin against descheduled ones");
   app.add_option("--checkpoint-interval", o.checkpoint_interval, "wall-clock seconds between checkpoints");
   app.add_flag("--resume", o.resume, "continue the run of OUTPUT from OUTPUT.ckpt (same options required)");
   app.add_flag("--force", o.force, "overwrite an existing OUTPUT");
@@ -178,7 +171,6 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "jamlines-produce: error: %s (see --help)\n", unknown_config_key(app, e.what()).c_str());
     return 2;
   }
-  o.balance = !no_balance;
   // NaN stands for "the default" in RunOptions (phi0, phimax by delta; gamma_b = gamma_n):
   // a NaN given on the command line is an error, not a request for the default.
   for (const char* flag : {"--phi0", "--phimax", "--gamma-b"}) {

@@ -17,12 +17,11 @@ NearList::NearList(double shell) : shell_(shell), built_shell_(shell) {
     throw std::invalid_argument(fmt::format("the near-list shell must be > 0, got {}", shell));
 }
 
-void NearList::prepare(std::size_t n, std::size_t domains, double shell) {
+void NearList::prepare(std::size_t n, double shell) {
   if (shell == 0.0) shell = shell_;
   if (!(shell >= shell_ && std::isfinite(shell)))
     throw std::invalid_argument(fmt::format("a near-list build's shell must be at least {}, got {}", shell_, shell));
   built_shell_ = shell;
-  if (dom_.size() != domains) dom_.resize(domains);
   if (x1_.size() != n) x1_.assign(n, 0.0), y1_.assign(n, 0.0), z1_.assign(n, 0.0);
 }
 
@@ -84,36 +83,47 @@ inline std::size_t filter_particle(const Packed4* records, const MinimumImage& m
 
 }  // namespace
 
-void NearList::build_domain(const PairForceInput& in, const NeighborList& list, std::size_t d) {
-  Domain& dm = dom_[d];
-  const std::vector<NeighborList::Row>& rows = list.rows(d);
-  std::size_t need = 0;  // the domain's listed pairs: an upper bound
-  for (const NeighborList::Row& row : rows) need += row.count;
-  if (dm.owner.size() < need + 8) dm.owner.resize(need + need / 4 + 16), dm.partner.resize(dm.owner.size());
-  dm.chunk_end.clear();
-  dm.chunk_seg_end.clear();
-  dm.seg_owner.clear();
-  dm.seg_end.clear();
+void NearList::build(const PairForceInput& in, const NeighborList& list) {
+  const std::size_t n = in.n;
+  if (owner_.size() < list.pairs() + 8) owner_.resize(list.pairs() + list.pairs() / 4 + 16), partner_.resize(owner_.size());
+  chunk_end_.clear();
+  chunk_seg_end_.clear();
+  seg_owner_.clear();
+  seg_end_.clear();
   const MinimumImage mi(in.box);
-  std::uint32_t* owner = dm.owner.data();
-  std::uint32_t* partner = dm.partner.data();
+  std::uint32_t* owner = owner_.data();
+  std::uint32_t* partner = partner_.data();
   std::size_t m = 0, chunk_begin = 0;
-  // The rows in the domain's order (own and ghost rows, neighbor_list.hpp), so that
-  // the pair loop adds in the same order whichever list it runs over.
-  for (const NeighborList::Row& row : rows) {
+  // The rows in the half list's order, so that the pair loop adds in the same order
+  // whichever list it runs over.
+  for (std::size_t i = 0; i < n; ++i) {
     const std::size_t before = m;
-    m = filter_particle(in.position, mi, built_shell_, row.owner, row.partners, row.count, owner, partner, m);
+    const auto row = static_cast<std::uint32_t>(i);
+    m = filter_particle(in.position, mi, built_shell_, row, list.neighbors(i), list.count(i), owner, partner, m);
     if (m > before) {
-      dm.seg_owner.push_back(row.owner);
-      dm.seg_end.push_back(static_cast<std::uint32_t>(m));
+      seg_owner_.push_back(row);
+      seg_end_.push_back(static_cast<std::uint32_t>(m));
     }
     if (m - chunk_begin >= kChunkPairs) {
-      dm.chunk_end.push_back(static_cast<std::uint32_t>(m));
-      dm.chunk_seg_end.push_back(static_cast<std::uint32_t>(dm.seg_end.size()));
+      chunk_end_.push_back(static_cast<std::uint32_t>(m));
+      chunk_seg_end_.push_back(static_cast<std::uint32_t>(seg_end_.size()));
       chunk_begin = m;
     }
   }
-  // The reference of the displacement test: the domain's own particles.
+  take_reference(in, list);
+  if (m > chunk_begin || chunk_end_.empty()) {
+    chunk_end_.push_back(static_cast<std::uint32_t>(m));
+    chunk_seg_end_.push_back(static_cast<std::uint32_t>(seg_end_.size()));
+  }
+  pairs_ = m;
+  // Readable (valid particle 0) past the end, for the pair loop's last vector.
+  for (std::size_t k = m; k < m + 8; ++k) owner[k] = 0, partner[k] = 0;
+  edges1_ = in.box.edges();
+  ++builds_;
+}
+
+void NearList::take_reference(const PairForceInput& in, const NeighborList& list) {
+  const MinimumImage mi(in.box);
   const Vec3& e = in.box.edges();
   const Vec3& e0 = list.ref_edges();
   const double ax = e[0] / e0[0], ay = e[1] / e0[1], az = e[2] / e0[2];
@@ -121,24 +131,13 @@ void NearList::build_domain(const PairForceInput& in, const NeighborList& list, 
   const double* y0 = list.ref_y().data();
   const double* z0 = list.ref_z().data();
   double offset2 = 0.0;
-  for (int sp = 0; sp < 2; ++sp) {
-    std::size_t begin, end;
-    list.range(d, sp, begin, end);
-    for (std::size_t i = begin; i < end; ++i) {
-      const double px = in.position[i].v[0], py = in.position[i].v[1], pz = in.position[i].v[2];
-      x1_[i] = px, y1_[i] = py, z1_[i] = pz;
-      const double ox = mi.x(px - ax * x0[i]), oy = mi.y(py - ay * y0[i]), oz = mi.z(pz - az * z0[i]);
-      offset2 = std::max(offset2, ox * ox + oy * oy + oz * oz);
-    }
+  for (std::size_t i = 0; i < in.n; ++i) {
+    const double px = in.position[i].v[0], py = in.position[i].v[1], pz = in.position[i].v[2];
+    x1_[i] = px, y1_[i] = py, z1_[i] = pz;
+    const double ox = mi.x(px - ax * x0[i]), oy = mi.y(py - ay * y0[i]), oz = mi.z(pz - az * z0[i]);
+    offset2 = std::max(offset2, ox * ox + oy * oy + oz * oz);
   }
-  dm.offset2 = offset2;
-  if (m > chunk_begin || dm.chunk_end.empty()) {
-    dm.chunk_end.push_back(static_cast<std::uint32_t>(m));
-    dm.chunk_seg_end.push_back(static_cast<std::uint32_t>(dm.seg_end.size()));
-  }
-  dm.pairs = m;
-  // Readable (valid particle 0) past the end, for the pair loop's last vector.
-  for (std::size_t k = m; k < m + 8; ++k) owner[k] = 0, partner[k] = 0;
+  offset2_ = offset2;
 }
 
 }  // namespace jamlines::producer

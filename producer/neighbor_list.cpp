@@ -2,12 +2,10 @@
 #include "producer/neighbor_list.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <numbers>
 #include <fmt/core.h>
-#include <omp.h>
 #include <stdexcept>
 
 #include "producer/avx512_lanes.hpp"
@@ -19,50 +17,9 @@ namespace {
 constexpr int kMaxReach = 8;  // cells each way that a search stencil holds
 }  // namespace
 
-NeighborList::NeighborList(double skin, int threads, LargeSmallSide side)
-    : skin_(skin), threads_(std::max(1, threads)), side_(side) {
+NeighborList::NeighborList(double skin, LargeSmallSide side) : skin_(skin), side_(side) {
   if (!(skin > 0.0 && std::isfinite(skin)))  // a precondition: --skin is checked in make_setup()
     throw std::invalid_argument(fmt::format("NeighborList: skin = {} is not > 0", skin));
-}
-
-void NeighborList::set_shares(std::vector<double> shares) {
-  if (!shares.empty()) {
-    if (shares.size() != domains())
-      throw std::invalid_argument(fmt::format("{} domain shares for {} domains", shares.size(), domains()));
-    double sum = 0.0;
-    for (double w : shares) {
-      if (!(w > 0.0 && std::isfinite(w))) throw std::invalid_argument(fmt::format("a domain share must be > 0, got {}", w));
-      sum += w;
-    }
-    for (double& w : shares) w /= sum;
-  }
-  next_shares_ = std::move(shares);
-}
-
-void NeighborList::make_ranges(std::size_t n, std::size_t nl) {
-  const std::size_t nd = domains();
-  if (next_shares_.size() == nd) {
-    shares_ = next_shares_;
-  } else {
-    shares_.assign(nd, 1.0 / static_cast<double>(nd));
-  }
-  for (auto& r : range_) r.resize(nd);
-  for (int sp = 0; sp < 2; ++sp) {
-    const std::size_t base = sp == 0 ? 0 : nl, count = sp == 0 ? nl : n - nl;
-    double cum = 0.0;
-    std::size_t b = base;
-    for (std::size_t d = 0; d < nd; ++d) {
-      cum += shares_[d];
-      // Rounded down as domain_range() does (thread_domains.hpp), so that equal shares end
-      // where the slab order's thin slabs do (the slack absorbs the round-off of the
-      // summed shares; a true fraction of count/domains is at least 1/domains from an integer).
-      const auto cut = static_cast<std::size_t>(std::floor(cum * static_cast<double>(count) + 1e-6));
-      const std::size_t e = d + 1 == nd ? base + count : std::max(b, base + std::min(count, cut));
-      range_[2 * sp][d] = b;
-      range_[2 * sp + 1][d] = e;
-      b = e;
-    }
-  }
 }
 
 namespace {
@@ -96,10 +53,6 @@ double search_cost(const CellGrid& g, double cut, double count) {
 void NeighborList::build(const Particles& p, const Box& box) {
   const std::size_t n = p.size();
   const std::size_t nl = p.n_large;
-  n_large_ = nl;
-  count_n_ = n;
-  make_ranges(n, nl);
-  rows_.resize(domains());
   has_[0] = nl > 0;
   has_[1] = n > nl;
   rmax_[0] = rmax_[1] = 0.0;
@@ -139,39 +92,16 @@ void NeighborList::build(const Particles& p, const Box& box) {
     const double c_small = static_cast<double>(n - nl) * search_cost(grid_[0], cut, static_cast<double>(nl));
     ls_from_large_ = side_ == LargeSmallSide::Auto ? c_large < c_small : side_ == LargeSmallSide::FromLarge;
   }
-  if (threads_ == 1) {
-    count_.resize(n);
-    if (nb_.size() < n * stride_) nb_.resize(n * stride_);
-    for (;;) {
-      const std::size_t need = fill(p, box);
-      if (need <= stride_) break;
-      stride_ = (need + 7) / 8 * 8 + 8;  // grow with some headroom; rare
-      nb_.resize(n * stride_);
-    }
-    pairs_ = 0;
-    for (std::size_t i = 0; i < n; ++i) pairs_ += count_[i];
-    rows_[0].resize(n);
-    for (std::size_t i = 0; i < n; ++i)
-      rows_[0][i] = Row{static_cast<std::uint32_t>(i), count_[i], nb_.data() + i * stride_};
-  } else {
-    const std::size_t nd = domains();
-    dcount_.resize(n);
-    domain_of_.resize(n);
-    slot_.resize(n);
-    ghost_of_.resize(n);
-    exports_.resize(nd);
-    goff_.assign(nd, 0);
-    outbox_.resize(nd * nd);
-    gpairs_.resize(nd);
-    gnb_.resize(nd);
-    if (dnb_.size() < n * dstride_) dnb_.resize(n * dstride_);
-    for (;;) {
-      const std::size_t need = fill_domains(p, box);
-      if (need <= dstride_) break;
-      dstride_ = (need + 7) / 8 * 8 + 8;
-      dnb_.resize(n * dstride_);
-    }
+  count_.resize(n);
+  if (nb_.size() < n * stride_) nb_.resize(n * stride_);
+  for (;;) {
+    const std::size_t need = fill(p, box);
+    if (need <= stride_) break;
+    stride_ = (need + 7) / 8 * 8 + 8;  // grow with some headroom; rare
+    nb_.resize(n * stride_);
   }
+  pairs_ = 0;
+  for (std::size_t i = 0; i < n; ++i) pairs_ += count_[i];
   x0_ = p.x;
   y0_ = p.y;
   z0_ = p.z;
@@ -230,13 +160,10 @@ inline void axis_stencil(const CellGrid& g, int axis, double p, int reach, AxisS
   }
 }
 
-/// Which candidates j a search keeps besides the distance test: j < below, or (with thread
-/// domains) j outside both index ranges [b0, b0 + w0) and [b1, b1 + w1), the searching
-/// particle's domain: a partner in another domain is kept on both sides.
+/// Which candidates j a search keeps besides the distance test: j < below (a half list's
+/// row), or every j (below = UINT32_MAX).
 struct Keep {
   std::uint32_t below = UINT32_MAX;
-  std::uint32_t b0 = 0, w0 = UINT32_MAX, b1 = 0, w1 = UINT32_MAX;
-  bool operator()(std::uint32_t j) const { return j < below || (j - b0 >= w0 && j - b1 >= w1); }
 };
 
 #if defined(__AVX512F__) && defined(__AVX512VL__)
@@ -246,7 +173,7 @@ JAMLINES_AVX512_BEGIN  // GCC 12 header warnings (avx512_lanes.hpp)
 /// loop, and the kept indices compressed into out[c..] (a masked store that never writes
 /// at or past `stride`). Returns the new count, which may exceed `stride` like the scalar
 /// loop's.
-template <bool Periodic, bool Domains>
+template <bool Periodic>
 inline std::size_t scan_slots_avx512(const CellGrid& g, const MinimumImage& mi, std::uint32_t q, std::uint32_t e,
                                      double xi, double yi, double zi, double ri, double skin, const Keep& keep_if,
                                      std::uint32_t* out, std::size_t c, std::size_t stride) {
@@ -254,8 +181,6 @@ inline std::size_t scan_slots_avx512(const CellGrid& g, const MinimumImage& mi, 
   const __m512d pix = _mm512_set1_pd(xi), piy = _mm512_set1_pd(yi), piz = _mm512_set1_pd(zi);
   const __m512d ris = _mm512_set1_pd(ri), sk = _mm512_set1_pd(skin);
   const __m256i lim = _mm256_set1_epi32(static_cast<int>(keep_if.below));
-  const __m256i b0 = _mm256_set1_epi32(static_cast<int>(keep_if.b0)), w0 = _mm256_set1_epi32(static_cast<int>(keep_if.w0));
-  const __m256i b1 = _mm256_set1_epi32(static_cast<int>(keep_if.b1)), w1 = _mm256_set1_epi32(static_cast<int>(keep_if.w1));
   const double* pos = g.packed(0);
   const std::uint32_t* idx = g.indices();
   for (; q < e; q += 8) {
@@ -276,9 +201,7 @@ inline std::size_t scan_slots_avx512(const CellGrid& g, const MinimumImage& mi, 
     const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz));
     const __m512d rc = _mm512_add_pd(_mm512_add_pd(ris, pj.r), sk);
     const __m256i jj = _mm256_maskz_loadu_epi32(live, idx + q);
-    __mmask8 index_ok = _mm256_cmplt_epu32_mask(jj, lim);
-    if constexpr (Domains)
-      index_ok |= _mm256_cmpge_epu32_mask(_mm256_sub_epi32(jj, b0), w0) & _mm256_cmpge_epu32_mask(_mm256_sub_epi32(jj, b1), w1);
+    const __mmask8 index_ok = _mm256_cmplt_epu32_mask(jj, lim);
     const __mmask8 keep = _mm512_mask_cmp_pd_mask(live, d2, _mm512_mul_pd(rc, rc), _CMP_LT_OQ) & index_ok;
     const auto kept = static_cast<std::size_t>(__builtin_popcount(keep));
     if (c < stride) {
@@ -294,11 +217,11 @@ JAMLINES_AVX512_END
 #endif
 
 /// Appends to out[c..] every particle j of grid g in the cells within reach of (xi, yi,
-/// zi) with |x_ij| < r_i + r_j + skin and keep_if(j) (Domains: with its domain test). Returns the new count
+/// zi) with |x_ij| < r_i + r_j + skin and j < keep_if.below. Returns the new count
 /// (which may exceed `stride`: the caller grows the lists and tries again). Rows of x
 /// cells are scanned as one range of slots (a cell holds about one particle, so the
 /// per-cell bookkeeping cost more than the distance tests).
-template <bool Periodic, bool Domains>
+template <bool Periodic>
 std::size_t search_in(const CellGrid& g, const MinimumImage& mi, double xi, double yi, double zi, double ri,
                       double reach_cut, double skin, const Keep& keep_if, std::uint32_t* out, std::size_t c,
                       std::size_t stride) {
@@ -335,7 +258,7 @@ std::size_t search_in(const CellGrid& g, const MinimumImage& mi, double xi, doub
         const std::uint32_t q0 = g.first_slot(rlo[u], sy.cell[b], sz.cell[a]);
         const std::uint32_t e = g.end_slot(rhi[u], sy.cell[b], sz.cell[a]);
 #if defined(__AVX512F__) && defined(__AVX512VL__)
-        c = scan_slots_avx512<Periodic, Domains>(g, mi, q0, e, xi, yi, zi, ri, skin, keep_if, out, c, stride);
+        c = scan_slots_avx512<Periodic>(g, mi, q0, e, xi, yi, zi, ri, skin, keep_if, out, c, stride);
 #else
         for (std::uint32_t q = q0; q < e; ++q) {
           const std::uint32_t j = g.index(q);
@@ -349,7 +272,7 @@ std::size_t search_in(const CellGrid& g, const MinimumImage& mi, double xi, doub
           // and searches again).
           std::uint32_t* dst = c < stride ? out + c : &scratch;
           *dst = j;
-          const bool index_ok = Domains ? keep_if(j) : j < keep_if.below;
+          const bool index_ok = j < keep_if.below;
           c += (dx * dx + dy * dy + dz * dz < rc * rc) & index_ok ? 1u : 0u;
         }
 #endif
@@ -362,14 +285,13 @@ std::size_t search_in(const CellGrid& g, const MinimumImage& mi, double xi, doub
 /// then every candidate within its cutoff (<= reach_cut) is its own nearest image, and any
 /// other image is farther than the cutoff either way, so the list is the same (the
 /// minimum image took ~8 % of a run).
-template <bool Domains = false>
 std::size_t search(const CellGrid& g, const MinimumImage& mi, double xi, double yi, double zi, double ri,
                    double reach_cut, double skin, const Keep& keep_if, std::uint32_t* out, std::size_t c,
                    std::size_t stride) {
   const bool interior = xi >= reach_cut && xi <= mi.lx - reach_cut && yi >= reach_cut && yi <= mi.ly - reach_cut &&
                         zi >= reach_cut && zi <= mi.lz - reach_cut;
-  return interior ? search_in<false, Domains>(g, mi, xi, yi, zi, ri, reach_cut, skin, keep_if, out, c, stride)
-                  : search_in<true, Domains>(g, mi, xi, yi, zi, ri, reach_cut, skin, keep_if, out, c, stride);
+  return interior ? search_in<false>(g, mi, xi, yi, zi, ri, reach_cut, skin, keep_if, out, c, stride)
+                  : search_in<true>(g, mi, xi, yi, zi, ri, reach_cut, skin, keep_if, out, c, stride);
 }
 
 /// Sorts a short list of distinct indices by rank: each element's place is the number of
@@ -411,15 +333,14 @@ std::size_t NeighborList::fill(const Particles& p, const Box& box) {
   for (std::size_t i = 0; i < n; ++i) cnt[i] = 0;
 
   if (from_large) {
-    // Each large i writes itself into the lists of its small partners; the slot order is
-    // arbitrary (atomic), the sort below makes the lists deterministic.
+    // Each large i writes itself into the lists of its small partners; the sort below
+    // puts each list in index order.
     const CellGrid& g = grid_[1];
     const double reach_cut = rmax_[0] + rmax_[1] + skin;
-#pragma omp parallel for num_threads(threads_) schedule(dynamic, 4)
     for (std::size_t i = 0; i < nl; ++i) {
       // The same search as from the small side (culled stencil, 8 candidates per vector),
-      // into a per-thread scratch list; then i goes into each partner's list.
-      thread_local std::vector<std::uint32_t> found(256);
+      // into a scratch list; then i goes into each partner's list.
+      std::vector<std::uint32_t>& found = found_;
       const double xi = x[i], yi = y[i], zi = z[i], ri = rad[i];
       std::size_t m;
       while ((m = search(g, mi, xi, yi, zi, ri, reach_cut, skin, Keep{}, found.data(), 0, found.size())) >
@@ -427,13 +348,12 @@ std::size_t NeighborList::fill(const Particles& p, const Box& box) {
         found.resize(2 * m);
       for (std::size_t k = 0; k < m; ++k) {
         const std::uint32_t j = found[k];
-        const std::uint32_t slot = std::atomic_ref<std::uint32_t>(cnt[j]).fetch_add(1, std::memory_order_relaxed);
+        const std::uint32_t slot = cnt[j]++;
         if (slot < stride) nb[j * stride + slot] = static_cast<std::uint32_t>(i);
       }
     }
   }
 
-#pragma omp parallel for num_threads(threads_) schedule(dynamic, 64) reduction(max : need)
   for (std::size_t i = 0; i < n; ++i) {
     const bool small = i >= nl;
     const double xi = x[i], yi = y[i], zi = z[i], ri = rad[i];
@@ -451,198 +371,6 @@ std::size_t NeighborList::fill(const Particles& p, const Box& box) {
     if (c <= stride) sort_short(out, c);  // sorted by j: force sums independent of the build
     need = std::max(need, c);
   }
-  return need;
-}
-
-std::size_t NeighborList::fill_domains(const Particles& p, const Box& box) {
-  // Domain d's rows are written by its own thread only, except through the outboxes: a
-  // large-small pair across two domains is found by one side's search only (the side the
-  // cost model picked), which keeps it in its own row and posts it to the other domain,
-  // whose thread appends it after a barrier. Like pairs across domains are found by both
-  // searches (the distance test is symmetric to the bit), each keeping it.
-  const std::size_t n = p.size(), nd = domains();
-  const double* __restrict x = p.x.data();
-  const double* __restrict y = p.y.data();
-  const double* __restrict z = p.z.data();
-  const double* __restrict rad = p.radius.data();
-  const MinimumImage mi(box);
-  const double skin = skin_;
-  std::uint32_t* __restrict nb = dnb_.data();
-  std::uint32_t* __restrict cnt = dcount_.data();
-  std::uint32_t* __restrict dom = domain_of_.data();
-  std::uint32_t* __restrict slot = slot_.data();
-  const std::size_t stride = dstride_;
-  const bool from_large = ls_from_large_;
-  const auto n32 = static_cast<std::uint32_t>(n);
-  thread_need_.assign(static_cast<std::size_t>(threads_), 0);
-  thread_pairs_.assign(static_cast<std::size_t>(threads_), 0);
-  // Appends entry e to row r (counting past the stride: the caller grows the rows).
-  auto append = [&](std::uint32_t r, std::uint32_t e) {
-    const std::uint32_t k = cnt[r]++;
-    if (k < stride) nb[static_cast<std::size_t>(r) * stride + k] = e;
-  };
-#pragma omp parallel num_threads(threads_)
-  {
-    const auto nt = static_cast<std::size_t>(omp_get_num_threads());
-    const auto tid = static_cast<std::size_t>(omp_get_thread_num());
-    const std::size_t* bl = range_[0].data();  // domain d: large [bl, el), small [bs, es)
-    const std::size_t* el = range_[1].data();
-    const std::size_t* bs = range_[2].data();
-    const std::size_t* es = range_[3].data();
-    auto own = [&](std::size_t d) {
-      Keep k;
-      k.b0 = static_cast<std::uint32_t>(bl[d]), k.w0 = static_cast<std::uint32_t>(el[d] - bl[d]);
-      k.b1 = static_cast<std::uint32_t>(bs[d]), k.w1 = static_cast<std::uint32_t>(es[d] - bs[d]);
-      return k;
-    };
-    for (std::size_t d = tid; d < nd; d += nt) {
-      for (std::size_t i = bl[d]; i < el[d]; ++i) dom[i] = static_cast<std::uint32_t>(d), cnt[i] = 0;
-      for (std::size_t i = bs[d]; i < es[d]; ++i) dom[i] = static_cast<std::uint32_t>(d), cnt[i] = 0;
-      for (std::size_t to = 0; to < nd; ++to) outbox_[d * nd + to].clear();
-    }
-#pragma omp barrier
-    thread_local std::vector<std::uint32_t> found(256);
-    // Large-small pairs from the large side: i into its own small partners' rows, a partner
-    // in another domain into i's row and posted to that domain.
-    if (from_large)
-      for (std::size_t d = tid; d < nd; d += nt)
-        for (std::size_t i = bl[d]; i < el[d]; ++i) {
-          std::size_t m;
-          while ((m = search(grid_[1], mi, x[i], y[i], z[i], rad[i], rmax_[0] + rmax_[1] + skin, skin, Keep{},
-                             found.data(), 0, found.size())) > found.size())
-            found.resize(2 * m);
-          const auto ii = static_cast<std::uint32_t>(i);
-          for (std::size_t k = 0; k < m; ++k) {
-            const std::uint32_t j = found[k];
-            if (dom[j] == d) {
-              append(j, ii);
-            } else {
-              append(ii, j);
-              outbox_[d * nd + dom[j]].emplace_back(j, ii);
-            }
-          }
-        }
-    // The searches of every own particle: like partners below it or in another domain;
-    // large partners of a small one (all below it) from the small side.
-    for (std::size_t d = tid; d < nd; d += nt) {
-      Keep keep = own(d);
-      for (int sp = 0; sp < 2; ++sp)
-        for (std::size_t i = sp == 0 ? bl[d] : bs[d]; i < (sp == 0 ? el[d] : es[d]); ++i) {
-          const double xi = x[i], yi = y[i], zi = z[i], ri = rad[i];
-          const auto ii = static_cast<std::uint32_t>(i);
-          std::uint32_t* out = nb + i * stride;
-          std::size_t c = cnt[i];
-          keep.below = ii;
-          if (sp == 0) {
-            c = search<true>(grid_[0], mi, xi, yi, zi, ri, ri + rmax_[0] + skin, skin, keep, out, c, stride);  // LL
-          } else {
-            if (has_[0] && !from_large) {  // LS
-              const std::size_t c0 = c;
-              c = search(grid_[0], mi, xi, yi, zi, ri, ri + rmax_[0] + skin, skin, Keep{}, out, c, stride);
-              for (std::size_t k = c0; k < std::min(c, stride); ++k)
-                if (dom[out[k]] != d) outbox_[d * nd + dom[out[k]]].emplace_back(out[k], ii);
-            }
-            c = search<true>(grid_[1], mi, xi, yi, zi, ri, ri + rmax_[1] + skin, skin, keep, out, c, stride);  // SS
-          }
-          cnt[i] = static_cast<std::uint32_t>(c);
-        }
-    }
-#pragma omp barrier
-    // The posted pairs; then every row sorted by partner (force sums independent of the
-    // build), its owner marked as exported if it has a partner in another domain.
-    std::size_t need = 0, pairs = 0;
-    for (std::size_t d = tid; d < nd; d += nt) {
-      for (std::size_t from = 0; from < nd; ++from)
-        if (from != d)
-          for (const auto& [r, e] : outbox_[from * nd + d]) append(r, e);
-      for (int sp = 0; sp < 2; ++sp)
-        for (std::size_t i = sp == 0 ? bl[d] : bs[d]; i < (sp == 0 ? el[d] : es[d]); ++i) {
-          const std::size_t c = cnt[i];
-          need = std::max(need, c);
-          if (c > stride) continue;
-          std::uint32_t* row = nb + i * stride;
-          sort_short(row, c);
-          std::uint32_t foreign = 0;
-          for (std::size_t k = 0; k < c; ++k) foreign += dom[row[k]] != d ? 1u : 0u;
-          slot[i] = foreign > 0 ? 1u : 0u;
-          pairs += 2 * (c - foreign) + foreign;  // own pairs once, cross pairs on both sides
-        }
-    }
-    thread_need_[tid] = need;
-    thread_pairs_[tid] = pairs;
-#pragma omp barrier
-    std::size_t all_need = 0;
-    for (std::size_t t = 0; t < nt; ++t) all_need = std::max(all_need, thread_need_[t]);
-    if (all_need <= stride) {  // else the caller grows the rows and fills again
-      // Ghost slots: each domain's exported particles in index order, after those of the
-      // domains before it.
-      for (std::size_t d = tid; d < nd; d += nt) {
-        exports_[d].clear();
-        for (int sp = 0; sp < 2; ++sp)
-          for (std::size_t i = sp == 0 ? bl[d] : bs[d]; i < (sp == 0 ? el[d] : es[d]); ++i)
-            if (slot[i] != 0u) exports_[d].push_back(static_cast<std::uint32_t>(i));
-      }
-#pragma omp barrier
-      std::size_t off = 0;
-      for (std::size_t d = 0; d < nd; ++d) {
-        if (d % nt == tid) {
-          goff_[d] = off;
-          const auto& ex = exports_[d];
-          for (std::size_t k = 0; k < ex.size(); ++k) {
-            slot[ex[k]] = static_cast<std::uint32_t>(off + k);
-            ghost_of_[off + k] = ex[k];
-          }
-        }
-        off += exports_[d].size();
-      }
-#pragma omp barrier
-      // The rows take the half list's form: the partners above i (all in other domains,
-      // the sorted row's tail) move to ghost rows of theirs; a partner below i in another
-      // domain becomes its ghost slot, in place (the row stays in the partners' order).
-      for (std::size_t d = tid; d < nd; d += nt) {
-        std::vector<std::uint64_t>& gp = gpairs_[d];
-        gp.clear();
-        for (int sp = 0; sp < 2; ++sp)
-          for (std::size_t i = sp == 0 ? bl[d] : bs[d]; i < (sp == 0 ? el[d] : es[d]); ++i) {
-            std::uint32_t* row = nb + i * stride;
-            std::uint32_t below = cnt[i];
-            while (below > 0 && row[below - 1] > i) --below;
-            for (std::uint32_t k = below; k < cnt[i]; ++k)
-              gp.push_back(static_cast<std::uint64_t>(row[k]) << 32 | static_cast<std::uint64_t>(i));
-            cnt[i] = below;
-            for (std::uint32_t k = 0; k < below; ++k)
-              if (dom[row[k]] != d) row[k] = n32 + slot[row[k]];
-          }
-        // Ghost rows: by owner, each in ascending partner order (i ascended above).
-        std::sort(gp.begin(), gp.end());
-        std::vector<std::uint32_t>& g = gnb_[d];
-        g.resize(gp.size());
-        for (std::size_t k = 0; k < gp.size(); ++k) g[k] = static_cast<std::uint32_t>(gp[k] & 0xffffffffu);
-        // The traversal: own rows and ghost rows merged by the index they belong to.
-        std::vector<Row>& rows = rows_[d];
-        rows.clear();
-        std::size_t k = 0;
-        auto ghost_rows_below = [&](std::size_t limit) {
-          while (k < gp.size() && (gp[k] >> 32) < limit) {
-            const auto owner = static_cast<std::uint32_t>(gp[k] >> 32);
-            const std::size_t k0 = k;
-            while (k < gp.size() && (gp[k] >> 32) == owner) ++k;
-            rows.push_back(Row{n32 + slot[owner], static_cast<std::uint32_t>(k - k0), g.data() + k0});
-          }
-        };
-        for (int sp = 0; sp < 2; ++sp)
-          for (std::size_t i = sp == 0 ? bl[d] : bs[d]; i < (sp == 0 ? el[d] : es[d]); ++i) {
-            ghost_rows_below(i);
-            rows.push_back(Row{static_cast<std::uint32_t>(i), cnt[i], nb + i * stride});
-          }
-        ghost_rows_below(n);
-      }
-      if (tid == 0) nghost_ = off;
-    }
-  }
-  std::size_t need = 0, pairs = 0;
-  for (std::size_t t = 0; t < thread_need_.size(); ++t) need = std::max(need, thread_need_[t]), pairs += thread_pairs_[t];
-  pairs_ = pairs / 2;
   return need;
 }
 

@@ -26,16 +26,15 @@ struct Observables {
 /// shifted once by an edge where |l_a| > L_a / 2 (what Box::minimum_image gives for wrapped
 /// positions) and |l| = sqrt(l_x^2 + l_y^2 + l_z^2), the same arithmetic the analysis uses
 /// on the snapshot, so that both pressures agree to round-off of the sum. The sums run in
-/// `chunks` fixed index ranges added in order (OpenMP): reproducible for a thread count.
+/// index order.
 /// `list` supplies candidate pairs (it must be complete for these positions: the
 /// integrator's list is). d(alpha)/dt = -(v_i - v_j + rate l) . n, as in the force loop.
 Observables compute_observables(const Box& box, const std::vector<Vec3>& position, const std::vector<Vec3>& velocity,
                                 const std::vector<double>& radius, const std::vector<double>& mass,
-                                const NeighborList& list, const ContactModel::Params& model, double strain_rate,
-                                int chunks = 1);
+                                const NeighborList& list, const ContactModel::Params& model, double strain_rate);
 /// The same from the integrator's own arrays (positions in [0, L]), without copies: for
 /// the trace, whose samples are not snapshots and need no agreement with a file.
 Observables compute_observables(const Box& box, const Particles& particles, const NeighborList& list,
-                                const ContactModel::Params& model, double strain_rate, int chunks = 1);
+                                const ContactModel::Params& model, double strain_rate);
 
 }  // namespace jamlines::producer

@@ -1,11 +1,10 @@
-// pair_forces: the contact force loop over one thread domain's rows (own rows and ghost
-// rows, in the half list's order: neighbor_list.hpp), one force buffer per domain.
+// pair_forces: the contact force loop over the half list's rows (neighbor_list.hpp) or the
+// near list's chunks (near_list.hpp), in the same order of additions either way.
 #include "producer/pair_forces.hpp"
 
 #include <cmath>
 #include <cstring>
 #include <type_traits>
-#include <omp.h>
 
 #include "producer/avx512_lanes.hpp"
 #include "producer/near_list.hpp"
@@ -31,8 +30,8 @@ inline void store(Packed4& p, v4d a) { std::memcpy(p.v, &a, sizeof a); }
 /// Touching pairs of a batch of particles, as columns: the force pass runs over them as
 /// vectors (8 pairs per AVX-512 instruction). A particle has only 2-4 touching pairs in
 /// its half list, too few for a vector; a batch collects ~256 over consecutive particles.
-/// One per thread (thread_local), grown when a longer list needs it: no allocation in the
-/// step loop.
+/// One for the process (the producer runs one thread), grown when a longer list needs it:
+/// no allocation in the step loop.
 struct TouchBatch {
   static constexpr std::size_t kLanes = 8;
   static constexpr std::size_t kTarget = 256;  // pairs that trigger the force pass
@@ -282,7 +281,6 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
                   ContactSums* __restrict row_sums) {
   const std::size_t m = b.pairs;
   if (m == 0) return;
-  const std::size_t n = in.n;
   relative_velocities(in.velocity, b, m);
   const double rate = in.strain_rate;
   const double* __restrict bx = b.dx.data();
@@ -319,8 +317,7 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
     if constexpr (Observe) oal[q] = coincident ? 0.0 : alpha, ofn[q] = fn, orr[q] = r;  // coincident: not in the sums
   }
   // The direction (1, 0, 0) above is from the smaller index to the larger: every pair is
-  // computed from its larger index, in an own row or in a ghost row (neighbor_list.hpp),
-  // so both sides of a pair across two domains agree.
+  // computed in the row of its larger index (neighbor_list.hpp).
   pack_forces(b, m);
   const Packed4* __restrict F = b.f4.data();
   std::size_t q = 0;
@@ -346,31 +343,27 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
       store(out[j], load(out[j]) - f);
     }
     store(out[i], load(out[i]) + fi);
-    // A pair is counted in the row of its larger index, as in the half list: the own row
-    // (a ghost row, owner n + s, is the other side of pairs counted there).
-    if constexpr (Observe)
-      if (i < n) row_sums[i] = rs;
+    if constexpr (Observe) row_sums[i] = rs;  // a pair is counted in the row of its larger index
   }
   b.pairs = 0;
   b.owners = 0;
 }
 
-/// Domain d's rows (NeighborList::rows: own rows and ghost rows, in ascending index of the
-/// particle they belong to).
+/// The half list's rows, in index order.
 template <class Model, bool Observe>
-void pair_loop(const PairForceInput& in, const NeighborList& list, const typename Model::Params& prm, std::size_t d,
+void pair_loop(const PairForceInput& in, const NeighborList& list, const typename Model::Params& prm,
                Packed4* __restrict out, ContactSums* __restrict row_sums) {
-  thread_local TouchBatch batch;
+  static TouchBatch batch;
   TouchBatch& b = batch;
-  b.reserve(list.domain_stride());
+  b.reserve(list.stride());
   b.pairs = b.owners = 0;
   const Vec3& e = in.box.edges();
   const v4d L = {e[0], e[1], e[2], 0.0};
   const v4d H = {0.5 * e[0], 0.5 * e[1], 0.5 * e[2], 1e300};
   const Packed4* __restrict P = in.position;
-  for (const NeighborList::Row& row : list.rows(d)) {
-    // Interior owners (most of them) need no minimum image.
-    const std::uint32_t ii = row.owner;
+  for (std::size_t i = 0; i < in.n; ++i) {
+    // Interior particles (most of them) need no minimum image.
+    const auto ii = static_cast<std::uint32_t>(i);
     const double c = P[ii].v[3] + in.r_max + in.touch_margin;
     const double* x = P[ii].v;
     const bool interior = x[0] >= c && x[0] <= e[0] - c && x[1] >= c && x[1] <= e[1] - c && x[2] >= c &&
@@ -378,14 +371,14 @@ void pair_loop(const PairForceInput& in, const NeighborList& list, const typenam
 #if defined(__AVX512F__) && defined(__AVX512VL__)
     (void)L, (void)H;
     if (interior)
-      collect_avx512<false>(in, e, ii, row.partners, row.count, b);
+      collect_avx512<false>(in, e, ii, list.neighbors(i), list.count(i), b);
     else
-      collect_avx512<true>(in, e, ii, row.partners, row.count, b);
+      collect_avx512<true>(in, e, ii, list.neighbors(i), list.count(i), b);
 #else
     if (interior)
-      collect<false>(in, L, H, ii, row.partners, row.count, b);
+      collect<false>(in, L, H, ii, list.neighbors(i), list.count(i), b);
     else
-      collect<true>(in, L, H, ii, row.partners, row.count, b);
+      collect<true>(in, L, H, ii, list.neighbors(i), list.count(i), b);
 #endif
     if (b.pairs >= TouchBatch::kTarget || b.owners == TouchBatch::kTarget)
       flush<Model, Observe>(in, prm, b, out, row_sums);
@@ -424,16 +417,14 @@ inline __m512d normal_force_lanes(const ContactModel::Params& p, __m512d alpha, 
 /// started at +0 is never -0), so every force and sum has the bits of the batched loop.
 template <bool Observe>
 inline void near_chunk_avx512(const PairForceInput& in, const ContactModel::Params& prm, const NearList& near,
-                              std::size_t d, std::size_t c, TouchBatch& b, Packed4* __restrict out,
-                              ContactSums* __restrict row_sums) {
-  const std::vector<std::uint32_t>& ends = near.chunk_ends(d);
+                              std::size_t c, TouchBatch& b, Packed4* __restrict out, ContactSums* __restrict row_sums) {
+  const std::vector<std::uint32_t>& ends = near.chunk_ends();
   const std::size_t begin = c == 0 ? 0 : ends[c - 1], end = ends[c];
-  const std::uint32_t* __restrict own = near.owner(d);
-  const std::uint32_t* __restrict par = near.partner(d);
+  const std::uint32_t* __restrict own = near.owner();
+  const std::uint32_t* __restrict par = near.partner();
   const double* pos = in.position[0].v;
   const double* vel = in.velocity[0].v;
   const Vec3& e = in.box.edges();
-  const std::size_t n = in.n;
   const __m512d margin = _mm512_set1_pd(in.touch_margin), rate = _mm512_set1_pd(in.strain_rate);
   const __m512d lx = _mm512_set1_pd(e[0]), ly = _mm512_set1_pd(e[1]), lz = _mm512_set1_pd(e[2]);
   const __m512d hx = _mm512_set1_pd(0.5 * e[0]), hy = _mm512_set1_pd(0.5 * e[1]), hz = _mm512_set1_pd(0.5 * e[2]);
@@ -482,9 +473,9 @@ inline void near_chunk_avx512(const PairForceInput& in, const ContactModel::Para
     }
   }
   // Pass 3 as in flush(), over the chunk's owners.
-  const std::uint32_t* __restrict seg_owner = near.segment_owner(d);
-  const std::uint32_t* __restrict seg_end = near.segment_end(d);
-  const std::vector<std::uint32_t>& seg_ends = near.chunk_segment_ends(d);
+  const std::uint32_t* __restrict seg_owner = near.segment_owner();
+  const std::uint32_t* __restrict seg_end = near.segment_end();
+  const std::vector<std::uint32_t>& seg_ends = near.chunk_segment_ends();
   const std::size_t s0 = c == 0 ? 0 : seg_ends[c - 1], s1 = seg_ends[c];
   const Packed4* __restrict F = b.f4.data() - begin;
   std::size_t q = begin;
@@ -510,35 +501,33 @@ inline void near_chunk_avx512(const PairForceInput& in, const ContactModel::Para
       store(out[j], load(out[j]) - f);
     }
     store(out[i], load(out[i]) + fi);
-    if constexpr (Observe)
-      if (i < n) row_sums[i] = rs;  // flush()'s rule: counted in the own row
+    if constexpr (Observe) row_sums[i] = rs;  // flush()'s rule: counted in the row of the larger index
   }
 }
 JAMLINES_AVX512_END
 #endif
 
-/// pair_loop() over domain d's near list instead, chunk by chunk: with AVX-512 each chunk
+/// pair_loop() over the near list instead, chunk by chunk: with AVX-512 each chunk
 /// in one pass (near_chunk_avx512), otherwise pass 1 over the chunk into a batch and
 /// flush(). Chunks end at particle boundaries, as pair_loop's flushes do, so each out[]
 /// record sees the same sequence of additions.
 template <class Model, bool Observe>
 void pair_loop_near(const PairForceInput& in, const NeighborList& list, const NearList& near,
-                    const typename Model::Params& prm, std::size_t d, Packed4* __restrict out,
-                    ContactSums* __restrict row_sums) {
+                    const typename Model::Params& prm, Packed4* __restrict out, ContactSums* __restrict row_sums) {
   static_assert(NearList::kChunkPairs <= TouchBatch::kTarget, "a chunk must fit a batch");
-  thread_local TouchBatch batch;
+  static TouchBatch batch;
   TouchBatch& b = batch;
-  b.reserve(list.domain_stride());
+  b.reserve(list.stride());
   b.pairs = b.owners = 0;
   const Vec3& e = in.box.edges();
-  const std::uint32_t* own = near.owner(d);
-  const std::uint32_t* par = near.partner(d);
-  const std::vector<std::uint32_t>& ends = near.chunk_ends(d);
+  const std::uint32_t* own = near.owner();
+  const std::uint32_t* par = near.partner();
+  const std::vector<std::uint32_t>& ends = near.chunk_ends();
   for (std::size_t c = 0; c < ends.size(); ++c) {
     const std::size_t begin = c == 0 ? 0 : ends[c - 1], end = ends[c];
 #if defined(__AVX512F__) && defined(__AVX512VL__)
     if constexpr (std::is_same_v<Model, ContactModel>) {  // the evaluator the one-pass kernel spells out
-      near_chunk_avx512<Observe>(in, prm, near, d, c, b, out, row_sums);
+      near_chunk_avx512<Observe>(in, prm, near, c, b, out, row_sums);
       continue;
     }
 #endif
@@ -551,47 +540,25 @@ void pair_loop_near(const PairForceInput& in, const NeighborList& list, const Ne
 
 }  // namespace
 
-void contact_forces_domain(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
-                           std::size_t d, Packed4Array& out, ContactSums* row_sums, const NearList* near,
-                           bool own_zeroed) {
-  for (int sp = 0; sp < 2; ++sp) {
-    std::size_t begin, end;
-    list.range(d, sp, begin, end);
-    if (!own_zeroed) std::memset(static_cast<void*>(out.data() + begin), 0, (end - begin) * sizeof(Packed4));
-    // A row without touching pairs writes no sums.
-    if (row_sums) std::fill(row_sums + begin, row_sums + end, ContactSums{});
-  }
-  std::memset(static_cast<void*>(out.data() + in.n), 0, list.ghosts() * sizeof(Packed4));
+void contact_forces_rows(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
+                         Packed4* out, ContactSums* row_sums, const NearList* near, bool zeroed) {
+  if (!zeroed) std::memset(static_cast<void*>(out), 0, in.n * sizeof(Packed4));
+  if (row_sums) std::fill(row_sums, row_sums + in.n, ContactSums{});  // a row without touching pairs writes none
   if (near) {
     if (row_sums)
-      pair_loop_near<ContactModel, true>(in, list, *near, model, d, out.data(), row_sums);
+      pair_loop_near<ContactModel, true>(in, list, *near, model, out, row_sums);
     else
-      pair_loop_near<ContactModel, false>(in, list, *near, model, d, out.data(), nullptr);
+      pair_loop_near<ContactModel, false>(in, list, *near, model, out, nullptr);
   } else if (row_sums) {
-    pair_loop<ContactModel, true>(in, list, model, d, out.data(), row_sums);
+    pair_loop<ContactModel, true>(in, list, model, out, row_sums);
   } else {
-    pair_loop<ContactModel, false>(in, list, model, d, out.data(), nullptr);
+    pair_loop<ContactModel, false>(in, list, model, out, nullptr);
   }
-}
-
-void prepare_force_buffers(std::size_t records, std::size_t domains, std::vector<Packed4Array>& out) {
-  const std::size_t nd = domains < 1 ? 1 : domains;
-  if (out.size() != nd) out.resize(nd);
-  // Grow only, with headroom, and zero only what is new. The ghost count changes at every
-  // list rebuild: an exact reallocation (or a full zeroing) each time cost the caller's
-  // serial section ~13000 page faults a run at N = 6000 on 2 threads (perf -e page-faults).
-  // Entries past a domain's own particles and ghost slots are never written, so they stay
-  // zero; the slots past `records` are not read.
-  for (auto& o : out)
-    if (o.size() < records) {
-      if (o.capacity() < records) o.reserve(records + records / 8);
-      o.resize(records, Packed4{});
-    }
 }
 
 ContactSums sum_rows(const ContactSums* row_sums, std::size_t n) {
   ContactSums sums;
-  for (std::size_t i = 0; i < n; ++i) {  // index order: the same bits for every split
+  for (std::size_t i = 0; i < n; ++i) {  // index order
     const ContactSums& s = row_sums[i];
     sums.potential_energy += s.potential_energy;
     sums.virial += s.virial;
@@ -602,44 +569,11 @@ ContactSums sum_rows(const ContactSums* row_sums, std::size_t n) {
 }
 
 void contact_forces(const PairForceInput& in, const NeighborList& list, const ContactModel::Params& model,
-                    std::vector<Packed4Array>& out, ContactSums* sums, const NearList* near) {
-  const std::size_t nd = list.domains();
-  prepare_force_buffers(in.n + list.ghosts(), nd, out);
-  for (auto& o : out) std::fill(o.begin(), o.end(), Packed4{});  // zero on the other domains' particles
+                    Packed4Array& out, ContactSums* sums, const NearList* near) {
+  out.resize(in.n);
   std::vector<ContactSums> rows(sums ? in.n : 0);
-  ContactSums* const row_sums = sums ? rows.data() : nullptr;
-  if (nd == 1) {
-    contact_forces_domain(in, list, model, 0, out[0], row_sums, near);
-  } else {
-#pragma omp parallel num_threads(static_cast<int>(nd))
-    {
-      const auto nt = static_cast<std::size_t>(omp_get_num_threads());
-      for (std::size_t d = static_cast<std::size_t>(omp_get_thread_num()); d < nd; d += nt)
-        contact_forces_domain(in, list, model, d, out[d], row_sums, near);
-    }
-  }
-  if (sums) *sums = sum_rows(row_sums, in.n);
-}
-
-void copy_ghosts(const NeighborList& list, std::size_t d, std::size_t n, Packed4* records) {
-  if (list.domains() < 2) return;  // one domain: no ghosts
-  const std::vector<std::uint32_t>& ex = list.exports(d);
-  Packed4* __restrict dst = records + n + list.ghost_offset(d);
-  const Packed4* __restrict src = records;
-  const std::size_t m = ex.size();
-  for (std::size_t k = 0; k < m; ++k) dst[k] = src[ex[k]];
-}
-
-void prefetch_ghosts(const NeighborList& list, std::size_t d, std::size_t n, const Packed4* records) {
-  if (list.domains() < 2) return;
-  const char* a = reinterpret_cast<const char*>(records + n + list.ghost_offset(d));
-  const std::size_t bytes = list.exports(d).size() * sizeof(Packed4);
-  for (std::size_t o = 0; o < bytes; o += 64) __builtin_prefetch(a + o, 0, 3);
-}
-
-void fill_ghosts(const NeighborList& list, std::size_t n, Packed4Array& records) {
-  records.resize(n + list.ghosts());
-  for (std::size_t d = 0; d < list.domains(); ++d) copy_ghosts(list, d, n, records.data());
+  contact_forces_rows(in, list, model, out.data(), sums ? rows.data() : nullptr, near, false);
+  if (sums) *sums = sum_rows(rows.data(), in.n);
 }
 
 }  // namespace jamlines::producer

@@ -168,7 +168,7 @@ void QuasistaticRun::record(const QuasistaticState& st, const FireResult& r, boo
   std::vector<Vec3> pos(p_.size()), vel(p_.size(), Vec3{0.0, 0.0, 0.0});
   for (std::size_t i = 0; i < p_.size(); ++i) pos[i] = box.wrap(p_.position(i));
   const Observables ob =
-      compute_observables(box, pos, vel, p_.radius, p_.mass, forces_.list(), s_.contact, 0.0, 1);
+      compute_observables(box, pos, vel, p_.radius, p_.mass, forces_.list(), s_.contact, 0.0);
   std::map<std::string, double> values = {{"volume_fraction", ob.volume_fraction},
                                           {"kinetic_energy", 0.0},
                                           {"potential_energy", ob.potential_energy},

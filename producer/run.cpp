@@ -9,7 +9,6 @@
 #include <fmt/core.h>
 #include <memory>
 #include <numbers>
-#include <omp.h>
 #include <optional>
 
 #include "formats/h5md_writer.hpp"
@@ -29,16 +28,6 @@ namespace jamlines::producer {
 
 namespace {
 
-/// With threads > 1, the domains' shares of the last list build and how often the
-/// balancer changed them (domain_balance.hpp), for the summary line.
-std::string domain_note(const Dynamics& d) {
-  const std::vector<double>& sh = d.list().shares();
-  if (sh.size() < 2) return {};
-  std::string s = "; domain shares";
-  for (std::size_t k = 0; k < sh.size(); ++k) s += fmt::format("{}{:.3f}", k == 0 ? " " : "/", sh[k]);
-  return s + fmt::format(" ({} changes this session)", d.balancer().changes());
-}
-
 /// The written state: positions wrapped with Box::wrap, as the analysis will read them.
 struct Snapshot {
   std::vector<Vec3> position, velocity;
@@ -50,17 +39,6 @@ struct Snapshot {
       position[i] = box.wrap(p.position(i));
       velocity[i] = p.velocity(i);
     }
-  }
-  /// The filled state in the particles' own order: order[k] is the own index of entry k
-  /// (Dynamics::order(); empty: the same order).
-  void in_own_order(const std::vector<std::uint32_t>& order, std::vector<Vec3>& pos, std::vector<Vec3>& vel) const {
-    if (order.empty()) {
-      pos = position, vel = velocity;
-      return;
-    }
-    pos.resize(position.size());
-    vel.resize(velocity.size());
-    for (std::size_t k = 0; k < order.size(); ++k) pos[order[k]] = position[k], vel[order[k]] = velocity[k];
   }
 };
 
@@ -160,8 +138,6 @@ DynamicsParams DemRun::dynamics_params() const {
   dp.gamma_b = s_.gamma_b;
   dp.skin = s_.skin;
   dp.near_shell = s_.near_shell;
-  dp.threads = o_.threads;
-  dp.balance_domains = o_.balance;
   return dp;
 }
 
@@ -185,7 +161,7 @@ void DemRun::resume() {
   load_particles(c, particles);
   Particles state = particles;
   dyn_ = std::make_unique<Dynamics>(std::move(particles), Box(c.ref_edges), dynamics_params());
-  dyn_->restore(state, c.scale, c.rate, c.order, c.dynamics_steps);
+  dyn_->restore(state, c.scale, c.rate, c.dynamics_steps);
   out_ = Recorder::reopen(o_.output, c, output_options(pr_));
   step_ = c.step;
   wall_before_ = c.wall_seconds;
@@ -199,7 +175,6 @@ void DemRun::warn() const {
 }
 
 std::int64_t DemRun::advance() {
-  // With threads > 1 the steps of one call run in one parallel region between list builds.
   std::int64_t next = step_ + 1;
   while (next < total_ && (next & 63) != 0 && next % pr_.trace_every() != 0 && !pr_.writes_frame(next)) ++next;
   boxes_.clear();
@@ -235,12 +210,10 @@ Observables DemRun::observe(bool frame, bool from_step) {
     ob.contacts = cs.contacts;
     return ob;
   }
-  // In the integrator's internal order, which its list indexes; the frame is written
-  // in the particles' own order (Snapshot::in_own_order).
-  const Particles& st = dyn_->state();
+  const Particles& st = dyn_->particles();
   snap_.fill(st, dyn_->box());
   return compute_observables(dyn_->box(), snap_.position, snap_.velocity, st.radius, st.mass, dyn_->list(), s_.contact,
-                             dyn_->rate(), o_.threads);
+                             dyn_->rate());
 }
 
 void DemRun::record(std::int64_t k, bool from_step) {
@@ -274,7 +247,8 @@ void DemRun::record(std::int64_t k, bool from_step) {
     f.time = t;
     f.phase = pr_.phase_of(k);
     f.box = dyn_->box();
-    snap_.in_own_order(dyn_->order(), f.position, f.velocity);
+    f.position = snap_.position;
+    f.velocity = snap_.velocity;
     f.observables = values;
     // L'/L at this step: the analysis adds the affine part rate * l to d(alpha)/dt of
     // the dashpot pressure, as the force loop does (velocities are peculiar).
@@ -314,7 +288,6 @@ void DemRun::write_checkpoint(std::int64_t k) {
   c.list_builds = builds_before_ + dyn_->list().builds();
   store_particles(dyn_->particles(), c);
   c.dynamics_steps = dyn_->steps();
-  c.order = dyn_->order();
   save_checkpoint(ckpt_, c);
 }
 
@@ -336,10 +309,10 @@ void DemRun::finish() {
   line_.end();
   const double wall = timer_.run_seconds();
   if (!o_.quiet)
-    std::fprintf(stderr, "done: %lld steps, %zu frames, %lld neighbour-list builds, %s, %.3g particle-steps/s%s\n",
+    std::fprintf(stderr, "done: %lld steps, %zu frames, %lld neighbour-list builds, %s, %.3g particle-steps/s\n",
                  static_cast<long long>(total_), out_->frames_written(),
                  static_cast<long long>(builds_before_ + dyn_->list().builds()), duration(wall).c_str(),
-                 static_cast<double>(total_) * n_particles_ / std::max(wall, 1e-9), domain_note(*dyn_).c_str());
+                 static_cast<double>(total_) * n_particles_ / std::max(wall, 1e-9));
   out_->close();
   std::error_code ec;
   std::filesystem::remove(ckpt_, ec);  // the run is complete
@@ -354,7 +327,6 @@ InstabilityError DemRun::unstable(std::int64_t k, const std::string& what, const
 }
 
 void DemRun::run() {
-  omp_set_dynamic(0);
   if (o_.resume)
     resume();
   else

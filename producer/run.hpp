@@ -39,10 +39,6 @@ struct RunOptions {
   /// Changes the speed only, never the result.
   double near_shell = 0.05;
   std::uint64_t seed = 1;
-  int threads = 1;
-  /// Split the particles between the thread domains by the threads' measured speed
-  /// (domain_balance.hpp); false: equal shares. Changes the speed only, never the result.
-  bool balance = true;
   std::string output;          ///< the H5MD file; its checkpoint is output + ".ckpt"
   /// Write a LAMMPS deck of the scene and protocol into this directory instead of simulating
   /// (lammps_deck.hpp); empty: simulate.

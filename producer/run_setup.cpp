@@ -44,16 +44,8 @@ Setup make_setup(const RunOptions& o) {
         fmt::format("--near-shell must be 0 (none) or in (0, --skin = {}), got {}", o.skin, o.near_shell));
   if (!(o.v_ini >= 0.0 && std::isfinite(o.v_ini)))
     throw std::invalid_argument(fmt::format("--v-ini must be >= 0, got {}", o.v_ini));
-  if (o.threads < 1 || o.threads > 1024)
-    throw std::invalid_argument(fmt::format("--threads must be in [1, 1024], got {}", o.threads));
   if (!(o.checkpoint_interval > 0.0)) throw std::invalid_argument("--checkpoint-interval must be > 0");
-  if (o.protocol_kind == ProtocolKind::Quasistatic) {
-    o.quasistatic.validate();
-    if (o.threads != 1)
-      throw std::invalid_argument(fmt::format(
-          "--threads {}: the quasi-static protocol runs on one thread (run several points in parallel instead)",
-          o.threads));
-  }
+  if (o.protocol_kind == ProtocolKind::Quasistatic) o.quasistatic.validate();
   Protocol protocol(o.protocol, scene, contact.dt);
   if (o.protocol_kind == ProtocolKind::Dem && protocol.max_cycle_strain_per_step() > Protocol::kMaxStrainPerStep) {
     ProtocolParams paper = o.protocol;  // the strain per step goes as 1 / time_scale once steps are many
@@ -115,7 +107,6 @@ RunInfo make_info(const RunOptions& o, const Setup& s) {
     p.set(fmt::format("e_{}", names[t]), s.contact.restitution[ti]);
   }
   p.set("seed", static_cast<std::int64_t>(o.seed));
-  p.set("threads", std::int64_t{o.threads});
   p.set("phi_ini", pp.phi_ini);
   p.set("phi0", pp.phi0);
   p.set("phimax", pp.phimax);

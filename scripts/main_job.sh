@@ -6,7 +6,8 @@
 # numbers beyond the seed spread (--dt-factor 10, --loading-fraction 0.1: the cheapest setting
 # within the tolerances of data/accuracy/speed_vs_error_cheapest.tsv), all cores. About a
 # minute on 2 cores. The summary gives each number with the seed-to-seed spread measured at
-# these settings (data/accuracy/main_job_spread.tsv).
+# these settings (data/accuracy/main_job_spread.tsv). The producer runs one thread; the
+# analysis takes every core.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-out/default}
@@ -17,7 +18,7 @@ mkdir -p "$OUT"
 
 echo "== 1/5 produce: N=2000 delta=0.41 X_S=0.3 (the paper's rate, dt = t_c/10, a fast loading half) -> $OUT/run.h5" >&2
 "$BIN/jamlines-produce" --n 2000 --delta 0.41 --xs 0.3 --seed 1 --time-scale 1 --dt-factor 10 --loading-fraction 0.1 \
-  --threads "$THREADS" -o "$OUT/run.h5" --force "$@"
+  -o "$OUT/run.h5" --force "$@"
 echo "== 2/5 series -> $OUT/series.tsv" >&2
 "$BIN/jamlines" series "$OUT/run.h5" -o "$OUT/series.tsv" --threads "$THREADS"
 echo "== 3/5 transitions -> $OUT/transitions.{txt,json}" >&2

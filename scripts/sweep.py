@@ -76,7 +76,7 @@ def main(argv=None):
     ap.add_argument("--seeds", default="1", help="seeds: '1', '1,2,3' or '1-3' (default 1)")
     ap.add_argument("--jobs", type=int, default=1,
                     help="points run at the same time (default 1): snakemake --cores JOBS x THREADS")
-    ap.add_argument("--threads", type=int, default=1, help="OpenMP threads per point (default 1)")
+    ap.add_argument("--threads", type=int, default=1, help="OpenMP threads of `jamlines series` per point (default 1; the producer runs one)")
     ap.add_argument("--out", required=True, help="sweep directory (created; reused to resume)")
     ap.add_argument("--bin", default=None, help="directory of jamlines and jamlines-produce (default ./build/bin)")
     ap.add_argument("--produce-arg", action="append", default=[], metavar="ARG",

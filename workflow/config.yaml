@@ -9,7 +9,7 @@ seeds: "1"                 # "1", "1,2,5", "1-3" or a list
 n: 200                     # particles per run (the paper: 6000)
 time_scale: 0.01           # factor on every protocol duration (1 = the paper's T ~ 12000)
 produce_args: []           # any other jamlines-produce option, e.g. ["--dt-factor=50", "--period=6000"]
-threads: 1                 # OpenMP threads of the producer and of `jamlines series` per point
+threads: 1                 # OpenMP threads of `jamlines series` per point (the producer runs one)
 bin: build/bin             # directory of jamlines and jamlines-produce (relative to where snakemake starts)
 drop_h5: false             # delete run.h5 once the point is analysed (trace.tsv and series.tsv stay)
 figures: true              # the whole-sweep figures (scripts/figures.py --sweep OUT --out OUT/figures)

@@ -30,10 +30,9 @@ TIME = "/usr/bin/time"  # Debian's GNU time (scripts/setup.sh installs it)
 STAGES = ("init", "produce", "trace", "series", "transitions", "fit", "modulus", "summary")
 
 
-def produce_command(tools, p, h5, threads):
+def produce_command(tools, p, h5):
     cmd = [tools.produce, "--n", str(p["n"]), "--delta", repr(p["delta"]), "--xs", repr(p["x_s_requested"]),
-           "--seed", str(p["seed"]), "--time-scale", repr(p["time_scale"]), "-o", h5, "--threads",
-           str(threads), "--quiet"]
+           "--seed", str(p["seed"]), "--time-scale", repr(p["time_scale"]), "-o", h5, "--quiet"]
     return cmd + list(p.get("produce_args", []))
 
 
@@ -83,16 +82,16 @@ def wall_seconds(d):
     return total
 
 
-def run_produce(d, p, tools, threads):
+def run_produce(d, p, tools):
     """Runs the producer (resuming from run.h5.ckpt when there). produce.finished, which no rule
     declares, outlives Snakemake's clean-up of a failed cluster job (it deletes every output of the
     point's group, produce.done too): a run.h5 that the same command finished is then kept, not
     simulated again."""
     files = pipeline.RunFiles(d, h5=os.path.join(d, "run.h5"))
-    base = produce_command(tools, p, files.h5, threads)
+    base = produce_command(tools, p, files.h5)
     finished = os.path.join(d, "produce.finished")
     stamp = os.path.join(d, "produce.done")
-    key = json.dumps(p, sort_keys=True) + "\n"  # the point's parameters (not the threads: same trajectory)
+    key = json.dumps(p, sort_keys=True) + "\n"  # the point's parameters
     if os.path.exists(finished) and os.path.exists(files.h5) and not os.path.exists(files.h5 + ".ckpt"):
         with open(finished) as f:
             if f.read() == key:
@@ -134,7 +133,7 @@ def run_stage(stage, d, tools, threads=1, quantity=None, drop_h5=False, point=No
         os.makedirs(d, exist_ok=True)
         write_json(os.path.join(d, "point.json"), params)
     elif stage == "produce":
-        run_produce(d, read_json(os.path.join(d, "point.json")), tools, threads)
+        run_produce(d, read_json(os.path.join(d, "point.json")), tools)
     elif stage == "trace":
         if os.path.exists(files.trace):
             os.remove(files.trace)

@@ -106,66 +106,41 @@ TEST(Checkpoint, DamagedFilesGiveAnErrorNamingTheFile) {
   EXPECT_THROW((void)load_checkpoint(path), std::runtime_error);
 }
 
-namespace {
-/// Dynamics parameters of the test scenes below (delta = 0.41, X_S = 0.3): two thread domains.
-DynamicsParams two_domains(std::int64_t n) {
-  DynamicsParams dp;
-  dp.contact = make_contact_params(scene_of(n, 0.41, 0.3), {}, 50.0);
-  dp.skin = 0.12;
-  dp.threads = 2;
-  return dp;
-}
-}  // namespace
-
 TEST(Checkpoint, RestoredDynamicsContinuesBitIdentically) {
-  // Run, save (through the file), run on across a repartition of the thread domains;
-  // restore a fresh Dynamics from the save (its neighbour list is rebuilt at another
-  // moment) and run the same steps: identical bits (two thread domains).
+  // Run, save (through the file), run on across several list builds; restore a fresh
+  // Dynamics from the save (its neighbour list is rebuilt at another moment) and run the
+  // same steps: identical bits.
   auto [p, box] = random_start(300, 0.41, 0.3, 0.5, 9, 0.3);
-  const DynamicsParams dp = two_domains(300);
-  const int saved_at = static_cast<int>(Dynamics::kRepartitionSteps) - 100, end = saved_at + 250;
+  DynamicsParams dp;
+  dp.contact = make_contact_params(scene_of(300, 0.41, 0.3), {}, 50.0);
+  dp.skin = 0.12;
+  dp.near_shell = 0.03;
+  const int saved_at = 1900, end = saved_at + 250;
   auto step = [&](Dynamics& d, int k) { d.step(1.0 - 1e-6 * k, 1.0 - 1e-6 * (k - 0.5), -1e-6 / dp.contact.dt); };
   Particles start = p;
   Dynamics a(std::move(p), box, dp);
-  ASSERT_FALSE(a.order().empty());
   for (int k = 0; k < saved_at; ++k) step(a, k);
-  const std::vector<std::uint32_t> order_before = a.order();
   Checkpoint c;
   store_particles(a.particles(), c);
-  c.order = a.order();
   c.dynamics_steps = a.steps();
   const std::string path = temp_path("restore");
   save_checkpoint(path, c);
   const double scale = a.scale(), rate = a.rate();
+  const std::int64_t builds = a.list().builds();
   for (int k = saved_at; k < end; ++k) step(a, k);
-  EXPECT_NE(a.order(), order_before) << "no repartition between the save and the end";
+  EXPECT_GT(a.list().builds(), builds) << "no list build between the save and the end";
 
   const Checkpoint r = load_checkpoint(path);
   std::filesystem::remove(path);
   Dynamics b(std::move(start), box, dp);
   Particles state = b.particles();
   load_particles(r, state);
-  b.restore(state, scale, rate, r.order, r.dynamics_steps);
+  b.restore(state, scale, rate, r.dynamics_steps);
+  EXPECT_EQ(b.steps(), saved_at);
   for (int k = saved_at; k < end; ++k) step(b, k);
   for (std::size_t i = 0; i < 300; ++i) {
     ASSERT_EQ(a.particles().x[i], b.particles().x[i]) << i;
     ASSERT_EQ(a.particles().vy[i], b.particles().vy[i]) << i;
     ASSERT_EQ(a.particles().fz[i], b.particles().fz[i]) << i;
   }
-}
-
-TEST(Checkpoint, RestoreRefusesAnOrderThatIsNotAPermutationKeepingLargeFirst) {
-  auto [p, box] = random_start(200, 0.41, 0.3, 0.5, 3, 0.3);
-  Dynamics d(p, box, two_domains(200));
-  const Particles state = d.particles();
-  std::vector<std::uint32_t> order = d.order();
-  ASSERT_EQ(order.size(), 200u);
-  std::vector<std::uint32_t> twice = order;
-  twice[1] = twice[0];
-  EXPECT_THROW(d.restore(state, 1.0, 0.0, twice), std::invalid_argument);
-  std::vector<std::uint32_t> mixed(200);
-  for (std::uint32_t k = 0; k < 200; ++k) mixed[k] = 199 - k;  // small particles first
-  EXPECT_THROW(d.restore(state, 1.0, 0.0, mixed), std::invalid_argument);
-  EXPECT_THROW(d.restore(state, 1.0, 0.0, std::vector<std::uint32_t>(10, 0)), std::invalid_argument);
-  EXPECT_NO_THROW(d.restore(state, 1.0, 0.0, order));
 }

@@ -79,7 +79,7 @@ INSTANTIATE_TEST_SUITE_P(
                       std::make_tuple(std::vector<std::string>{"--phi0", "0.7", "--phimax", "0.65"}, "--phimax"),
                       std::make_tuple(std::vector<std::string>{"--dt-factor", "4"}, "--dt-factor"),
                       std::make_tuple(std::vector<std::string>{"--time-scale", "0"}, "--time-scale"),
-                      std::make_tuple(std::vector<std::string>{"--threads", "0"}, "--threads"),
+                      std::make_tuple(std::vector<std::string>{"--threads", "2"}, "--threads"),
                       std::make_tuple(std::vector<std::string>{"--n", "20", "--xs", "0"}, "--n"),
                       std::make_tuple(std::vector<std::string>{"--gamma-n", "-1"}, "--gamma-n"),
                       std::make_tuple(std::vector<std::string>{"--kappa-n", "0"}, "--kappa-n"),
@@ -189,21 +189,10 @@ TEST(Cli, ShortProtocolHasBothBranchesAndUnjamsOnUnloading) {
   EXPECT_FALSE(fs::exists(out + ".ckpt"));  // removed once the run is complete
 }
 
-/// One thread, and two: the thread domains are repartitioned every
-/// Dynamics::kRepartitionSteps steps (the run, ~25000 steps, has 12 of them), and the resumed run must
-/// repartition at the same steps from the checkpoint's order.
-class ResumeThreads : public ::testing::TestWithParam<int> {};
-
-TEST_P(ResumeThreads, ResumeAfterSigkillGivesTheIdenticalFile) {
+TEST(Cli, ResumeAfterSigkillGivesTheIdenticalFile) {
   ASSERT_TRUE(produce_available()) << kProduce << " is not built";
   TempDir dir;
   const std::string ref = dir.file("ref.h5"), out = dir.file("run.h5");
-  const std::string threads = std::to_string(GetParam());
-  auto scene_args = [&](const std::string& o) {
-    std::vector<std::string> a = ::scene_args(o);
-    a.insert(a.end(), {"--threads", threads});
-    return a;
-  };
   ASSERT_EQ(produce(scene_args(ref), dir.file("err0.txt")).status, 0);
 
   std::vector<std::string> args = scene_args(out);
@@ -240,39 +229,6 @@ TEST_P(ResumeThreads, ResumeAfterSigkillGivesTheIdenticalFile) {
   }
   const auto ta = a.read_trace(), tb = b.read_trace();
   ASSERT_EQ(ta.size(), tb.size());
-  for (const auto& [name, va] : ta) EXPECT_EQ(va, tb.at(name)) << "trace " << name;
-}
-
-INSTANTIATE_TEST_SUITE_P(Cli, ResumeThreads, ::testing::Values(1, 2),
-                         [](const ::testing::TestParamInfo<int>& i) { return std::to_string(i.param) + "thread"; });
-
-TEST(Cli, NoBalanceGivesTheSameFileAndTheSummaryNamesTheShares) {
-  // --no-balance keeps the thread domains equal; the balanced split changes the speed
-  // only (domain_balance.hpp): the same frames and trace to the bit. The summary line
-  // (without --quiet) names the domains' shares.
-  ASSERT_TRUE(produce_available()) << kProduce << " is not built";
-  TempDir dir;
-  const std::string a = dir.file("a.h5"), b = dir.file("b.h5");
-  std::vector<std::string> args = scene_args(a);
-  args.insert(args.end(), {"--threads", "2"});
-  args.erase(std::find(args.begin(), args.end(), "--quiet"));
-  const Result ra = produce(args, dir.file("err_a.txt"));
-  ASSERT_EQ(ra.status, 0) << ra.err;
-  EXPECT_NE(ra.err.find("domain shares "), std::string::npos) << ra.err;
-  args = scene_args(b);
-  args.insert(args.end(), {"--threads", "2", "--no-balance"});
-  const Result rb = produce(args, dir.file("err_b.txt"));
-  ASSERT_EQ(rb.status, 0) << rb.err;
-  jamlines::H5mdReader fa(a), fb(b);
-  ASSERT_EQ(fa.frame_count(), fb.frame_count());
-  ASSERT_GT(fa.frame_count(), 10u);
-  for (std::size_t k = 0; k < fa.frame_count(); ++k) {
-    const jamlines::Frame x = fa.read_frame(k), y = fb.read_frame(k);
-    ASSERT_EQ(x.position, y.position) << "frame " << k;
-    ASSERT_EQ(x.velocity, y.velocity) << "frame " << k;
-    ASSERT_EQ(x.observables, y.observables) << "frame " << k;
-  }
-  const auto ta = fa.read_trace(), tb = fb.read_trace();
   for (const auto& [name, va] : ta) EXPECT_EQ(va, tb.at(name)) << "trace " << name;
 }
 

@@ -112,7 +112,6 @@ TEST(Conservation, MomentumToRoundOffWithContactDamping) {
   dp.contact = make_contact_params(scene, {}, 50.0);  // gamma_n = 0.0136 on
   dp.gamma_b = 0.0;
   dp.skin = 0.1;
-  dp.threads = 2;  // also across force chunks
   Dynamics d(std::move(p), box, dp);
   auto momentum = [&](double& scale) {
     const auto& q = d.particles();

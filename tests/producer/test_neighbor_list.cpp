@@ -56,7 +56,7 @@ TEST_P(ListVsBruteForce, HoldsEveryTouchingPairOfRandomConfigurations) {
     auto [p, box] = random_start(n, delta, x_s, phi, seed);
     // Large-small pairs from the side the cost model picks, and (alternating) forced.
     const auto side = static_cast<NeighborList::LargeSmallSide>(seed % 3);
-    NeighborList list(0.1 * delta, 1, side);
+    NeighborList list(0.1 * delta, side);
     list.build(p, box);
     if (side != NeighborList::LargeSmallSide::Auto && p.n_large > 0 && p.n_large < p.size()) {
       EXPECT_EQ(list.searched_from_large(), side == NeighborList::LargeSmallSide::FromLarge) << "seed " << seed;
@@ -97,7 +97,7 @@ TEST_P(ListVsBruteForce, StaysCompleteUnderCompressionAndMotion) {
 }
 
 TEST_P(ListVsBruteForce, NearListStaysCompleteAndLeavesTheTrajectoryBitIdentical) {
-  // The same compression with a near list (near_list.hpp) on 1 and 2 threads, from a hot
+  // The same compression with a near list (near_list.hpp) and without, from a hot
   // start (velocities 0.5, shell 1/6 of the skin, jamlines-produce's defaults when the skin
   // was 0.3: the near list would not last even widened, so most steps run over the Verlet
   // list), a warm one (0.1: the nominal shell would not last, builds widen it,
@@ -113,165 +113,69 @@ TEST_P(ListVsBruteForce, NearListStaysCompleteAndLeavesTheTrajectoryBitIdentical
   for (double v0 : {0.5, 0.1, 0.02}) {
     auto [p0, box] = random_start(n, delta, x_s, 0.3, 5, v0);
     const double phi1 = v0 < 0.1 ? 0.3 + 0.1 * (phi_end - 0.3) : phi_end;  // the cool run: slowly
-    for (int threads : {1, 2}) {
-      DynamicsParams plain = dp, with_near = dp;
-      plain.threads = with_near.threads = threads;
-      if (v0 < 0.1) plain.gamma_b = with_near.gamma_b = 0.2;  // and it stays cool
-      with_near.near_shell = v0 < 0.1 ? dp.skin / 2.0 : dp.skin / 6.0;
-      Dynamics a(p0, box, plain), b(p0, box, with_near);
-      const int steps = 600;
-      const double s_end = std::cbrt(0.3 / phi1);
-      int near_checks = 0, widened_checks = 0;
-      for (int k = 1; k <= steps; ++k) {
-        const double u = static_cast<double>(k) / steps, um = (k - 0.5) / steps;
-        a.step(1.0 + (s_end - 1.0) * u, 1.0 + (s_end - 1.0) * um, (s_end - 1.0) / (steps * a.dt()));
-        b.step(1.0 + (s_end - 1.0) * u, 1.0 + (s_end - 1.0) * um, (s_end - 1.0) / (steps * b.dt()));
-        if (k % 10 != 0 && k > 20) continue;
-        const NearList* near = b.near_list();
-        if (threads == 1 && near != nullptr) {  // one domain: the near list names particles directly
-          ++near_checks;
-          if (near->built_shell() > near->shell()) ++widened_checks;
-          std::vector<std::uint64_t> held;
-          for (std::size_t q = 0; q < near->pairs(0); ++q)
-            held.push_back(static_cast<std::uint64_t>(near->owner(0)[q]) * static_cast<std::uint64_t>(n) +
-                           near->partner(0)[q]);
-          std::sort(held.begin(), held.end());
-          for (const auto& [i, j] : touching_pairs(b.particles(), b.box()))
-            ASSERT_TRUE(std::binary_search(held.begin(), held.end(), static_cast<std::uint64_t>(i) * n + j))
-                << "step " << k << " pair " << i << " " << j;
-        }
-        const Particles& pa = a.particles();
-        const Particles& pb = b.particles();
-        using Column = std::vector<double> Particles::*;
-        for (Column v : {&Particles::x, &Particles::y, &Particles::z, &Particles::vx, &Particles::vy, &Particles::vz})
-          ASSERT_TRUE(pa.*v == pb.*v) << "v0 " << v0 << ", " << threads << " thread(s), step " << k;
+    DynamicsParams plain = dp, with_near = dp;
+
+    if (v0 < 0.1) plain.gamma_b = with_near.gamma_b = 0.2;  // and it stays cool
+    with_near.near_shell = v0 < 0.1 ? dp.skin / 2.0 : dp.skin / 6.0;
+    Dynamics a(p0, box, plain), b(p0, box, with_near);
+    const int steps = 600;
+    const double s_end = std::cbrt(0.3 / phi1);
+    int near_checks = 0, widened_checks = 0;
+    for (int k = 1; k <= steps; ++k) {
+      const double u = static_cast<double>(k) / steps, um = (k - 0.5) / steps;
+      a.step(1.0 + (s_end - 1.0) * u, 1.0 + (s_end - 1.0) * um, (s_end - 1.0) / (steps * a.dt()));
+      b.step(1.0 + (s_end - 1.0) * u, 1.0 + (s_end - 1.0) * um, (s_end - 1.0) / (steps * b.dt()));
+      if (k % 10 != 0 && k > 20) continue;
+      const NearList* near = b.near_list();
+      if (near != nullptr) {
+        ++near_checks;
+        if (near->built_shell() > near->shell()) ++widened_checks;
+        std::vector<std::uint64_t> held;
+        for (std::size_t q = 0; q < near->pairs(); ++q)
+          held.push_back(static_cast<std::uint64_t>(near->owner()[q]) * static_cast<std::uint64_t>(n) +
+                         near->partner()[q]);
+        std::sort(held.begin(), held.end());
+        for (const auto& [i, j] : touching_pairs(b.particles(), b.box()))
+          ASSERT_TRUE(std::binary_search(held.begin(), held.end(), static_cast<std::uint64_t>(i) * n + j))
+              << "step " << k << " pair " << i << " " << j;
       }
-      if (v0 == 0.1 && threads == 1) {
-        EXPECT_GT(widened_checks, 0) << "the warm run should check near lists of a widened shell";
-      }
-      if (v0 < 0.1) {
-        EXPECT_GT(b.near_builds(), 0) << threads << " thread(s)";
-        EXPECT_LT(b.near_builds(), steps / 4) << threads << " thread(s): each build should last several steps";
-        if (threads == 1) {
-          EXPECT_GT(near_checks, 40);
-        }
-      }
+      const Particles& pa = a.particles();
+      const Particles& pb = b.particles();
+      using Column = std::vector<double> Particles::*;
+      for (Column v : {&Particles::x, &Particles::y, &Particles::z, &Particles::vx, &Particles::vy, &Particles::vz})
+        ASSERT_TRUE(pa.*v == pb.*v) << "v0 " << v0 << ", step " << k;
+    }
+    if (v0 == 0.1) {
+      EXPECT_GT(widened_checks, 0) << "the warm run should check near lists of a widened shell";
+    }
+    if (v0 < 0.1) {
+      EXPECT_GT(b.near_builds(), 0);
+      EXPECT_LT(b.near_builds(), steps / 4) << "each build should last several steps";
+      EXPECT_GT(near_checks, 40);
     }
   }
 }
 
-TEST_P(ListVsBruteForce, DomainRowsAreTheHalfListSplitByDomain) {
-  // Thread domains (2 and 3, as slabs of the positions, equal and unequal shares): each
-  // domain's own row of i is the half list's row of i (partners below i, in order), a
-  // partner in another domain named by a ghost slot that maps back to it; each particle p
-  // of another domain with partners below it in this one has a ghost row of exactly those
-  // partners, owned by p's ghost slot; and the rows come in ascending index of the particle
-  // they belong to. Every pair across two domains is so in both (neighbor_list.hpp).
+TEST_P(ListVsBruteForce, BothLargeSmallSearchSidesGiveTheSameRows) {
+  // The large-small pairs found from the large side (written into the small particles'
+  // rows, then sorted) and from the small side: the same rows, entry by entry, in
+  // ascending order (neighbor_list.hpp), so that the side changes the speed only.
   const auto [delta, x_s] = GetParam();
   const std::int64_t n = count_for(delta);
   const double skin = 0.1 * delta;
-  const double phi = fitting_phi(scene_of(n, delta, x_s), 0.6, skin);
-  using Side = NeighborList::LargeSmallSide;
-  struct Case {
-    unsigned domains;
-    Side side;
-    std::vector<double> shares;
-  };
-  const std::vector<Case> cases = {{2u, Side::Auto, {}},          {3u, Side::Auto, {}},
-                                   {2u, Side::FromLarge, {}},     {3u, Side::FromSmall, {}},
-                                   {2u, Side::Auto, {0.7, 0.3}},  {3u, Side::FromLarge, {0.2, 0.3, 0.5}}};
-  for (const Case& cs : cases) {
-    const unsigned domains = cs.domains;
-    const Side side = cs.side;
-    SCOPED_TRACE(::testing::Message() << domains << " domains, side " << static_cast<int>(side) << ", "
-                                      << cs.shares.size() << " shares");
-    auto [p0, box] = random_start(n, delta, x_s, phi, 7);
-    const Particles p = p0.permuted(slab_order(p0, box, domains));
-    NeighborList list(skin, static_cast<int>(domains), side);
-    list.set_shares(cs.shares);
-    list.build(p, box);
-    ASSERT_EQ(list.domains(), domains);
-    if (side != Side::Auto && p.n_large > 0 && p.n_large < p.size()) {
-      EXPECT_EQ(list.searched_from_large(), side == Side::FromLarge);
-    }
-    NeighborList half(skin, 1);  // the reference: the one-thread half list of the same order
-    half.build(p, box);
-    EXPECT_EQ(list.pairs(), half.pairs());
-    const std::size_t np = p.size();
-    std::vector<std::size_t> dom(np, domains);
-    for (std::size_t d = 0; d < domains; ++d)
-      for (int sp = 0; sp < 2; ++sp) {
-        std::size_t b, e;
-        list.range(d, sp, b, e);
-        for (std::size_t i = b; i < e; ++i) {
-          EXPECT_EQ(dom[i], domains) << "particle " << i << " in two domains";
-          dom[i] = d;
-        }
-        if (cs.shares.empty()) {  // equal shares end where the slab order's shares do
-          std::size_t b0, e0;
-          domain_range(d, domains, np, p.n_large, sp, b0, e0);
-          EXPECT_EQ(b, b0);
-          EXPECT_EQ(e, e0);
-        }
-        if (!cs.shares.empty() && sp == 1 && np - p.n_large > 100) {
-          const double want = cs.shares[d] * static_cast<double>(np - p.n_large);
-          EXPECT_NEAR(static_cast<double>(e - b), want, 1.0) << "domain " << d << "'s share";
-        }
-      }
-    for (std::size_t i = 0; i < np; ++i) ASSERT_LT(dom[i], domains) << "particle " << i << " in no domain";
-    auto decode = [&](std::uint32_t e) -> std::size_t { return e < np ? e : list.ghost_particles()[e - np]; };
-    std::size_t cross = 0, ghost_entries = 0;
-    for (std::size_t d = 0; d < domains; ++d) {
-      std::size_t own_rows = 0, last = 0;
-      bool first = true;
-      for (const NeighborList::Row& row : list.rows(d)) {
-        const std::size_t q = decode(row.owner);  // the particle the row belongs to
-        EXPECT_TRUE(first || q > last) << "rows out of order at " << q;
-        first = false, last = q;
-        std::vector<std::size_t> got;
-        for (std::uint32_t k = 0; k < row.count; ++k) got.push_back(decode(row.partners[k]));
-        std::vector<std::size_t> want;
-        for (std::uint32_t k = 0; k < half.count(q); ++k) want.push_back(half.neighbors(q)[k]);
-        if (row.owner < np) {  // own row: the half list's row, foreign partners as ghosts
-          ++own_rows;
-          EXPECT_EQ(dom[q], d);
-          EXPECT_EQ(got, want) << "own row " << q;
-          for (std::uint32_t k = 0; k < row.count; ++k) {
-            const std::uint32_t e = row.partners[k];
-            EXPECT_EQ(e < np, dom[decode(e)] == d) << "partner " << decode(e) << " of " << q;
-            cross += e >= np ? 1u : 0u;
-          }
-        } else {  // ghost row: the half list's row of q restricted to this domain
-          EXPECT_NE(dom[q], d);
-          std::vector<std::size_t> mine;
-          for (std::size_t j : want)
-            if (dom[j] == d) mine.push_back(j);
-          EXPECT_FALSE(mine.empty()) << "an empty ghost row " << q;
-          EXPECT_EQ(got, mine) << "ghost row " << q;
-          for (std::uint32_t k = 0; k < row.count; ++k) EXPECT_LT(row.partners[k], np) << "ghost row " << q;
-          ghost_entries += row.count;
-        }
-      }
-      std::size_t owned = 0;
-      for (std::size_t i = 0; i < np; ++i) owned += dom[i] == d ? 1u : 0u;
-      EXPECT_EQ(own_rows, owned) << "domain " << d << ": one own row per particle";
-    }
-    // Each pair across two domains: once as a ghost partner in the own row of its larger
-    // index, once in the ghost row of that index on the other side.
-    EXPECT_GT(cross, 0u);
-    EXPECT_EQ(ghost_entries, cross);
-    // Every ghost slot holds an exported particle of its own domain, in index order.
-    std::size_t slots = 0;
-    for (std::size_t d = 0; d < domains; ++d) {
-      const auto& ex = list.exports(d);
-      EXPECT_TRUE(std::is_sorted(ex.begin(), ex.end()));
-      for (std::size_t k = 0; k < ex.size(); ++k) {
-        EXPECT_EQ(dom[ex[k]], d);
-        EXPECT_EQ(list.ghost_particles()[list.ghost_offset(d) + k], ex[k]);
-      }
-      slots += ex.size();
-    }
-    EXPECT_EQ(slots, list.ghosts());
+  auto [p, box] = random_start(n, delta, x_s, fitting_phi(scene_of(n, delta, x_s), 0.6, skin), 7);
+  NeighborList from_large(skin, NeighborList::LargeSmallSide::FromLarge);
+  NeighborList from_small(skin, NeighborList::LargeSmallSide::FromSmall);
+  from_large.build(p, box);
+  from_small.build(p, box);
+  ASSERT_EQ(from_large.pairs(), from_small.pairs());
+  EXPECT_GT(from_large.pairs(), 0u);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    ASSERT_EQ(from_large.count(i), from_small.count(i)) << "row " << i;
+    const std::uint32_t* a = from_large.neighbors(i);
+    const std::uint32_t* b = from_small.neighbors(i);
+    ASSERT_TRUE(std::is_sorted(a, a + from_large.count(i))) << "row " << i;
+    for (std::uint32_t k = 0; k < from_large.count(i); ++k) ASSERT_EQ(a[k], b[k]) << "row " << i << " entry " << k;
   }
 }
 
@@ -288,7 +192,7 @@ TEST(NeighborList, RebuildTestCountsTheBoxDeformation) {
   p.set_position(0, {1.0, 2.5, 2.5});
   p.set_position(1, {2.5, 2.5, 2.5});
   const Box box = Box::cubic(5.0);
-  NeighborList list(0.1, 1);
+  NeighborList list(0.1);
   list.build(p, box);
   EXPECT_NEAR(list.allowed_displacement(box), 0.05, 1e-9);
   // Scaled by s: room s (1 + skin) - 1 shrinks to zero at s = 1 / 1.1.
@@ -301,7 +205,7 @@ TEST(NeighborList, RebuildTestCountsTheBoxDeformation) {
 TEST(NeighborList, RejectsABoxTooSmallForTheMinimumImage) {
   Particles p = Particles::custom({0.5, 0.5}, {1.0, 1.0}, 2);
   p.set_position(1, {1.0, 0.0, 0.0});
-  NeighborList list(0.1, 1);
+  NeighborList list(0.1);
   EXPECT_THROW(list.build(p, Box::cubic(2.1)), std::invalid_argument);
   EXPECT_NO_THROW(list.build(p, Box::cubic(2.3)));
 }
@@ -331,7 +235,7 @@ TEST(NeighborList, ListsThatFillTheirRowExactlyOrOverflowKeepEveryPair) {
       if (!used[q]) p.set_position(q, on_sphere(f, far, (1.05 + 0.55 * f / far) * cut)), ++f;
     p.set_position(n - 1, c);
     const Box box = Box::cubic(10.0);
-    NeighborList list(skin, 1);
+    NeighborList list(skin);
     list.build(p, box);
     EXPECT_EQ(list.count(n - 1), static_cast<std::uint32_t>(k)) << "k = " << k;
     const auto ref = touching_pairs(p, box, skin);
@@ -353,7 +257,7 @@ TEST(NeighborList, TinySizeRatioReachesEveryLargeSmallPair) {
   std::uniform_real_distribution<double> u(0.0, 4.0);
   for (std::size_t i = 0; i < n; ++i) p.set_position(i, {u(rng), u(rng), u(rng)});
   const double skin = 0.0008;
-  NeighborList list(skin, 1);
+  NeighborList list(skin);
   list.build(p, box);
   std::size_t pairs = 0, found = 0;
   for (std::size_t j = nl; j < n; ++j)

@@ -13,7 +13,6 @@
 #include "producer/near_list.hpp"
 #include "producer/pair_forces.hpp"
 #include "producer/periodic.hpp"
-#include "producer/thread_domains.hpp"
 #include "producer_test_util.hpp"
 
 using namespace jamlines::producer;
@@ -50,16 +49,13 @@ Packed pack(const Particles& p) {
   return k;
 }
 
-/// contact_forces() over a list of `chunks` thread domains; with near_shell > 0 over a
-/// near list of that shell filtered from it.
+/// contact_forces() over the Verlet list; with near_shell > 0 over a near list of that
+/// shell filtered from it.
 Forces library_forces(const Particles& p, const Box& box, const ContactModel::Params& m, double skin, double rate,
-                      double margin, int chunks, double near_shell = 0.0, std::vector<double> shares = {}) {
-  NeighborList list(skin, chunks);  // chunks thread domains
-  list.set_shares(std::move(shares));
+                      double margin, double near_shell = 0.0) {
+  NeighborList list(skin);
   list.build(p, box);
   Packed k = pack(p);
-  fill_ghosts(list, p.size(), k.pos);
-  fill_ghosts(list, p.size(), k.vel);
   PairForceInput in;
   in.position = k.pos.data();
   in.velocity = k.vel.data();
@@ -68,19 +64,17 @@ Forces library_forces(const Particles& p, const Box& box, const ContactModel::Pa
   in.box = box;
   in.strain_rate = rate;
   in.touch_margin = margin;
-  std::vector<Packed4Array> out;
+  Packed4Array out;
   Forces r;
   NearList near(near_shell > 0.0 ? near_shell : 1.0);
   if (near_shell > 0.0) {
-    near.prepare(p.size(), list.domains());
-    for (std::size_t d = 0; d < list.domains(); ++d) near.build_domain(in, list, d);
-    near.set_reference_box(box);
+    near.prepare(p.size());
+    near.build(in, list);
   }
   contact_forces(in, list, m, out, &r.sums, near_shell > 0.0 ? &near : nullptr);
   r.f.assign(3 * p.size(), 0.0);
-  for (const auto& o : out)
-    for (std::size_t i = 0; i < p.size(); ++i)
-      for (int a = 0; a < 3; ++a) r.f[3 * i + static_cast<std::size_t>(a)] += o[i].v[a];
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (int a = 0; a < 3; ++a) r.f[3 * i + static_cast<std::size_t>(a)] = out[i].v[a];
   return r;
 }
 
@@ -124,7 +118,7 @@ TEST_P(PairForcesVsBruteForce, SameForcesAndSumsOnDenseRandomConfigurations) {
     auto [p, box] = random_start(n, delta, x_s, delta < 0.3 ? 0.3 : 0.55, seed);
     const auto m = model_params(0.002);
     const double rate = seed % 2 ? 1e-3 : -2e-3, margin = 1e-3;
-    const Forces lib = library_forces(p, box, m, 0.3 * delta, rate, margin, 1);
+    const Forces lib = library_forces(p, box, m, 0.3 * delta, rate, margin);
     const Forces ref = brute_forces(p, box, m, rate, margin);
     ASSERT_GT(ref.sums.contacts, p.size() / 4) << "too few contacts to test anything";
     double fmax = 0.0;
@@ -138,82 +132,45 @@ TEST_P(PairForcesVsBruteForce, SameForcesAndSumsOnDenseRandomConfigurations) {
   }
 }
 
-TEST_P(PairForcesVsBruteForce, ListExtrasAndChunksLeaveTheTouchingSumsAlone) {
+TEST_P(PairForcesVsBruteForce, ListExtrasLeaveTheTouchingSumsAlone) {
   // The forces depend only on which pairs touch: a list with a 5x larger skin gives the
-  // same bits; 3 chunks change the order of the chunk sums only (round-off).
+  // same bits.
   const auto [delta, x_s] = GetParam();
   const std::int64_t n = delta < 0.3 ? 1500 : 400;
   auto [p, box] = random_start(n, delta, x_s, delta < 0.3 ? 0.3 : 0.55, 7);
   const auto m = model_params(0.002);
-  const Forces a = library_forces(p, box, m, 0.1 * delta, 5e-4, 1e-3, 1);
-  const Forces b = library_forces(p, box, m, 0.5 * delta, 5e-4, 1e-3, 1);
-  const Forces c = library_forces(p, box, m, 0.1 * delta, 5e-4, 1e-3, 3);
+  const Forces a = library_forces(p, box, m, 0.1 * delta, 5e-4, 1e-3);
+  const Forces b = library_forces(p, box, m, 0.5 * delta, 5e-4, 1e-3);
+  ASSERT_GT(a.sums.contacts, 0u);
   ASSERT_EQ(a.f.size(), b.f.size());
   EXPECT_EQ(std::memcmp(a.f.data(), b.f.data(), a.f.size() * sizeof(double)), 0);
   EXPECT_EQ(a.sums.potential_energy, b.sums.potential_energy);
-  double fmax = 0.0;
-  for (double v : a.f) fmax = std::max(fmax, std::abs(v));
-  for (std::size_t k = 0; k < a.f.size(); ++k) ASSERT_NEAR(a.f[k], c.f[k], 1e-13 * fmax);
-  EXPECT_EQ(a.sums.contacts, c.sums.contacts);
-}
-
-TEST_P(PairForcesVsBruteForce, EverySplitOfTheDomainsGivesTheHalfListsBits) {
-  // The domain rows (own rows and ghost rows, neighbor_list.hpp) add every force in the
-  // half list's order: for the same particle order, 2 and 3 domains with equal or unequal
-  // shares give the one-domain forces and sums to the bit, over the Verlet list and over a
-  // near list. This is what lets the split follow the threads' speed (domain_balance.hpp).
-  const auto [delta, x_s] = GetParam();
-  const std::int64_t n = delta < 0.3 ? 1500 : 400;
-  for (std::uint64_t seed = 1; seed <= 2; ++seed) {
-    auto [p0, box] = random_start(n, delta, x_s, delta < 0.3 ? 0.3 : 0.55, 40 + seed);
-    const Particles p = p0.permuted(slab_order(p0, box, 2));
-    const auto m = model_params(0.002);
-    const double skin = 0.3 * delta, rate = seed % 2 ? 1e-3 : -2e-3, margin = 1e-3;
-    for (double shell : {0.0, 0.2 * skin}) {
-      const Forces one = library_forces(p, box, m, skin, rate, margin, 1, shell);
-      ASSERT_GT(one.sums.contacts, p.size() / 4) << "too few contacts to test anything";
-      const std::vector<std::vector<double>> splits = {{}, {0.6, 0.4}, {0.27, 0.73}, {}, {0.2, 0.5, 0.3}, {0.5, 0.1, 0.4}};
-      for (std::size_t k = 0; k < splits.size(); ++k) {
-        const int domains = k < 3 ? 2 : 3;
-        SCOPED_TRACE(::testing::Message() << domains << " domains, split " << k << ", shell " << shell << ", seed " << seed);
-        const Forces a = library_forces(p, box, m, skin, rate, margin, domains, shell, splits[k]);
-        ASSERT_EQ(a.f.size(), one.f.size());
-        std::size_t differ = 0;
-        for (std::size_t q = 0; q < a.f.size(); ++q) differ += a.f[q] == one.f[q] ? 0u : 1u;
-        EXPECT_EQ(differ, 0u) << "force components that differ from the half list's";
-        EXPECT_EQ(a.sums.contacts, one.sums.contacts);
-        EXPECT_EQ(a.sums.potential_energy, one.sums.potential_energy);
-        EXPECT_EQ(a.sums.virial, one.sums.virial);
-        EXPECT_EQ(a.sums.virial_damping, one.sums.virial_damping);
-      }
-    }
-  }
+  EXPECT_EQ(a.sums.contacts, b.sums.contacts);
 }
 
 TEST_P(PairForcesVsBruteForce, NearListGivesTheSameBits) {
   // The pair loop over a near list (near_list.hpp) evaluates the same pairs in the same
   // order as over the Verlet list it was filtered from: the same forces and sums to the
-  // bit, on 1, 2 and 3 thread domains (ghost slots in the near list), with particles on
-  // every face, for a shell that keeps many non-touching pairs and one that keeps few.
+  // bit, with particles on every face, for a shell that keeps many non-touching pairs and
+  // one that keeps few.
   const auto [delta, x_s] = GetParam();
   const std::int64_t n = delta < 0.3 ? 1500 : 400;
   for (std::uint64_t seed = 1; seed <= 2; ++seed) {
     auto [p, box] = random_start(n, delta, x_s, delta < 0.3 ? 0.3 : 0.55, 20 + seed);
     const auto m = model_params(0.002);
     const double skin = 0.3 * delta, rate = seed % 2 ? 1e-3 : -2e-3, margin = 1e-3;
-    for (int domains : {1, 2, 3})
-      for (double shell : {0.2 * skin, 1.5 * margin}) {  // the thinnest: just above the touch margin, as it must be
-        const Forces a = library_forces(p, box, m, skin, rate, margin, domains);
-        const Forces b = library_forces(p, box, m, skin, rate, margin, domains, shell);
-        ASSERT_GT(a.sums.contacts, p.size() / 4) << "too few contacts to test anything";
-        ASSERT_EQ(a.f.size(), b.f.size());
-        EXPECT_EQ(std::memcmp(a.f.data(), b.f.data(), a.f.size() * sizeof(double)), 0)
-            << domains << " domains, shell " << shell << ", seed " << seed;
-        EXPECT_EQ(a.sums.contacts, b.sums.contacts);
-        EXPECT_EQ(a.sums.potential_energy, b.sums.potential_energy);
-        EXPECT_EQ(a.sums.virial, b.sums.virial);
-        EXPECT_EQ(a.sums.virial_damping, b.sums.virial_damping);
-      }
+    for (double shell : {0.2 * skin, 1.5 * margin}) {  // the thinnest: just above the touch margin, as it must be
+      const Forces a = library_forces(p, box, m, skin, rate, margin);
+      const Forces b = library_forces(p, box, m, skin, rate, margin, shell);
+      ASSERT_GT(a.sums.contacts, p.size() / 4) << "too few contacts to test anything";
+      ASSERT_EQ(a.f.size(), b.f.size());
+      EXPECT_EQ(std::memcmp(a.f.data(), b.f.data(), a.f.size() * sizeof(double)), 0)
+          << "shell " << shell << ", seed " << seed;
+      EXPECT_EQ(a.sums.contacts, b.sums.contacts);
+      EXPECT_EQ(a.sums.potential_energy, b.sums.potential_energy);
+      EXPECT_EQ(a.sums.virial, b.sums.virial);
+      EXPECT_EQ(a.sums.virial_damping, b.sums.virial_damping);
+    }
   }
 }
 
@@ -250,36 +207,24 @@ TEST(PairForces, CoincidentCentresGetAFixedAntisymmetricForceAlongX) {
       }
   }
   ASSERT_EQ(pairs.size(), 11u) << "too few isolated particles to test";
-  const Forces before = library_forces(p, box, m, 0.1, 0.0, 1e-3, 1);
+  const Forces before = library_forces(p, box, m, 0.1, 0.0, 1e-3);
   for (auto [a, b] : pairs) p.x[b] = p.x[a], p.y[b] = p.y[a], p.z[b] = p.z[a];
-  // One domain, and 2 or 3 (index ranges: some pairs are then across two domains and
-  // computed on both sides, which must agree on the direction).
-  std::size_t across = 0;
-  for (int domains : {1, 2, 3, -1, -2}) {  // negative: that many domains over a near list
-    const Forces lib = library_forces(p, box, m, 0.1, 0.0, 1e-3, std::abs(domains), domains < 0 ? 0.02 : 0.0);
+  for (double shell : {0.0, 0.02}) {  // over the Verlet list, and over a near list
+    const Forces lib = library_forces(p, box, m, 0.1, 0.0, 1e-3, shell);
     for (double v : lib.f) ASSERT_TRUE(std::isfinite(v));
     EXPECT_EQ(lib.sums.contacts, before.sums.contacts) << "coincident pairs are left out of the sums";
     for (auto [a, b] : pairs) {
       const std::size_t i = std::max(a, b), j = std::min(a, b);
       const double fn = ContactModel::normal_force(m, p.radius[i] + p.radius[j], -(p.vx[i] - p.vx[j]));
       ASSERT_GT(fn, 0.0);
-      EXPECT_EQ(lib.f[3 * i], fn) << "pair " << i << ", " << j << ", " << domains << " domains";
+      EXPECT_EQ(lib.f[3 * i], fn) << "pair " << i << ", " << j << ", shell " << shell;
       EXPECT_EQ(lib.f[3 * i + 1], 0.0);
       EXPECT_EQ(lib.f[3 * i + 2], 0.0);
-      EXPECT_EQ(lib.f[3 * j], -fn) << "pair " << i << ", " << j << ", " << domains << " domains";
+      EXPECT_EQ(lib.f[3 * j], -fn) << "pair " << i << ", " << j << ", shell " << shell;
       EXPECT_EQ(lib.f[3 * j + 1], 0.0);
       EXPECT_EQ(lib.f[3 * j + 2], 0.0);
-      if (std::abs(domains) == 2) {
-        auto dom = [&](std::size_t k) {
-          std::size_t lo, hi;
-          domain_range(0, 2, p.size(), p.n_large, k < p.n_large ? 0 : 1, lo, hi);
-          return k >= lo && k < hi ? 0 : 1;
-        };
-        across += dom(i) != dom(j) ? 1u : 0u;
-      }
     }
   }
-  EXPECT_GT(across, 0u) << "no coincident pair across two domains: the test would not see that case";
 }
 
 TEST(ContactModel, SelectFormIsBitIdenticalToTheBranchingForm) {

@@ -162,17 +162,6 @@ TEST(QuasistaticCli, AStateAtTheIterationCapIsReportedAndFlagged) {
   EXPECT_GT(flagged, 0u);
 }
 
-TEST(QuasistaticCli, RefusesTwoThreadsNamingTheFlag) {
-  ASSERT_TRUE(produce_available()) << kProduce << " is not built";
-  TempDir dir;
-  std::vector<std::string> args = qs_args(dir.file("qs.h5"));
-  args.insert(args.end(), {"--threads", "2"});
-  const Result r = produce(args, dir.file("err.txt"));
-  EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find("--threads"), std::string::npos) << r.err;
-  EXPECT_FALSE(fs::exists(dir.file("qs.h5")));
-}
-
 TEST(QuasistaticCli, SigtermThenResumeGivesTheIdenticalFile) {
   ASSERT_TRUE(produce_available()) << kProduce << " is not built";
   TempDir dir;

@@ -2,7 +2,9 @@
 # run_bench.sh: the producer's speed benchmark of issue 3 ("Speed: model only what the
 # scene needs"). For each (delta, X_S) it runs, in one go, on the same scene and schedule
 # (docs/conventions.md §1-§3, producer/protocol.cpp):
-#   - jamlines-produce on 1 and 2 threads,
+#   - jamlines-produce (one thread: the producer has no other mode; a sweep uses more
+#     cores by running its points in parallel), unpinned, pinned to each CPU in turn, and
+#     one run pinned to every CPU at once (a sweep's case: one point per core),
 #   - bench/producer_floor: the producer's force loop over a fixed contact list plus the
 #     integration (the floor), and the library's Dynamics::step without protocol/output,
 #   - LAMMPS (bench/producer/lammps/in.scene: pair granular hooke with absolute damping,
@@ -20,8 +22,8 @@
 # same protocol with a 2-step cycle of amplitude 2e-4 in phi.
 #
 # Usage: bench/producer/run_bench.sh [--quick] [--build DIR] [--out DIR] [--n N]
-#          [--cycle-steps S] [--points "0.73:0.3 0.41:0.3 ..."] [--threads "1 2"]
-#          [--skins "F1 F2 ..."] [--dphi D] [--repeat R] [--wait-quiet S]
+#          [--cycle-steps S] [--points "0.73:0.3 0.41:0.3 ..."] [--skins "F1 F2 ..."]
+#          [--dphi D] [--repeat R] [--wait-quiet S]
 #          [--no-lammps] [--no-mpi] [--no-jamlines] [--no-per-cpu]
 #   --quick        N = 2000, 600 cycle steps, two points, one LAMMPS skin: checks the
 #                  script (under a minute on an idle machine); its numbers mean little
@@ -38,17 +40,13 @@
 #                  quiet (other processes below 0.3 cores over 3 s; default 0: no wait).
 #                  Every measurement records the cores other processes used meanwhile
 #                  (/proc/stat minus its own CPU time): the table's "others" column.
-#   --no-per-cpu   skip the 1-thread runs pinned to each CPU (taskset -c C; default on
-#                  with taskset and 2 or more CPUs): one CPU at a time (the table's "1T
-#                  per CPU"), and one run on every CPU at once ("1T on each CPU at once":
-#                  the slower of those simultaneous runs). With equal thread domains
-#                  (--no-balance) the thread on the slower CPU sets the pace of a
-#                  2-thread step, and the slower job's speed is the reference of "2T vs
-#                  that"; the default split follows the threads' speeds
-#                  (producer/domain_balance.hpp), and its reference is the sum of the
-#                  jobs' speeds ("2T vs their sum"). The fastest of a point's 1-thread
-#                  runs, pinned or not, is the table's "fastest 1T" ("2T vs fastest 1T":
-#                  the speed-up that an unpinned run on a slowed CPU does not inflate).
+#   --no-per-cpu   skip the runs pinned to CPUs (taskset -c C; default on with taskset
+#                  and 2 or more CPUs): one CPU at a time (the table's "1T per CPU":
+#                  a virtual or shared machine may run its CPUs at unequal speeds), and
+#                  one run on every CPU at once, as a sweep runs its points ("1T on each
+#                  CPU at once": the slower of those runs; "sum at once": their summed
+#                  speed, the machine's throughput in a sweep). The fastest of a point's
+#                  runs alone, pinned or not, is the table's "fastest 1T".
 set -euo pipefail
 
 HERE="$(cd "$(dirname "$0")" && pwd)"
@@ -60,7 +58,6 @@ INPUT="$HERE/lammps/in.scene"
 N=6000
 CYCLE_STEPS=10000
 POINTS="0.73:0.3 0.41:0.3 0.15:0.2 0.15:0.1"
-THREADS="1 2"
 SKINS="0.07 0.14 0.28"
 DPHI=0.02
 SEED=1
@@ -93,7 +90,6 @@ while [ $# -gt 0 ]; do
     --n) N="$2"; shift ;;
     --cycle-steps) CYCLE_STEPS="$2"; shift ;;
     --points) POINTS="$2"; shift ;;
-    --threads) THREADS="$2"; shift ;;
     --skins) SKINS="$2"; shift ;;
     --dphi) DPHI="$2"; shift ;;
     --repeat) REPEAT="$2"; shift ;;
@@ -123,7 +119,7 @@ if [ "$USE_LAMMPS" = 1 ] && ! command -v lmp >/dev/null 2>&1; then
   USE_LAMMPS=0
 fi
 if [ "$PER_CPU" = 1 ] && { ! command -v taskset >/dev/null 2>&1 || [ "$(nproc)" -lt 2 ]; }; then
-  echo "run_bench.sh: note: no taskset or one CPU: the per-CPU 1-thread runs are skipped" >&2
+  echo "run_bench.sh: note: no taskset or one CPU: the runs pinned to CPUs are skipped" >&2
   PER_CPU=0
 fi
 if [ "$USE_MPI" = 1 ] && ! command -v mpirun >/dev/null 2>&1; then USE_MPI=0; fi
@@ -141,8 +137,7 @@ kv() {  # kv "k1=v1<TAB>k2=v2..." key -> value
 now() { date +%s.%N; }
 # core_probe: seconds of one fixed loop pinned to each CPU (taskset), e.g. "cpu0 0.14 cpu1
 # 0.21": a virtual or shared machine can run its CPUs at different speeds for minutes, which
-# decides both a 1-thread figure (the CPU the run lands on) and the 2-thread one (the
-# slower CPU holds the other thread back).
+# decides an unpinned run's figure (the CPU it lands on) and the slower of the runs at once.
 core_probe() {
   command -v taskset >/dev/null 2>&1 || { echo "no taskset"; return; }
   local c out=""
@@ -199,21 +194,20 @@ echo "run_bench.sh: load average before: $(cut -d' ' -f1-3 /proc/loadavg)" >&2
 CORE_LOG="before: $(core_probe)"
 echo "run_bench.sh: core probe (s per fixed loop on each CPU) $CORE_LOG" >&2
 
-# jamlines_runs PASS: the full and the preparation-only run on each thread count, one
-# results row per thread count (code "jamlines"), then (PER_CPU) on 1 thread pinned to
-# each CPU in turn (code "jamlines-cpuC") (uses the point's variables).
+# jamlines_runs PASS: the full and the preparation-only run, unpinned (results row code
+# "jamlines"), then (PER_CPU) pinned to each CPU in turn (code "jamlines-cpuC"), then on
+# every CPU at once (concurrent_runs) (uses the point's variables). Results rows keep a
+# threads column, always 1 for jamlines: the producer runs one thread.
 jamlines_runs() {
-  local pass=$1 t code name cpu run c
-  local runs=()
-  for t in $THREADS; do runs+=("$t:"); done
+  local pass=$1 t=1 code name cpu c
+  local cpus=("")
   if [ "$PER_CPU" = 1 ]; then
-    for ((c = 0; c < $(nproc); c++)); do runs+=("1:$c"); done
+    for ((c = 0; c < $(nproc); c++)); do cpus+=("$c"); done
   fi
-  for run in "${runs[@]}"; do
-    t=${run%%:*}; cpu=${run#*:}
+  for cpu in "${cpus[@]}"; do
     if [ -n "$cpu" ]; then PIN=(taskset -c "$cpu"); code="jamlines-cpu$cpu"; name="cpu$cpu"
-    else PIN=(); code="jamlines"; name="t$t"; fi
-    common=(--n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" --threads "$t" --force
+    else PIN=(); code="jamlines"; name="free"; fi
+    common=(--n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" --force
             --trace-interval "$(kv "$sched" trace)")
     run_produce "$OUT/${tag}_jamlines_${name}_$pass"_full "${common[@]}" --dphi "$DPHI"
     w_full=$RUN_WALL; s_full=$RUN_STEPS; b_full=$RUN_BUILDS; f_full=$RUN_FRAMES; rss=$RUN_RSS; o_full=$RUN_FOREIGN
@@ -223,20 +217,21 @@ jamlines_runs() {
     ps=$(py "print($N * ($s_full - $s_prep) / ($w_full - $w_prep))")
     note="cycle $((s_full - s_prep)) steps in $(py "print(round($w_full - $w_prep, 2))") s (runs of $(py "print(round($w_full, 2))") s and $(py "print(round($w_prep, 2))") s; others used $(py "print(round($o_full, 2))") and $(py "print(round($o_prep, 2))") cores), $((b_full - b_prep)) list builds, $f_full frames"
     printf '%s\t%s\t%s\t%s\t%s\t%s\n' "$point" "$code" "$t" "$ps" "$rss" "$note" >> "$RESULTS"
-    echo "run_bench.sh:   $code ${t}T${cpu:+ on CPU $cpu}: $ps particle-steps/s, $rss MB ($note)" >&2
+    echo "run_bench.sh:   jamlines${cpu:+ on CPU $cpu}: $ps particle-steps/s, $rss MB ($note)" >&2
   done
   PIN=()
   [ "$PER_CPU" = 1 ] && concurrent_runs "$pass"
   return 0
 }
 
-# concurrent_runs PASS: jamlines-produce on 1 thread on every CPU at once (taskset), the
-# full and then the preparation-only run, REPEAT times; one results row (code
-# "jamlines-at-once", threads 1) with the slower job's cycle speed of the best repeat.
+# concurrent_runs PASS: jamlines-produce on every CPU at once (taskset), as a sweep runs
+# one point per core: the full and then the preparation-only run, REPEAT times; one
+# results row (code "jamlines-at-once", threads 1) with the slower job's cycle speed of
+# the best repeat, each job's speed in its note.
 concurrent_runs() {
   local pass=$1 r c kind ps best=0 note="" cpus wf wp extra pid
   cpus=$(nproc)
-  common=(--n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" --threads 1 --force
+  common=(--n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" --force
           --trace-interval "$(kv "$sched" trace)")
   for ((r = 0; r < REPEAT; r++)); do
     for kind in full prep; do
@@ -265,11 +260,11 @@ concurrent_runs() {
       rm -f "${base}_full.h5" "${base}_prep.h5"
     done
     if py "import sys; sys.exit(0 if $slowest > $best else 1)"; then
-      best=$slowest; note="one 1-thread run on each CPU at once, million particle-steps/s:$speeds (the best of $REPEAT by the slower)"
+      best=$slowest; note="one run on each CPU at once, million particle-steps/s:$speeds (the best of $REPEAT by the slower)"
     fi
   done
   printf '%s\tjamlines-at-once\t1\t%s\tNA\t%s\n' "$point" "$best" "$note" >> "$RESULTS"
-  echo "run_bench.sh:   jamlines 1T on every CPU at once: slower $best particle-steps/s ($note)" >&2
+  echo "run_bench.sh:   jamlines on every CPU at once: slower $best particle-steps/s ($note)" >&2
 }
 
 for point in $POINTS; do
@@ -302,21 +297,19 @@ EOF
   if [ "$USE_JAMLINES" = 1 ]; then
     jamlines_runs "a"
     # ---- floor and Dynamics::step (same schedule, same start)
-    for t in $THREADS; do
-      log="$OUT/${tag}_floor_t$t"
-      : > "$log.kv"
-      for ((r = 0; r < REPEAT; r++)); do
-        measure "$log" "$FLOOR" --n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" \
-          --threads "$t" --samples "$FLOOR_SAMPLES" --sample-steps "$FLOOR_SAMPLE_STEPS"
-        printf '%s\tforeign=%s\n' "$(cat "$log.out")" "$M_FOREIGN" >> "$log.kv"
-      done
-      res=$($PY "$UTIL" best "$log.kv" floor_psps)
-      note="contacts/particle $(kv "$res" contacts_per_particle), list pairs/particle $(kv "$res" list_pairs_per_particle) (skin $(kv "$res" skin)), floor over the skin list $(kv "$res" floor_skin_psps); others used $(py "print(round($(kv "$res" foreign), 2))") cores"
-      printf '%s\tfloor\t%s\t%s\tNA\t%s\n' "$point" "$t" "$(kv "$res" floor_psps)" "$note" >> "$RESULTS"
-      printf '%s\tdynamics\t%s\t%s\tNA\t%s list builds\n' "$point" "$t" "$(kv "$res" dynamics_psps)" \
-        "$(kv "$res" dynamics_rebuilds)" >> "$RESULTS"
-      echo "run_bench.sh:   floor ${t}T: $(kv "$res" floor_psps), Dynamics::step $(kv "$res" dynamics_psps) particle-steps/s ($note)" >&2
+    log="$OUT/${tag}_floor"
+    : > "$log.kv"
+    for ((r = 0; r < REPEAT; r++)); do
+      measure "$log" "$FLOOR" --n "$N" --delta "$delta" --xs "$xs" --seed "$SEED" --time-scale "$ts" \
+        --samples "$FLOOR_SAMPLES" --sample-steps "$FLOOR_SAMPLE_STEPS"
+      printf '%s\tforeign=%s\n' "$(cat "$log.out")" "$M_FOREIGN" >> "$log.kv"
     done
+    res=$($PY "$UTIL" best "$log.kv" floor_psps)
+    note="contacts/particle $(kv "$res" contacts_per_particle), list pairs/particle $(kv "$res" list_pairs_per_particle) (skin $(kv "$res" skin)), floor over the skin list $(kv "$res" floor_skin_psps); others used $(py "print(round($(kv "$res" foreign), 2))") cores"
+    printf '%s\tfloor\t1\t%s\tNA\t%s\n' "$point" "$(kv "$res" floor_psps)" "$note" >> "$RESULTS"
+    printf '%s\tdynamics\t1\t%s\tNA\t%s list builds\n' "$point" "$(kv "$res" dynamics_psps)" \
+      "$(kv "$res" dynamics_rebuilds)" >> "$RESULTS"
+    echo "run_bench.sh:   floor: $(kv "$res" floor_psps), Dynamics::step $(kv "$res" dynamics_psps) particle-steps/s ($note)" >&2
   fi
 
   # ---- LAMMPS: one preparation, then the timed cycle per neighbour setting.
@@ -375,7 +368,7 @@ echo
 TABLE=$($PY "$UTIL" table "$RESULTS")
 printf '%s\n' "$TABLE"
 echo
-echo "Core probe, seconds of one fixed loop pinned to each CPU (lower is faster; unequal CPUs cap the 2-thread speed-up near twice the slower one's share): $CORE_LOG"
+echo "Core probe, seconds of one fixed loop pinned to each CPU (lower is faster; unequal CPUs make the pinned and the simultaneous runs differ): $CORE_LOG"
 
 # The final table as bench/results/producer_vs_lammps.tsv (not for --quick, whose numbers
 # mean little): the docs quote this file, so it carries where and how it was measured.
@@ -389,24 +382,20 @@ if [ "$QUICK" = 0 ]; then
     echo "# cpu: $(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo | head -1) ($(nproc) CPUs)"
     echo "# N = $N; timed: the loading/unloading cycle, $CYCLE_STEPS steps per point; jamlines dphi = $DPHI, trace every $TRACE_TU t_u; repeat = $REPEAT"
     cat <<'EOF'
-# columns (name: meaning [unit]); speeds are over the timed cycle, 1T/2T = 1/2 threads:
+# columns (name: meaning [unit]); speeds are over the timed cycle, 1T = 1 thread (jamlines has no other):
 #   delta, X_S: the point's size ratio and small-particle volume concentration [-]
-#   jamlines 1T, jamlines 2T: jamlines-produce, unpinned [million particle-steps/s]
-#   2T speed-up: jamlines 2T / jamlines 1T [-]
-#   1T per CPU: 1 thread pinned to each CPU alone, cpu0 / cpu1 / ... [million particle-steps/s]
-#   1T on each CPU at once: the slower of 1-thread runs started on every CPU together [million particle-steps/s]
-#   2T vs that: jamlines 2T / 1T on each CPU at once [-]
-#   2T vs their sum: jamlines 2T / the sum of the runs at once [-]
-#   fastest 1T: the fastest 1-thread run of the point, pinned or not [million particle-steps/s]
-#   2T vs fastest 1T: jamlines 2T / fastest 1T [-]
+#   jamlines 1T: jamlines-produce, unpinned [million particle-steps/s]
+#   1T per CPU: pinned to each CPU alone, cpu0 / cpu1 / ... [million particle-steps/s]
+#   1T on each CPU at once: the slower of runs started on every CPU together, as a sweep runs its points [million particle-steps/s]
+#   sum at once: the summed speed of those runs, the machine's throughput in a sweep [million particle-steps/s]
+#   fastest 1T: the fastest run alone of the point, pinned or not [million particle-steps/s]
 #   LAMMPS 1p (best): the fastest LAMMPS neighbour setting on 1 process, its style in brackets [million particle-steps/s]
 #   ratio 1T: jamlines 1T / LAMMPS 1p (best) [-]
 #   LAMMPS 2 ranks: LAMMPS on 2 MPI ranks with that setting [million particle-steps/s]
-#   ratio 2T: jamlines 2T / LAMMPS 2 ranks [-]
 #   floor 1T: force loop over a fixed list of touching pairs plus integration [million particle-steps/s]
 #   Dynamics::step 1T: the library step with list builds, no protocol or output [million particle-steps/s]
 #   full/floor 1T: floor 1T / jamlines 1T [-]
-#   cost vs 0.73: time per particle-step relative to delta = 0.73, 1 thread [-]
+#   cost vs 0.73: time per particle-step relative to delta = 0.73 [-]
 #   RSS jamlines MB, RSS LAMMPS MB: peak resident set size (/usr/bin/time -v) [MB]
 #   others (cores): largest load of other processes during one of the point's measurements [cores]
 # NA: not measured (no lmp, no taskset, or the option that skips it)

@@ -163,7 +163,10 @@ void checked_steps(Dynamics& dyn, const Protocol& pr, std::int64_t first, std::i
 }
 
 int run(const FloorOptions& o) {
-  const Scene scene = make_scene({o.n, o.delta, o.x_s});
+  const SceneParams sp{o.n, o.delta, o.x_s};
+  sp.validate();
+  o.protocol.validate(make_scene(sp));
+  const Scene scene = make_scene(sp);
   DynamicsParams prm;
   prm.contact = make_contact_params(scene, ContactMaterial{1.0, o.gamma_n, false}, o.dt_factor);
   prm.gamma_b = o.gamma_b;

@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     const Checkpoint c = load_checkpoint(path);
+    sp.validate();
     const Scene scene = make_scene(sp);
     Particles p = Particles::of_scene(scene);
     load_particles(c, p);  // throws if N differs

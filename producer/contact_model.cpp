@@ -26,14 +26,8 @@ void ContactMaterial::validate() const {
 }
 
 ContactModel::Params make_contact_params(const Scene& scene, const ContactMaterial& material, double dt_factor) {
-  // Preconditions only: the options are checked where they enter (ContactMaterial::validate()).
-  if (!(material.kappa_n > 0.0 && std::isfinite(material.kappa_n)))
-    throw std::invalid_argument(fmt::format("make_contact_params: kappa_n = {} is not > 0", material.kappa_n));
-  if (!(material.gamma_n >= 0.0 && std::isfinite(material.gamma_n)))
-    throw std::invalid_argument(fmt::format("make_contact_params: gamma_n = {} is not >= 0", material.gamma_n));
-  if (!(dt_factor >= 5.0 && std::isfinite(dt_factor)))
-    throw std::invalid_argument(fmt::format("make_contact_params: dt_factor = {} is not >= 5", dt_factor));
-
+  // The options are checked where they enter (ContactMaterial::validate(), run_setup.cpp);
+  // here only what they imply for this scene (an overdamped pair type).
   ContactModel::Params p;
   p.kappa_n = material.kappa_n;
   p.gamma_n = material.gamma_n;

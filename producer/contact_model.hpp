@@ -83,9 +83,9 @@ struct ContactModel {
   }
 };
 
-/// Derives the Params of `scene`. Throws std::invalid_argument naming the flag when
-/// kappa_n <= 0, gamma_n < 0, dt_factor < 5 (the lower bound; --dt-factor) or when a
-/// present pair type is overdamped (t_c imaginary: --gamma-n too large for this delta).
+/// Derives the Params of `scene` from a valid material (ContactMaterial::validate()) and
+/// dt_factor >= 5. Throws std::invalid_argument naming the flag when a present pair type
+/// is overdamped (t_c imaginary: --gamma-n too large for this delta).
 ContactModel::Params make_contact_params(const Scene& scene, const ContactMaterial& material, double dt_factor);
 
 }  // namespace jamlines::producer

@@ -17,12 +17,7 @@ namespace jamlines::producer {
 
 Dynamics::Dynamics(Particles particles, const Box& box, const DynamicsParams& params)
     : p_(std::move(particles)), prm_(params), ref_edges_(box.edges()), box_(box), list_(params.skin) {
-  if (params.near_shell != 0.0) {
-    if (!(params.near_shell > 0.0 && params.near_shell < params.skin))
-      throw std::invalid_argument(fmt::format("the near-list shell {} must be in (0, skin = {}) (units of 2 r_L)",
-                                              params.near_shell, params.skin));
-    near_.emplace(params.near_shell);
-  }
+  if (params.near_shell > 0.0) near_.emplace(params.near_shell);  // --near-shell: run_setup.cpp
   const std::size_t n = p_.size();
   for (std::size_t i = 0; i < n; ++i) {
     p_.x[i] = wrap_once(p_.x[i], box_.edge(0));

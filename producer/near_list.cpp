@@ -12,10 +12,7 @@
 
 namespace jamlines::producer {
 
-NearList::NearList(double shell) : shell_(shell), built_shell_(shell) {
-  if (!(shell > 0.0 && std::isfinite(shell)))
-    throw std::invalid_argument(fmt::format("the near-list shell must be > 0, got {}", shell));
-}
+NearList::NearList(double shell) : shell_(shell), built_shell_(shell) {}  // --near-shell: run_setup.cpp
 
 void NearList::prepare(std::size_t n, double shell) {
   if (shell == 0.0) shell = shell_;

@@ -17,10 +17,7 @@ namespace {
 constexpr int kMaxReach = 8;  // cells each way that a search stencil holds
 }  // namespace
 
-NeighborList::NeighborList(double skin, LargeSmallSide side) : skin_(skin), side_(side) {
-  if (!(skin > 0.0 && std::isfinite(skin)))  // a precondition: --skin is checked in make_setup()
-    throw std::invalid_argument(fmt::format("NeighborList: skin = {} is not > 0", skin));
-}
+NeighborList::NeighborList(double skin, LargeSmallSide side) : skin_(skin), side_(side) {}  // --skin: run_setup.cpp
 
 namespace {
 /// The expected cost of one culled search of radius `cut` in grid g holding `count`

@@ -44,11 +44,7 @@ void sort_spatially(Particles& p, double edge) {
 }
 
 Box place_randomly(Particles& p, const PlacementParams& params, Random& rng) {
-  // Preconditions only: the options are checked where they enter (make_setup()).
-  if (!(params.phi_ini > 0.0 && params.phi_ini < 1.0))
-    throw std::invalid_argument(fmt::format("place_randomly: phi_ini = {} is not in (0, 1)", params.phi_ini));
-  if (!(params.v_ini >= 0.0 && std::isfinite(params.v_ini)))
-    throw std::invalid_argument(fmt::format("place_randomly: v_ini = {} is not >= 0", params.v_ini));
+  // The options are checked where they enter (run_setup.cpp).
   double solid = 0.0;
   for (double r : p.radius) solid += (4.0 / 3.0) * std::numbers::pi * r * r * r;
   const Box box = Box::cubic(std::cbrt(solid / params.phi_ini));

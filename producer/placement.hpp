@@ -44,8 +44,8 @@ void sort_spatially(Particles& p, double edge);
 
 /// Places the particles uniformly in a cube of volume sum(4/3 pi r^3) / phi_ini and
 /// returns that box. Positions first (x, y, z per particle in order), relabelled by
-/// sort_spatially(), then velocities. Throws std::invalid_argument for phi_ini outside
-/// (0, 1) or a negative v_ini.
+/// sort_spatially(), then velocities. phi_ini in (0, 1) and v_ini >= 0 (the options are
+/// checked in run_setup.cpp).
 Box place_randomly(Particles& p, const PlacementParams& params, Random& rng);
 
 }  // namespace jamlines::producer

@@ -23,52 +23,61 @@ void default_phi_range(const Scene& scene, double& phi0, double& phimax) {
 }
 
 namespace {
-std::int64_t steps_of(double duration, double dt, const char* flag) {
+std::int64_t steps_of(double duration, double dt, const char* name) {
   const double s = std::round(duration / dt);
-  if (!(s < 4.0e18)) throw std::invalid_argument(fmt::format("{} = {} gives too many steps", flag, duration));
+  if (!(s < 4.0e18)) throw std::invalid_argument(fmt::format("{} = {} gives too many steps", name, duration));
   return static_cast<std::int64_t>(s);
 }
 }  // namespace
 
-Protocol::Protocol(const ProtocolParams& params, const Scene& scene, double dt) : p_(params), dt_(dt) {
+ProtocolParams ProtocolParams::resolved(const Scene& scene) const {
+  ProtocolParams p = *this;
   double d0 = 0.0, dm = 0.0;
   default_phi_range(scene, d0, dm);
-  if (std::isnan(p_.phi0)) p_.phi0 = d0;
-  if (std::isnan(p_.phimax)) p_.phimax = dm;
+  if (std::isnan(p.phi0)) p.phi0 = d0;
+  if (std::isnan(p.phimax)) p.phimax = dm;
+  return p;
+}
+
+void ProtocolParams::validate(const Scene& scene) const {
+  const ProtocolParams p = resolved(scene);
   auto finite = [](double v) { return std::isfinite(v); };
-  if (!(p_.phi_ini > 0.0 && p_.phi_ini < 1.0))
-    throw std::invalid_argument(fmt::format("--phi-ini must be in (0, 1), got {}", p_.phi_ini));
-  if (!(p_.phi0 > p_.phi_ini && p_.phi0 < 1.0))
-    throw std::invalid_argument(fmt::format("--phi0 must be in (phi_ini = {}, 1), got {}", p_.phi_ini, p_.phi0));
-  if (!(p_.phimax > p_.phi_ini && p_.phimax < 1.0))
-    throw std::invalid_argument(fmt::format("--phimax must be in (phi_ini = {}, 1), got {}", p_.phi_ini, p_.phimax));
-  if (!(p_.phimax > p_.phi0))
-    throw std::invalid_argument(fmt::format("--phimax must be > --phi0 = {}, got {}", p_.phi0, p_.phimax));
-  if (!(p_.t_initial >= 0.0 && finite(p_.t_initial)))
-    throw std::invalid_argument(fmt::format("--t-initial must be >= 0, got {}", p_.t_initial));
-  if (!(p_.t_compression > 0.0 && finite(p_.t_compression)))
-    throw std::invalid_argument(fmt::format("--t-compression must be > 0, got {}", p_.t_compression));
-  if (!(p_.t_relaxation >= 0.0 && finite(p_.t_relaxation)))
-    throw std::invalid_argument(fmt::format("--t-relaxation must be >= 0, got {}", p_.t_relaxation));
-  if (!(p_.period > 0.0 && finite(p_.period)))
-    throw std::invalid_argument(fmt::format("--period must be > 0, got {}", p_.period));
-  if (!(p_.loading_fraction > 0.0 && p_.loading_fraction <= 1.0))
-    throw std::invalid_argument(fmt::format("--loading-fraction must be in (0, 1], got {}", p_.loading_fraction));
-  if (!(p_.time_scale > 0.0 && finite(p_.time_scale)))
-    throw std::invalid_argument(fmt::format("--time-scale must be > 0, got {}", p_.time_scale));
-  if (!(p_.dphi > 0.0 && p_.dphi <= p_.phimax - p_.phi0))
+  if (!(p.phi_ini > 0.0 && p.phi_ini < 1.0))
+    throw std::invalid_argument(fmt::format("--phi-ini must be in (0, 1), got {}", p.phi_ini));
+  if (!(p.phi0 > p.phi_ini && p.phi0 < 1.0))
+    throw std::invalid_argument(fmt::format("--phi0 must be in (phi_ini = {}, 1), got {}", p.phi_ini, p.phi0));
+  if (!(p.phimax > p.phi_ini && p.phimax < 1.0))
+    throw std::invalid_argument(fmt::format("--phimax must be in (phi_ini = {}, 1), got {}", p.phi_ini, p.phimax));
+  if (!(p.phimax > p.phi0))
+    throw std::invalid_argument(fmt::format("--phimax must be > --phi0 = {}, got {}", p.phi0, p.phimax));
+  if (!(p.t_initial >= 0.0 && finite(p.t_initial)))
+    throw std::invalid_argument(fmt::format("--t-initial must be >= 0, got {}", p.t_initial));
+  if (!(p.t_compression > 0.0 && finite(p.t_compression)))
+    throw std::invalid_argument(fmt::format("--t-compression must be > 0, got {}", p.t_compression));
+  if (!(p.t_relaxation >= 0.0 && finite(p.t_relaxation)))
+    throw std::invalid_argument(fmt::format("--t-relaxation must be >= 0, got {}", p.t_relaxation));
+  if (!(p.period > 0.0 && finite(p.period)))
+    throw std::invalid_argument(fmt::format("--period must be > 0, got {}", p.period));
+  if (!(p.loading_fraction > 0.0 && p.loading_fraction <= 1.0))
+    throw std::invalid_argument(fmt::format("--loading-fraction must be in (0, 1], got {}", p.loading_fraction));
+  if (!(p.time_scale > 0.0 && finite(p.time_scale)))
+    throw std::invalid_argument(fmt::format("--time-scale must be > 0, got {}", p.time_scale));
+  if (!(p.dphi > 0.0 && p.dphi <= p.phimax - p.phi0))
     throw std::invalid_argument(
-        fmt::format("--dphi must be in (0, phimax - phi0 = {}], got {}", p_.phimax - p_.phi0, p_.dphi));
-  if (!(p_.trace_interval > 0.0 && finite(p_.trace_interval)))
-    throw std::invalid_argument(fmt::format("--trace-interval must be > 0, got {}", p_.trace_interval));
-  if (!(dt > 0.0 && finite(dt))) throw std::invalid_argument("time step must be > 0");
+        fmt::format("--dphi must be in (0, phimax - phi0 = {}], got {}", p.phimax - p.phi0, p.dphi));
+  if (!(p.trace_interval > 0.0 && finite(p.trace_interval)))
+    throw std::invalid_argument(fmt::format("--trace-interval must be > 0, got {}", p.trace_interval));
+}
+
+Protocol::Protocol(const ProtocolParams& params, const Scene& scene, double dt) : p_(params.resolved(scene)), dt_(dt) {
+  if (!(dt > 0.0 && std::isfinite(dt))) throw std::invalid_argument("time step must be > 0");
 
   const double ts = p_.time_scale;
-  const std::int64_t n_ini = steps_of(ts * p_.t_initial, dt, "--t-initial");
-  const std::int64_t n_comp = std::max<std::int64_t>(1, steps_of(ts * p_.t_compression, dt, "--t-compression"));
-  const std::int64_t n_rel = steps_of(ts * p_.t_relaxation, dt, "--t-relaxation");
+  const std::int64_t n_ini = steps_of(ts * p_.t_initial, dt, "t_initial");
+  const std::int64_t n_comp = std::max<std::int64_t>(1, steps_of(ts * p_.t_compression, dt, "t_compression"));
+  const std::int64_t n_rel = steps_of(ts * p_.t_relaxation, dt, "t_relaxation");
   // An even number of steps per period, so that phimax falls exactly on a step.
-  const std::int64_t n_per = std::max<std::int64_t>(2, 2 * steps_of(0.5 * ts * p_.period, dt, "--period"));
+  const std::int64_t n_per = std::max<std::int64_t>(2, 2 * steps_of(0.5 * ts * p_.period, dt, "period"));
   s_[0] = 0;
   s_[1] = n_ini;
   s_[2] = s_[1] + n_comp;

@@ -32,16 +32,22 @@ struct ProtocolParams {
   double time_scale = 1.0;        ///< multiplies every duration above (and trace_interval)
   double dphi = 1e-3;             ///< frame spacing in phi on loading and unloading
   double trace_interval = 2.0;    ///< time between trace samples, units of t_u (scaled too)
+
+  /// Throws std::invalid_argument naming the flag for out-of-range values: phi_ini
+  /// outside (0, 1), phi0 or phimax outside (phi_ini, 1), phimax <= phi0, durations < 0
+  /// (compression and period > 0), loading_fraction outside (0, 1], time_scale <= 0, dphi
+  /// outside (0, phimax - phi0], trace_interval <= 0 (phi0, phimax: resolved for scene).
+  void validate(const Scene& scene) const;
+  /// phi0 and phimax resolved to the paper's defaults for scene where NaN.
+  ProtocolParams resolved(const Scene& scene) const;
 };
 
 /// The schedule in steps for one dt. Phase p covers steps (begin(p), end(p)]; step 0 is
 /// the random placement (Initial). L(step) = scale(step) * L_ini on every edge.
 class Protocol {
  public:
-  /// Throws std::invalid_argument naming the flag for out-of-range values: phi_ini
-  /// outside (0, 1), phi0 or phimax outside (phi_ini, 1), phimax <= phi0, durations < 0
-  /// (compression and period > 0), loading_fraction outside (0, 1], time_scale <= 0, dphi outside (0, phimax - phi0],
-  /// trace_interval <= 0, or a schedule over 2^62 steps.
+  /// params valid (ProtocolParams::validate()); throws std::invalid_argument only for a
+  /// schedule over 2^62 steps at this dt.
   Protocol(const ProtocolParams& params, const Scene& scene, double dt);
 
   const ProtocolParams& params() const { return p_; }  ///< with phi0, phimax resolved

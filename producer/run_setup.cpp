@@ -29,12 +29,16 @@ std::string protocol_warning(const Protocol& pr) {
 
 const char* to_string(ProtocolKind k) { return k == ProtocolKind::Quasistatic ? "quasistatic" : "dem"; }
 
-Setup make_setup(const RunOptions& o) {
-  Scene scene = make_scene(o.scene);
+namespace {
+
+/// Every option's range, before any kernel is built: the one place (with the option structs'
+/// validate()) that names the flags.
+void validate_options(const RunOptions& o, const Scene& scene) {
   o.material.validate();
+  o.protocol.validate(scene);
+  if (o.protocol_kind == ProtocolKind::Quasistatic) o.quasistatic.validate();
   if (!(o.dt_factor >= 5.0 && std::isfinite(o.dt_factor)))
     throw std::invalid_argument(fmt::format("--dt-factor must be >= 5, got {}", o.dt_factor));
-  const ContactModel::Params contact = make_contact_params(scene, o.material, o.dt_factor);
   const double gb = gamma_b_of(o);
   if (!(gb >= 0.0 && std::isfinite(gb))) throw std::invalid_argument(fmt::format("--gamma-b must be >= 0, got {}", gb));
   if (!(o.skin > 0.0 && o.skin <= 2.0 && std::isfinite(o.skin)))
@@ -45,7 +49,15 @@ Setup make_setup(const RunOptions& o) {
   if (!(o.v_ini >= 0.0 && std::isfinite(o.v_ini)))
     throw std::invalid_argument(fmt::format("--v-ini must be >= 0, got {}", o.v_ini));
   if (!(o.checkpoint_interval > 0.0)) throw std::invalid_argument("--checkpoint-interval must be > 0");
-  if (o.protocol_kind == ProtocolKind::Quasistatic) o.quasistatic.validate();
+}
+
+}  // namespace
+
+Setup make_setup(const RunOptions& o) {
+  o.scene.validate();
+  Scene scene = make_scene(o.scene);
+  validate_options(o, scene);
+  const ContactModel::Params contact = make_contact_params(scene, o.material, o.dt_factor);
   Protocol protocol(o.protocol, scene, contact.dt);
   if (o.protocol_kind == ProtocolKind::Dem && protocol.max_cycle_strain_per_step() > Protocol::kMaxStrainPerStep) {
     ProtocolParams paper = o.protocol;  // the strain per step goes as 1 / time_scale once steps are many
@@ -69,7 +81,7 @@ Setup make_setup(const RunOptions& o) {
         "minimum-image convention needs (use more particles)",
         o.scene.n, edge_min, 2.0 * r_max + skin));
   const double near_shell = o.near_shell * smallest_diameter(scene);
-  return Setup{std::move(scene), contact, std::move(protocol), gb, skin, near_shell};
+  return Setup{std::move(scene), contact, std::move(protocol), gamma_b_of(o), skin, near_shell};
 }
 
 RunInfo make_info(const RunOptions& o, const Setup& s) {

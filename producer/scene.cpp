@@ -8,12 +8,13 @@
 
 namespace jamlines::producer {
 
+void SceneParams::validate() const {
+  if (n < 2) throw std::invalid_argument(fmt::format("--n must be >= 2, got {}", n));
+  if (!(delta > 0.0 && delta <= 1.0)) throw std::invalid_argument(fmt::format("--delta must be in (0, 1], got {}", delta));
+  if (!(x_s >= 0.0 && x_s <= 1.0)) throw std::invalid_argument(fmt::format("--xs must be in [0, 1], got {}", x_s));
+}
+
 Scene make_scene(const SceneParams& p) {
-  if (p.n < 2) throw std::invalid_argument(fmt::format("--n must be >= 2, got {}", p.n));
-  if (!(p.delta > 0.0 && p.delta <= 1.0))
-    throw std::invalid_argument(fmt::format("--delta must be in (0, 1], got {}", p.delta));
-  if (!(p.x_s >= 0.0 && p.x_s <= 1.0))
-    throw std::invalid_argument(fmt::format("--xs must be in [0, 1], got {}", p.x_s));
 
   Scene s;
   s.delta = p.delta;

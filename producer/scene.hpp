@@ -7,11 +7,14 @@
 
 namespace jamlines::producer {
 
-/// What the user asks for; validated by make_scene().
+/// What the user asks for.
 struct SceneParams {
   std::int64_t n = 6000;  ///< total number of particles N = N_L + N_S (>= 2)
   double delta = 0.41;    ///< size ratio r_S / r_L, in (0, 1]
   double x_s = 0.3;       ///< volume concentration of small particles, in [0, 1]
+  /// Throws std::invalid_argument naming the flag when N < 2, delta outside (0, 1] or
+  /// X_S outside [0, 1] (NaN included).
+  void validate() const;
 };
 
 /// What is realised after rounding the counts to integers. Dimensionless units:
@@ -28,8 +31,7 @@ struct Scene {
   std::int64_t n() const { return n_large + n_small; }
 };
 
-/// Throws std::invalid_argument naming the parameter when N < 2, delta outside (0, 1]
-/// or X_S outside [0, 1] (NaN included).
+/// The counts, radii and masses of p, which must be valid (SceneParams::validate()).
 Scene make_scene(const SceneParams& p);
 
 }  // namespace jamlines::producer

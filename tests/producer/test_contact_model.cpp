@@ -67,16 +67,17 @@ TEST(ContactModel, TimeStepFromFastestPresentPairType) {
 }
 
 TEST(ContactModel, RejectsBadParametersNamingTheFlag) {
-  const Scene s = scene_of(10, 10, 0.41);
-  try {
-    (void)make_contact_params(s, {}, 4.9);
-    FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("dt_factor"), std::string::npos);
-  }
   ContactMaterial m;
   m.gamma_n = -1.0;
-  EXPECT_THROW((void)make_contact_params(s, m, 50.0), std::invalid_argument);
+  EXPECT_THROW(m.validate(), std::invalid_argument);
+  m.gamma_n = 0.01;
+  m.kappa_n = 0.0;
+  try {
+    m.validate();
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("--kappa-n"), std::string::npos);
+  }
   // e_SS becomes imaginary below delta ~ 0.056 (docs/conventions.md §2): overdamped SS contacts.
   try {
     (void)make_contact_params(scene_of(10, 10, 0.05), {}, 50.0);

@@ -166,7 +166,7 @@ TEST_P(ProtocolErrors, NameTheFlag) {
   if (flag == "--trace-interval") pp.trace_interval = value;
   if (flag == "--loading-fraction") pp.loading_fraction = value;
   try {
-    const Protocol pr(pp, scene_of(500, 0.41, 0.3), kDt);
+    pp.validate(scene_of(500, 0.41, 0.3));
     FAIL() << flag << " = " << value << " accepted";
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find(flag), std::string::npos) << e.what();

@@ -102,7 +102,7 @@ int main(int argc, char** argv) {
   app.add_option("--protocol", o.protocol_kind,
                  "dem: the paper's dynamics at the cosine cycle's rate; quasistatic: the zero-rate reference, each "
                  "state on the phi grid reached by an affine box step and FIRE 2.0 energy minimisation (durations, "
-                 "dt and damping do not apply; one thread)")
+                 "dt and damping do not apply)")
       ->transform(CLI::CheckedTransformer(kinds, CLI::ignore_case).description(""))
       ->type_name("dem|quasistatic")
       ->default_str("dem");

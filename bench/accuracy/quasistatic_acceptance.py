@@ -36,7 +36,7 @@ SCENES = {
 }
 PROTOCOLS = {
     "quasistatic": ["--protocol", "quasistatic", "--refine-phi-j", "1e-5"],
-    "dem": ["--protocol", "dem", "--time-scale", "1", "--threads", "1"],
+    "dem": ["--protocol", "dem", "--time-scale", "1"],
 }
 COLUMNS = [
     ("scene", "scene name (N, delta, X_S)", "-"),

@@ -199,7 +199,7 @@ def table(path):
     def mb(x):
         return "NA" if not math.isfinite(x) else f"{x:.0f}"
 
-    # Cost per particle-step relative to the delta = 0.73 point (1 thread).
+    # Cost per particle-step relative to the delta = 0.73 point.
     ref = None
     for p in points:
         if p.startswith("0.73:"):
@@ -207,7 +207,7 @@ def table(path):
             break
 
     def per_cpu(point):
-        """The 1-thread rows pinned to each CPU (run_bench.sh: code jamlines-cpuC), by CPU."""
+        """The rows pinned to each CPU (run_bench.sh: code jamlines-cpuC), by CPU."""
         found = {}
         for r in rows:
             if r["point"] == point and r["code"].startswith("jamlines-cpu") and r["threads"] == 1:
@@ -217,29 +217,27 @@ def table(path):
         return [found[c] for c in sorted(found)]
 
     def pair_sum(r):
-        """The summed speed of the 1-thread runs at once (the note lists each: 'cpu0 X cpu1 Y')."""
+        """The summed speed of the runs at once (the note lists each: 'cpu0 X cpu1 Y')."""
         if r is None or not r["note"]:
             return None
         speeds = [float(v) for v in re.findall(r"cpu\d+ ([0-9.]+)", r["note"])]
         return 1e6 * sum(speeds) if speeds else None
 
-    head = ["delta", "X_S", "jamlines 1T", "jamlines 2T", "2T speed-up", "1T per CPU", "1T on each CPU at once",
-            "2T vs that", "2T vs their sum", "fastest 1T", "2T vs fastest 1T",
-            "LAMMPS 1p (best)", "ratio 1T",
-            "LAMMPS 2 ranks", "ratio 2T", "floor 1T", "Dynamics::step 1T", "full/floor 1T", "cost vs 0.73",
+    head = ["delta", "X_S", "jamlines 1T", "1T per CPU", "1T on each CPU at once", "sum at once", "fastest 1T",
+            "LAMMPS 1p (best)", "ratio 1T", "LAMMPS 2 ranks", "floor 1T", "Dynamics::step 1T", "full/floor 1T", "cost vs 0.73",
             "RSS jamlines MB", "RSS LAMMPS MB", "others (cores)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     notes = []
     for p in points:
         delta, xs = p.split(":")
-        j1, j2 = get(p, "jamlines", 1), get(p, "jamlines", 2)
+        j1 = get(p, "jamlines", 1)
         lb, lm = get(p, "lammps-bin", 1), get(p, "lammps-multi", 1)
         cands = [r for r in (lb, lm) if r is not None]
         lbest = max(cands, key=lambda r: r["psps"]) if cands else None
         l2 = get(p, "lammps-mpi", 2)
         f1, d1 = get(p, "floor", 1), get(p, "dynamics", 1)
         cost = ratio(ref, ps(j1)) if ref is not None else "NA"
-        rss_j = max([r["rss_mb"] for r in (j1, j2) if r is not None], default=float("nan"))
+        rss_j = max([r["rss_mb"] for r in [j1] + per_cpu(p) if r is not None], default=float("nan"))
         rss_l = max([r["rss_mb"] for r in (lb, lm) if r is not None], default=float("nan"))
         best = "NA" if lbest is None else f"{m(ps(lbest))} ({lbest['code'].split('-')[1]})"
         oth = get(p, "others", 0)
@@ -247,10 +245,8 @@ def table(path):
         once = get(p, "jamlines-at-once", 1)
         ones = [x for x in [ps(j1)] + [ps(r) for r in cpus] if x is not None]
         fastest1 = max(ones) if ones else None
-        cells = [delta, xs, m(ps(j1)), m(ps(j2)), ratio(ps(j2), ps(j1)),
-                 " / ".join(m(ps(r)) for r in cpus) if cpus else "NA", m(ps(once)), ratio(ps(j2), ps(once)),
-                 ratio(ps(j2), pair_sum(once)), m(fastest1), ratio(ps(j2), fastest1), best, ratio(ps(j1), ps(lbest)), m(ps(l2)),
-                 ratio(ps(j2), ps(l2)), m(ps(f1)), m(ps(d1)), ratio(ps(f1), ps(j1)), cost, mb(rss_j), mb(rss_l),
+        cells = [delta, xs, m(ps(j1)), " / ".join(m(ps(r)) for r in cpus) if cpus else "NA", m(ps(once)),
+                 m(pair_sum(once)), m(fastest1), best, ratio(ps(j1), ps(lbest)), m(ps(l2)), m(ps(f1)), m(ps(d1)), ratio(ps(f1), ps(j1)), cost, mb(rss_j), mb(rss_l),
                  "NA" if oth is None else f"{oth['psps']:.2f}"]
         lines.append("| " + " | ".join(cells) + " |")
         for r in rows:
@@ -258,23 +254,19 @@ def table(path):
                 notes.append(f"{delta}/{xs} {r['code']} {r['threads']}T {m(r['psps'])}: {r['note']}")
     print("\n".join(lines))
     print()
-    print("Million particle-steps per second over the timed loading/unloading cycle. ratio = jamlines / LAMMPS "
-          "(best neighbour style and skin on 1 process; 2 MPI ranks with that setting). floor = the "
-          "producer's force loop over a fixed list of touching pairs plus integration; Dynamics::step = "
-          "the library step (neighbour list, rebuild test) without protocol or output; full/floor = floor "
-          "speed / jamlines-produce speed. 1T per CPU = jamlines-produce on 1 thread pinned to CPU 0, 1, ... "
+    print("Million particle-steps per second over the timed loading/unloading cycle; jamlines-produce runs "
+          "one thread. ratio 1T = jamlines / LAMMPS (best neighbour style and skin on 1 process); LAMMPS 2 "
+          "ranks = 2 MPI ranks with that setting. 1T per CPU = jamlines-produce pinned to CPU 0, 1, ... "
           "(taskset), one at a time; 1T on each CPU at once = the slower of such runs started on every CPU at "
-          "the same time (both CPUs busy, as in a 2-thread run); 2T vs that = the 2-thread speed over it (with "
-          "equal thread domains the thread on the slower CPU sets the pace of a 2-thread step); 2T vs their sum = "
-          "the 2-thread speed over the sum of those runs' speeds, what the CPUs did at once as two jobs: the "
-          "domains' split follows the threads' speeds (producer/domain_balance.hpp), so 1 would be two threads "
-          "as fast as two independent jobs. fastest 1T = the fastest 1-thread run of the point, unpinned or "
-          "pinned to a CPU (on a host that slows one vCPU, the unpinned run may have met the slower one: "
-          "2T vs fastest 1T is the speed-up that no slow CPU inflates). "
-          "cost vs 0.73 = time per particle-step relative to delta = 0.73, "
-          "1 thread. RSS = peak resident memory (/usr/bin/time -v). others = the largest number of cores "
-          "other processes used during one of the point's measurements (/proc/stat minus the measured "
-          "process's own CPU time): above ~0.2 the 2-thread figures are not trustworthy.")
+          "the same time, as a sweep runs one point per core; sum at once = their summed speed, the machine's "
+          "throughput in a sweep. fastest 1T = the fastest run alone of the point, unpinned or pinned (on a "
+          "host that slows one vCPU, the unpinned run may have met the slower one). floor = the producer's "
+          "force loop over a fixed list of touching pairs plus integration; Dynamics::step = the library step "
+          "(neighbour list, rebuild test) without protocol or output; full/floor = floor speed / "
+          "jamlines-produce speed. cost vs 0.73 = time per particle-step relative to delta = 0.73. RSS = peak "
+          "resident memory (/usr/bin/time -v). others = the largest number of cores other processes used "
+          "during one of the point's measurements (/proc/stat minus the measured process's own CPU time): "
+          "above ~0.2 the figures are not trustworthy.")
     if notes:
         print()
         for n in notes:

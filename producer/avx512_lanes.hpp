@@ -1,6 +1,8 @@
 // avx512_lanes: AVX-512 pieces shared by the pair loop (pair_forces.cpp) and the list
-// search (neighbor_list.cpp): eight packed (x, y, z, r) records transposed into lanes, and
-// the minimum image per lane. Only with AVX-512F and VL (JAMLINES_NATIVE on such a machine).
+// search (neighbor_list.cpp): eight packed (x, y, z, r) records transposed into lanes, the
+// minimum image per lane, and Lanes8, eight doubles with the operations the contact law
+// (contact_model.hpp) is written in. Only with AVX-512F and VL (JAMLINES_NATIVE on such a
+// machine).
 #pragma once
 
 #if defined(__AVX512F__) && defined(__AVX512VL__)
@@ -69,6 +71,41 @@ inline __m512d min_image(__m512d d, __m512d l, __m512d h, __m512d neg_h) {
   d = _mm512_mask_sub_pd(d, _mm512_cmp_pd_mask(d, h, _CMP_GT_OQ), d, l);
   return _mm512_mask_add_pd(d, _mm512_cmp_pd_mask(d, neg_h, _CMP_LT_OQ), d, l);
 }
+
+/// Eight doubles as one value of the contact law's templates (contact_model.hpp): each
+/// operator is the one IEEE operation of double in every lane, so an instantiation with
+/// Lanes8 gives, lane by lane, the bits of the one with double (value_ops.hpp).
+struct Lanes8 {
+  __m512d v;
+  Lanes8() = default;
+  explicit Lanes8(__m512d x) : v(x) {}
+  explicit Lanes8(double x) : v(_mm512_set1_pd(x)) {}
+};
+inline Lanes8 operator+(Lanes8 a, Lanes8 b) { return Lanes8(_mm512_add_pd(a.v, b.v)); }
+inline Lanes8 operator-(Lanes8 a, Lanes8 b) { return Lanes8(_mm512_sub_pd(a.v, b.v)); }
+inline Lanes8 operator*(Lanes8 a, Lanes8 b) { return Lanes8(_mm512_mul_pd(a.v, b.v)); }
+inline Lanes8 operator/(Lanes8 a, Lanes8 b) { return Lanes8(_mm512_div_pd(a.v, b.v)); }
+/// -a as a sign flip, as for double (0 - a would give +0 for +0).
+inline Lanes8 operator-(Lanes8 a) { return Lanes8(_mm512_xor_pd(a.v, _mm512_set1_pd(-0.0))); }
+inline Lanes8 sqrt(Lanes8 a) { return Lanes8(_mm512_sqrt_pd(a.v)); }
+/// A comparison's result per lane (the bool of the double instantiation).
+struct Mask8 {
+  __mmask8 m;
+};
+inline Mask8 operator!(Mask8 a) { return Mask8{static_cast<__mmask8>(~a.m)}; }
+/// Comparisons as double's: ordered and false for a NaN, except != (true for a NaN).
+inline Mask8 operator>(Lanes8 a, Lanes8 b) { return Mask8{_mm512_cmp_pd_mask(a.v, b.v, _CMP_GT_OQ)}; }
+inline Mask8 operator<(Lanes8 a, Lanes8 b) { return Mask8{_mm512_cmp_pd_mask(a.v, b.v, _CMP_LT_OQ)}; }
+inline Mask8 operator==(Lanes8 a, Lanes8 b) { return Mask8{_mm512_cmp_pd_mask(a.v, b.v, _CMP_EQ_OQ)}; }
+inline Mask8 operator!=(Lanes8 a, Lanes8 b) { return Mask8{_mm512_cmp_pd_mask(a.v, b.v, _CMP_NEQ_UQ)}; }
+/// m ? a : b lane by lane.
+inline Lanes8 select(Mask8 m, Lanes8 a, Lanes8 b) { return Lanes8(_mm512_mask_blend_pd(m.m, b.v, a.v)); }
+/// max(x, 0), +0 for a NaN.
+inline Lanes8 positive_part(Lanes8 x) {
+  return Lanes8(_mm512_maskz_mov_pd(_mm512_cmp_pd_mask(x.v, _mm512_setzero_pd(), _CMP_GT_OQ), x.v));
+}
+/// |x| (clears the sign bit, as std::fabs).
+inline Lanes8 magnitude(Lanes8 x) { return Lanes8(_mm512_abs_pd(x.v)); }
 
 }  // namespace jamlines::producer::lanes
 JAMLINES_AVX512_END

@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "producer/scene.hpp"
+#include "producer/value_ops.hpp"
 
 namespace jamlines::producer {
 
@@ -41,9 +42,28 @@ struct ContactModel {
     double dt = 0.0;                  ///< integration time step, units of t_u
   };
 
+  /// The spring's force kappa_n alpha (units of kappa_u 2 r_L); also the elastic part the
+  /// observables report (observables.cpp, pair_forces.cpp).
+  template <class T>
+  static T spring_force(const Params& p, T alpha) {
+    return T(p.kappa_n) * alpha;
+  }
+  /// The dashpot's force gamma_n alpha_dot.
+  template <class T>
+  static T dashpot_force(const Params& p, T alpha_dot) {
+    return T(p.gamma_n) * alpha_dot;
+  }
+  /// The spring's energy kappa_n alpha^2 / 2 of an overlap alpha > 0.
+  template <class T>
+  static T spring_energy(const Params& p, T alpha) {
+    return T(0.5) * spring_force(p, alpha) * alpha;
+  }
+
   /// Normal force magnitude (positive = repulsive) of a pair with overlap alpha (units of
   /// 2 r_L; may be slightly negative for a pair within a step of touching) and overlap rate
-  /// alpha_dot = -(v_i - v_j) . n_ij (units of 2 r_L / t_u).
+  /// alpha_dot = -(v_i - v_j) . n_ij (units of 2 r_L / t_u), docs/conventions.md §2. T is
+  /// double or lanes::Lanes8 (avx512_lanes.hpp): both cases below are computed and one
+  /// selected, no branch, so the same code runs one pair, a vectorised loop or 8 lanes.
   ///
   /// Spring: kappa_n max(alpha, 0). Dashpot: gamma_n alpha_dot while the pair touches over
   /// the whole step window [t - dt/2, t + dt/2] (|alpha| > |alpha_dot| dt/2, the usual case);
@@ -51,35 +71,48 @@ struct ContactModel {
   /// Verlet would then apply it for a whole step whatever part of the step the contact
   /// lasted: an O(dt) error in e (about 1 % at t_c / 50). There the dashpot instead gives
   /// the impulse gamma_n [alpha+(t + dt/2) - alpha+(t - dt/2)] of the window, alpha+ =
-  /// max(alpha, 0) extrapolated linearly, which keeps e second order in dt.
-  static double normal_force(const Params& p, double alpha, double alpha_dot) {
-    const double h = 0.5 * p.dt * alpha_dot;
-    double f;
-    if (alpha > (h < 0.0 ? -h : h)) {
-      f = p.kappa_n * alpha + p.gamma_n * alpha_dot;
-    } else {
-      const double up = alpha + h > 0.0 ? alpha + h : 0.0;
-      const double down = alpha - h > 0.0 ? alpha - h : 0.0;
-      const double impulse = up - down;
-      f = (alpha > 0.0 ? p.kappa_n * alpha : 0.0) + (impulse != 0.0 ? p.gamma_n * impulse / p.dt : 0.0);
-    }
-    return (p.clip_tensile && f < 0.0) ? 0.0 : f;
+  /// max(alpha, 0) extrapolated linearly, which keeps e second order in dt (docs/conventions.md §2).
+  template <class T>
+  static T normal_force(const Params& p, T alpha, T alpha_dot) {
+    const T zero(0.0);
+    const T h = T(0.5 * p.dt) * alpha_dot;
+    const T whole = spring_force(p, alpha) + dashpot_force(p, alpha_dot);
+    const T impulse = positive_part(alpha + h) - positive_part(alpha - h);
+    const T spring = select(alpha > zero, spring_force(p, alpha), zero);
+    const T part = spring + select(impulse != zero, dashpot_force(p, impulse) / T(p.dt), zero);
+    const T f = select(alpha > magnitude(h), whole, part);  // |h| only compared: a zero's sign is moot
+    return p.clip_tensile ? select(f < zero, zero, f) : f;
   }
 
-  /// normal_force() without branches, for the vectorised pair loop: both cases are
-  /// computed and one is selected, each with exactly the operations of normal_force(), so
-  /// the two give bit-identical results (tests/producer/test_contact_model.cpp checks it).
-  static double normal_force_select(const Params& p, double alpha, double alpha_dot) {
-    const double h = 0.5 * p.dt * alpha_dot;
-    const double ah = h < 0.0 ? -h : h;
-    const double whole = p.kappa_n * alpha + p.gamma_n * alpha_dot;
-    const double up = alpha + h > 0.0 ? alpha + h : 0.0;
-    const double down = alpha - h > 0.0 ? alpha - h : 0.0;
-    const double impulse = up - down;
-    const double spring = alpha > 0.0 ? p.kappa_n * alpha : 0.0;
-    const double part = spring + (impulse != 0.0 ? p.gamma_n * impulse / p.dt : 0.0);
-    const double f = alpha > ah ? whole : part;
-    return (p.clip_tensile && f < 0.0) ? 0.0 : f;
+  /// One pair's force and the observables' inputs (pair_forces.cpp).
+  template <class T>
+  struct PairForce {
+    T fx, fy, fz;  ///< the force on i
+    T alpha;       ///< the overlap, 0 for coincident centres (not in the sums)
+    T fn, r;       ///< the normal force and the distance |x_ij|
+  };
+
+  /// The force on i of a pair with separation (dx, dy, dz) = x_i - x_j (minimum image),
+  /// r2 = |x_ij|^2, rsum = r_i + r_j and relative velocity dv = v~_i - v~_j (peculiar
+  /// velocities), under the affine strain rate `rate` (whose relative velocity along n_ij
+  /// is rate r): docs/conventions.md §2. Coincident centres (possible in the random start)
+  /// get the fixed direction (1, 0, 0) by selects, no branch; T as for normal_force().
+  template <class T>
+  static PairForce<T> pair_force(const Params& p, T dx, T dy, T dz, T rsum, T r2, T dvx, T dvy, T dvz,
+                                 T rate) {
+    using std::sqrt;
+    const T zero(0.0);
+    const auto coincident = r2 == zero;
+    const T r = sqrt(r2);
+    const T inv = T(1.0) / r;  // inf for coincident centres: everything it feeds is selected away
+    const T vn = ((dvx * dx + dvy * dy) + dvz * dz) * inv;  // (v_i - v_j) . n_ij
+    const T alpha = rsum - r;
+    const T alpha_dot = select(coincident, -dvx, -vn - rate * r);
+    const T fn = normal_force(p, alpha, alpha_dot);
+    const T s = fn * inv;
+    const auto apart = !coincident;
+    return {select(coincident, fn, dx * s), select(apart, dy * s, zero), select(apart, dz * s, zero),
+            select(apart, alpha, zero), fn, r};
   }
 };
 

@@ -50,11 +50,12 @@ Observables observe(const Box& box, std::size_t n, Pos pos, Vel vel, const doubl
         const double alpha = rsum - dist;
         if (!(alpha > 0.0)) continue;
         ++s.contacts;
-        s.epot += 0.5 * model.kappa_n * alpha * alpha;
-        s.virial += model.kappa_n * alpha * dist;  // f . l = kappa alpha |l| for a central force
+        s.epot += ContactModel::spring_energy(model, alpha);
+        // f . l = kappa alpha |l| for a central force
+        s.virial += ContactModel::spring_force(model, alpha) * dist;
         if (dist > 0.0) {
           const double vn = ((vx - vel(j, 0)) * lx + (vy - vel(j, 1)) * ly + (vz - vel(j, 2)) * lz) / dist;
-          s.virial_damp += model.gamma_n * (-vn - strain_rate * dist) * dist;
+          s.virial_damp += ContactModel::dashpot_force(model, -vn - strain_rate * dist) * dist;
         }
       }
     }

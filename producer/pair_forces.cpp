@@ -302,21 +302,9 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
   double* __restrict orr = b.r.data();
 #pragma omp simd
   for (std::size_t q = 0; q < m; ++q) {
-    const bool coincident = br2[q] == 0.0;
-    const double r = std::sqrt(br2[q]);
-    const double inv = 1.0 / r;  // inf for coincident centres: everything it feeds is selected away
-    const double wx = dvx[q] * bx[q];
-    const double wy = dvy[q] * by[q];
-    const double wz = dvz[q] * bz[q];
-    const double vn = ((wx + wy) + wz) * inv;                     // (v_i - v_j) . n_ij
-    const double alpha = brs[q] - r;                              // overlap, docs/conventions.md §2
-    const double alpha_dot = coincident ? -dvx[q] : -vn - rate * r;  // affine relative velocity rate x_ij along n: rate r
-    const double fn = Model::normal_force_select(prm, alpha, alpha_dot);
-    const double s = fn * inv;
-    ofx[q] = coincident ? fn : bx[q] * s;
-    ofy[q] = coincident ? 0.0 : by[q] * s;
-    ofz[q] = coincident ? 0.0 : bz[q] * s;
-    if constexpr (Observe) oal[q] = coincident ? 0.0 : alpha, ofn[q] = fn, orr[q] = r;  // coincident: not in the sums
+    const auto f = Model::pair_force(prm, bx[q], by[q], bz[q], brs[q], br2[q], dvx[q], dvy[q], dvz[q], rate);
+    ofx[q] = f.fx, ofy[q] = f.fy, ofz[q] = f.fz;
+    if constexpr (Observe) oal[q] = f.alpha, ofn[q] = f.fn, orr[q] = f.r;
   }
   // The direction (1, 0, 0) above is from the smaller index to the larger: every pair is
   // computed from its larger index, in an own row or in a ghost row (neighbor_list.hpp),
@@ -335,9 +323,9 @@ inline void flush(const PairForceInput& in, const typename Model::Params& prm, T
       if constexpr (Observe) {
         const double alpha = oal[q];
         if (alpha > 0.0) {
-          const double elastic = prm.kappa_n * alpha;
+          const double elastic = Model::spring_force(prm, alpha);
           ++rs.contacts;
-          rs.potential_energy += 0.5 * elastic * alpha;
+          rs.potential_energy += Model::spring_energy(prm, alpha);
           rs.virial += elastic * orr[q];
           rs.virial_damping += (ofn[q] - elastic) * orr[q];
         }
@@ -395,27 +383,6 @@ void pair_loop(const PairForceInput& in, const NeighborList& list, const typenam
 
 #if defined(__AVX512F__) && defined(__AVX512VL__)
 JAMLINES_AVX512_BEGIN
-/// ContactModel::normal_force_select in every lane: the same operations in the same order
-/// (so the same bits; the near-list tests compare the two paths bit for bit).
-inline __m512d normal_force_lanes(const ContactModel::Params& p, __m512d alpha, __m512d alpha_dot) {
-  const __m512d zero = _mm512_setzero_pd();
-  const __m512d kappa = _mm512_set1_pd(p.kappa_n), gamma = _mm512_set1_pd(p.gamma_n), dt = _mm512_set1_pd(p.dt);
-  const __m512d h = _mm512_mul_pd(_mm512_set1_pd(0.5 * p.dt), alpha_dot);
-  const __m512d ah = _mm512_abs_pd(h);  // only compared with alpha: the sign of a zero does not matter
-  const __m512d whole = _mm512_add_pd(_mm512_mul_pd(kappa, alpha), _mm512_mul_pd(gamma, alpha_dot));
-  const __m512d ap = _mm512_add_pd(alpha, h), am = _mm512_sub_pd(alpha, h);
-  const __m512d up = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(ap, zero, _CMP_GT_OQ), ap);
-  const __m512d down = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(am, zero, _CMP_GT_OQ), am);
-  const __m512d impulse = _mm512_sub_pd(up, down);
-  const __m512d spring = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(alpha, zero, _CMP_GT_OQ), _mm512_mul_pd(kappa, alpha));
-  const __m512d damp = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(impulse, zero, _CMP_NEQ_UQ),
-                                           _mm512_div_pd(_mm512_mul_pd(gamma, impulse), dt));
-  const __m512d part = _mm512_add_pd(spring, damp);
-  __m512d f = _mm512_mask_blend_pd(_mm512_cmp_pd_mask(alpha, ah, _CMP_GT_OQ), part, whole);
-  if (p.clip_tensile) f = _mm512_maskz_mov_pd(_mm512_cmp_pd_mask(f, zero, _CMP_NLT_UQ), f);
-  return f;
-}
-
 /// One chunk of a near list (near_list.hpp) in one pass of 8 pairs per vector: pass 1's
 /// separations and test, pass 2's force (relative velocity, overlap, dashpot: the
 /// operations of flush(), lane by lane), zero for a pair that does not touch, packed into
@@ -434,11 +401,12 @@ inline void near_chunk_avx512(const PairForceInput& in, const ContactModel::Para
   const double* vel = in.velocity[0].v;
   const Vec3& e = in.box.edges();
   const std::size_t n = in.n;
-  const __m512d margin = _mm512_set1_pd(in.touch_margin), rate = _mm512_set1_pd(in.strain_rate);
+  const __m512d margin = _mm512_set1_pd(in.touch_margin);
+  using lanes::Lanes8;
+  const Lanes8 rate(in.strain_rate);
   const __m512d lx = _mm512_set1_pd(e[0]), ly = _mm512_set1_pd(e[1]), lz = _mm512_set1_pd(e[2]);
   const __m512d hx = _mm512_set1_pd(0.5 * e[0]), hy = _mm512_set1_pd(0.5 * e[1]), hz = _mm512_set1_pd(0.5 * e[2]);
   const __m512d nhx = _mm512_set1_pd(-(0.5 * e[0])), nhy = _mm512_set1_pd(-(0.5 * e[1])), nhz = _mm512_set1_pd(-(0.5 * e[2]));
-  const __m512d zero = _mm512_setzero_pd(), one = _mm512_set1_pd(1.0);
   double* __restrict f4 = b.f4.data()->v;
   double* __restrict oal = b.alpha.data();
   double* __restrict ofn = b.fn.data();
@@ -459,26 +427,15 @@ inline void near_chunk_avx512(const PairForceInput& in, const ContactModel::Para
     const __mmask8 touch = _mm512_mask_cmp_pd_mask(live, r2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
     const lanes::Records v = lanes::load_differences(vel, ia, ja);  // v~_i - v~_j, as relative_velocities()
     // flush()'s pass 2, lane by lane.
-    const __mmask8 coincident = _mm512_cmp_pd_mask(r2, zero, _CMP_EQ_OQ);
-    const __m512d r = _mm512_sqrt_pd(r2);
-    const __m512d inv = _mm512_div_pd(one, r);
-    const __m512d wx = _mm512_mul_pd(v.x, dx), wy = _mm512_mul_pd(v.y, dy), wz = _mm512_mul_pd(v.z, dz);
-    const __m512d vn = _mm512_mul_pd(_mm512_add_pd(_mm512_add_pd(wx, wy), wz), inv);
-    const __m512d alpha = _mm512_sub_pd(rsum, r);
-    const __m512d sign = _mm512_set1_pd(-0.0);  // -x is a sign flip (0 - x would give +0 for +0)
-    const __m512d alpha_dot = _mm512_mask_blend_pd(coincident, _mm512_sub_pd(_mm512_xor_pd(vn, sign), _mm512_mul_pd(rate, r)),
-                                                   _mm512_xor_pd(v.x, sign));
-    const __m512d fn = normal_force_lanes(prm, alpha, alpha_dot);
-    const __m512d s = _mm512_mul_pd(fn, inv);
-    __m512d fx = _mm512_mask_blend_pd(coincident, _mm512_mul_pd(dx, s), fn);
-    __m512d fy = _mm512_maskz_mov_pd(static_cast<__mmask8>(~coincident), _mm512_mul_pd(dy, s));
-    __m512d fz = _mm512_maskz_mov_pd(static_cast<__mmask8>(~coincident), _mm512_mul_pd(dz, s));
-    fx = _mm512_maskz_mov_pd(touch, fx), fy = _mm512_maskz_mov_pd(touch, fy), fz = _mm512_maskz_mov_pd(touch, fz);
+    const auto f = ContactModel::pair_force(prm, Lanes8(dx), Lanes8(dy), Lanes8(dz), Lanes8(rsum), Lanes8(r2),
+                                            Lanes8(v.x), Lanes8(v.y), Lanes8(v.z), rate);
+    const __m512d fx = _mm512_maskz_mov_pd(touch, f.fx.v), fy = _mm512_maskz_mov_pd(touch, f.fy.v);
+    const __m512d fz = _mm512_maskz_mov_pd(touch, f.fz.v);
     store_records(fx, fy, fz, f4 + 4 * (k - begin));
     if constexpr (Observe) {
-      _mm512_storeu_pd(oal + (k - begin), _mm512_maskz_mov_pd(touch & static_cast<__mmask8>(~coincident), alpha));
-      _mm512_storeu_pd(ofn + (k - begin), fn);
-      _mm512_storeu_pd(orr + (k - begin), r);
+      _mm512_storeu_pd(oal + (k - begin), _mm512_maskz_mov_pd(touch, f.alpha.v));
+      _mm512_storeu_pd(ofn + (k - begin), f.fn.v);
+      _mm512_storeu_pd(orr + (k - begin), f.r.v);
     }
   }
   // Pass 3 as in flush(), over the chunk's owners.
@@ -499,9 +456,9 @@ inline void near_chunk_avx512(const PairForceInput& in, const ContactModel::Para
       if constexpr (Observe) {
         const double a = oal[q - begin];  // 0 for a pair that does not touch
         if (a > 0.0) {
-          const double elastic = prm.kappa_n * a;
+          const double elastic = ContactModel::spring_force(prm, a);
           ++rs.contacts;
-          rs.potential_energy += 0.5 * elastic * a;
+          rs.potential_energy += ContactModel::spring_energy(prm, a);
           rs.virial += elastic * orr[q - begin];
           rs.virial_damping += (ofn[q - begin] - elastic) * orr[q - begin];
         }

@@ -24,6 +24,10 @@ foreach(src IN LISTS h5md_test_srcs)
   target_link_libraries(formats_${name} PRIVATE jamlines_hdf5)
 endforeach()
 jamlines_area_tests(producer jamlines::producer)
+# The pair-force test runs the contact law's AVX-512 lane instantiation against the double
+# one: compiled for the machine and without FMA contraction, as the producer's kernels.
+target_compile_options(producer_test_pair_forces PRIVATE -ffp-contract=off -Wno-psabi
+                       $<$<AND:$<BOOL:${JAMLINES_NATIVE}>,$<BOOL:${JAMLINES_HAS_MARCH_NATIVE}>>:-march=native>)
 jamlines_area_tests(analysis jamlines::analysis)
 # The JSON tests parse what --json writes and include the cli's to_json headers.
 foreach(t analysis_test_json analysis_test_cli_info)

@@ -1,14 +1,18 @@
-// pair_forces: the vectorised pair loop against a brute-force sum over all pairs with the
-// scalar ContactModel::normal_force, its independence of the list's extra pairs and of
-// a near list (bit for bit), and normal_force_select() against normal_force() bit for bit.
+// pair_forces: the vectorised pair loop against a brute-force sum over all pairs with
+// ContactModel::normal_force, its independence of the list's extra pairs and of a near list
+// (bit for bit), normal_force() against the law written with branches, and the AVX-512 lane
+// instantiation of normal_force() and pair_force() against the double one, bit for bit.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <random>
 #include <tuple>
 #include <vector>
 
+#include "producer/avx512_lanes.hpp"
 #include "producer/contact_model.hpp"
 #include "producer/near_list.hpp"
 #include "producer/pair_forces.hpp"
@@ -282,21 +286,140 @@ TEST(PairForces, CoincidentCentresGetAFixedAntisymmetricForceAlongX) {
   EXPECT_GT(across, 0u) << "no coincident pair across two domains: the test would not see that case";
 }
 
-TEST(ContactModel, SelectFormIsBitIdenticalToTheBranchingForm) {
-  // The vectorised loop uses normal_force_select(); every case of normal_force() (whole
-  // step in contact, contact beginning or ending within the step, no contact, zero
-  // impulse, tensile clipping) must give the same bits.
+namespace {
+
+/// The law of docs/conventions.md §2 with branches, written independently of
+/// ContactModel::normal_force: the whole-step case, else the spring and the window's impulse.
+double branching_normal_force(const ContactModel::Params& p, double alpha, double alpha_dot) {
+  const double h = 0.5 * p.dt * alpha_dot;
+  double f;
+  if (alpha > (h < 0.0 ? -h : h)) {
+    f = p.kappa_n * alpha + p.gamma_n * alpha_dot;
+  } else {
+    const double up = alpha + h > 0.0 ? alpha + h : 0.0;
+    const double down = alpha - h > 0.0 ? alpha - h : 0.0;
+    const double impulse = up - down;
+    f = (alpha > 0.0 ? p.kappa_n * alpha : 0.0) + (impulse != 0.0 ? p.gamma_n * impulse / p.dt : 0.0);
+  }
+  return (p.clip_tensile && f < 0.0) ? 0.0 : f;
+}
+
+/// Every case of the law: whole step in contact, contact beginning or ending within the
+/// step, no contact, zero impulse, alpha exactly at the window edge |alpha_dot| dt / 2.
+std::vector<std::pair<double, double>> law_cases() {
+  std::vector<std::pair<double, double>> c;
+  const double values[] = {-1e-2, -5e-3, -1e-3, -5e-4, -1e-9, -0.0, 0.0, 1e-9, 5e-4, 1e-3, 5e-3, 1e-2, 0.1};
+  for (double alpha : values)
+    for (double rate : {-1.0, -0.2, -0.1, -0.05, -1e-7, -0.0, 0.0, 1e-7, 0.05, 0.1, 0.2, 1.0})
+      c.emplace_back(alpha, rate);
+  c.emplace_back(5e-4, 0.1);
+  c.emplace_back(5e-4, -0.1);
+  return c;
+}
+
+bool same_bits(double a, double b) {
+  return std::memcmp(&a, &b, sizeof a) == 0;
+}
+
+}  // namespace
+
+TEST(ContactModel, NormalForceIsTheBranchingLaw) {
   for (const bool clip : {false, true}) {
     ContactModel::Params p = model_params(0.01);
     p.clip_tensile = clip;
-    const double values[] = {-1e-2, -5e-3, -1e-3, -5e-4, -1e-9, -0.0, 0.0, 1e-9, 5e-4, 1e-3, 5e-3, 1e-2, 0.1};
-    for (double alpha : values)
-      for (double rate : {-1.0, -0.2, -0.1, -0.05, -1e-7, 0.0, 1e-7, 0.05, 0.1, 0.2, 1.0}) {
-        const double a = ContactModel::normal_force(p, alpha, rate), b = ContactModel::normal_force_select(p, alpha, rate);
-        EXPECT_EQ(std::memcmp(&a, &b, sizeof a), 0) << "alpha " << alpha << " alpha_dot " << rate << " clip " << clip;
-      }
-    // alpha exactly at the window edge |alpha_dot| dt / 2.
-    EXPECT_EQ(ContactModel::normal_force(p, 5e-4, 0.1), ContactModel::normal_force_select(p, 5e-4, 0.1));
-    EXPECT_EQ(ContactModel::normal_force(p, 5e-4, -0.1), ContactModel::normal_force_select(p, 5e-4, -0.1));
+    for (auto [alpha, rate] : law_cases())
+      EXPECT_TRUE(
+          same_bits(ContactModel::normal_force(p, alpha, rate), branching_normal_force(p, alpha, rate)))
+          << "alpha " << alpha << " alpha_dot " << rate << " clip " << clip;
   }
+}
+
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+JAMLINES_AVX512_BEGIN
+namespace {
+/// Calls f with the indices of inputs 8 at a time (the last group padded with the last
+/// input); returns, per input, its lane of each vector f returned.
+template <class F>
+std::vector<std::vector<double>> in_lanes(std::size_t count, F f) {
+  std::vector<std::vector<double>> out;
+  for (std::size_t k = 0; k < count; k += 8) {
+    std::size_t idx[8];
+    for (std::size_t l = 0; l < 8; ++l) idx[l] = std::min(k + l, count - 1);
+    const std::vector<lanes::Lanes8> r = f(idx);
+    for (std::size_t l = 0; l < 8 && k + l < count; ++l) {
+      std::vector<double> lane;
+      for (const lanes::Lanes8& v : r) {
+        alignas(64) double a[8];
+        _mm512_store_pd(a, v.v);
+        lane.push_back(a[l]);
+      }
+      out.push_back(lane);
+    }
+  }
+  return out;
+}
+lanes::Lanes8 gather(const std::vector<double>& v, const std::size_t* idx) {
+  alignas(64) double a[8];
+  for (int l = 0; l < 8; ++l) a[l] = v[idx[l]];
+  return lanes::Lanes8(_mm512_load_pd(a));
+}
+}  // namespace
+JAMLINES_AVX512_END
+#endif
+
+TEST(ContactModel, LanesInstantiationIsBitIdenticalToTheDoubleOne) {
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+  // The near list's kernel runs the law with lanes::Lanes8, the batched loop with double.
+  using lanes::Lanes8;
+  const auto cases = law_cases();
+  std::vector<double> al, ad;
+  for (auto [a, d] : cases) al.push_back(a), ad.push_back(d);
+  for (const bool clip : {false, true}) {
+    ContactModel::Params p = model_params(0.01);
+    p.clip_tensile = clip;
+    const auto got = in_lanes(cases.size(), [&](const std::size_t* idx) {
+      return std::vector<Lanes8>{ContactModel::normal_force(p, gather(al, idx), gather(ad, idx))};
+    });
+    for (std::size_t c = 0; c < cases.size(); ++c)
+      EXPECT_TRUE(same_bits(got[c][0], ContactModel::normal_force(p, al[c], ad[c])))
+          << "alpha " << al[c] << " alpha_dot " << ad[c] << " clip " << clip;
+  }
+  // pair_force over random separations near contact, velocities of both signs, strain
+  // rates of both signs and coincident centres (r2 = 0).
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<double> col[8];  // dx dy dz rsum r2 dvx dvy dvz
+  for (int k = 0; k < 203; ++k) {
+    const bool coincident = k % 7 == 3;
+    const double dx = coincident ? 0.0 : u(rng), dy = coincident ? 0.0 : u(rng),
+                 dz = coincident ? 0.0 : u(rng);
+    const double r2 = (dx * dx + dy * dy) + dz * dz;
+    const double rsum = std::sqrt(r2) + 2e-3 * u(rng);
+    const double v[] = {dx, dy, dz, rsum, r2, u(rng), u(rng), u(rng)};
+    for (int a = 0; a < 8; ++a) col[a].push_back(v[a]);
+  }
+  ContactModel::Params p = model_params(0.01);
+  for (const bool clip : {false, true}) {
+    p.clip_tensile = clip;
+    const std::size_t count = col[0].size();
+    for (const double rate : {0.0, 3e-3, -3e-3}) {
+      const auto got = in_lanes(count, [&](const std::size_t* idx) {
+        const auto L = [&](int a) { return gather(col[a], idx); };
+        const auto f =
+            ContactModel::pair_force(p, L(0), L(1), L(2), L(3), L(4), L(5), L(6), L(7), Lanes8(rate));
+        return std::vector<Lanes8>{f.fx, f.fy, f.fz, f.alpha, f.fn, f.r};
+      });
+      for (std::size_t c = 0; c < count; ++c) {
+        const auto f = ContactModel::pair_force(p, col[0][c], col[1][c], col[2][c], col[3][c], col[4][c],
+                                                col[5][c], col[6][c], col[7][c], rate);
+        const double want[] = {f.fx, f.fy, f.fz, f.alpha, f.fn, f.r};
+        for (int a = 0; a < 6; ++a)
+          EXPECT_TRUE(same_bits(got[c][static_cast<std::size_t>(a)], want[a]))
+              << "case " << c << " output " << a;
+      }
+    }
+  }
+#else
+  GTEST_SKIP() << "built without AVX-512F/VL: the near list's kernel runs the batched loop";
+#endif
 }

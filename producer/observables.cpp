@@ -44,11 +44,11 @@ Observables observe(const Box& box, std::size_t n, Pos pos, Vel vel, const doubl
       const double alpha = rsum - dist;
       if (!(alpha > 0.0)) continue;
       ++t.contacts;
-      t.epot += 0.5 * model.kappa_n * alpha * alpha;
-      t.virial += model.kappa_n * alpha * dist;  // f . l = kappa alpha |l| for a central force
+      t.epot += ContactModel::spring_energy(model, alpha);
+      t.virial += ContactModel::spring_force(model, alpha) * dist;  // f . l = kappa alpha |l| for a central force
       if (dist > 0.0) {
         const double vn = ((vx - vel(j, 0)) * lx + (vy - vel(j, 1)) * ly + (vz - vel(j, 2)) * lz) / dist;
-        t.virial_damp += model.gamma_n * (-vn - strain_rate * dist) * dist;
+        t.virial_damp += ContactModel::dashpot_force(model, -vn - strain_rate * dist) * dist;
       }
     }
   }

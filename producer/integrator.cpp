@@ -396,9 +396,8 @@ Dynamics::StepPlan Dynamics::plan_step(const StepMaxima& m, bool near, double s1
   // A stale near list is rebuilt only where it pays: when it would last a few steps at this
   // step's drift (and so holds this step's pairs within the touch margin). Where the
   // nominal shell would not, the build's shell widens to what would, up to a fraction of
-  // the skin: at delta = 0.15 the fastest small particles' drift failed the nominal shell
-  // in ~30 % of the loading cycle's steps (bench schedule, N = 6000, X_S = 0.1), which then
-  // ran over the Verlet list. In a hot gas (the random start) even that shell would be
+  // the skin, since at small delta the fastest small particles' drift fails the nominal
+  // shell in a good part of the loading cycle's steps. In a hot gas (the random start) even that shell would be
   // rebuilt every step, a filter pass more than the pair loop's own; there the step runs
   // over the Verlet list instead (the same forces).
   if (near_.has_value()) {

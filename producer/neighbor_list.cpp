@@ -78,10 +78,9 @@ void NeighborList::build(const Particles& p, const Box& box) {
     const double cut = rmax_[0] + rmax_[1] + skin_;
     // Cost in units of one candidate test (8 per vector instruction): a row of cells (one
     // slot range) costs ~4, a candidate ~1 from either side, a pair found from the large
-    // side ~5 more (an atomic count and a write into another particle's list), and the
-    // large side's search 1.3x more again (calibrated on the build at N = 6000, delta =
-    // 0.15-0.73, bench/step_from_checkpoint --builds: the large side is 1.3-1.8x faster at
-    // delta = 0.15 and 1.3x at 0.41, the small side 1.2x faster at 0.73).
+    // side ~5 more (a count and a write into another particle's list), and the large
+    // side's search 1.3x more again (the weights fit the build times that
+    // bench/step_from_checkpoint --builds gives for both sides over delta = 0.15-0.73).
     const double c_large =
         1.3 * (static_cast<double>(nl) * search_cost(grid_[1], cut, static_cast<double>(n - nl)) +
                5.0 * static_cast<double>(nl) * static_cast<double>(n - nl) / box.volume() * (4.0 / 3.0) *
@@ -280,8 +279,8 @@ std::size_t search_in(const CellGrid& g, const MinimumImage& mi, double xi, doub
 
 /// search_in() without the minimum image when i lies at least reach_cut from every face:
 /// then every candidate within its cutoff (<= reach_cut) is its own nearest image, and any
-/// other image is farther than the cutoff either way, so the list is the same (the
-/// minimum image took ~8 % of a run).
+/// other image is farther than the cutoff either way, so the list is the same and the
+/// shifts are saved for most particles.
 std::size_t search(const CellGrid& g, const MinimumImage& mi, double xi, double yi, double zi, double ri,
                    double reach_cut, double skin, const Keep& keep_if, std::uint32_t* out, std::size_t c,
                    std::size_t stride) {
@@ -292,8 +291,8 @@ std::size_t search(const CellGrid& g, const MinimumImage& mi, double xi, double 
 }
 
 /// Sorts a short list of distinct indices by rank: each element's place is the number of
-/// elements below it. Branch-free (an insertion sort of these lists, which are runs in
-/// cell order, mispredicted a branch for most elements and took about 6 % of a run).
+/// elements below it. Branch-free: these lists are runs in cell order, on which an
+/// insertion sort mispredicts a branch for most elements.
 void sort_short(std::uint32_t* a, std::size_t n) {
   constexpr std::size_t kMax = 128;
   if (n < 2) return;

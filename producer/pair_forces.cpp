@@ -151,8 +151,7 @@ inline void collect_avx512(const PairForceInput& in, const Vec3& e, std::uint32_
     const __mmask8 live = left >= 8 ? static_cast<__mmask8>(0xff) : static_cast<__mmask8>((1u << left) - 1u);
     const __m256i jj = _mm256_maskz_loadu_epi32(live, nb + k);  // dead lanes: index 0, a valid particle
     // The partners' (x, y, z, r) as eight 32-byte loads, transposed into four vectors of
-    // 8 lanes (lane l = partner k + l). Four gathers did the same and took ~14 % of a run
-    // (perf, delta = 0.41, 1 thread); with the loads the whole step is ~1.2x faster.
+    // 8 lanes (lane l = partner k + l): cheaper than four gathers of the same data.
     alignas(32) std::uint32_t idx[8];
     _mm256_store_si256(reinterpret_cast<__m256i*>(idx), jj);
     const lanes::Records pj = lanes::load_records(base, idx);

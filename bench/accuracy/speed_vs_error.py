@@ -76,9 +76,9 @@ QUANTITIES = {
     "K": ("K_1", "kappa_n / (2 r_L)", "5%"),
     "P_002": (None, "kappa_n / (2 r_L)", None),
 }
-# Core-seconds of one N = 2000 run at the base settings, by delta (measured on this
-# machine's kind, one thread; the model scales it by N, time-scale and dt-factor).
-BASE_COST = {1.0: 40.0, 0.41: 70.0, 0.15: 900.0}
+# Core-seconds of one N = 2000 run at the base settings, by delta (bench/results/
+# cost_per_point.tsv, one thread; the model scales it by N, time-scale and dt-factor).
+BASE_COST = {1.0: 21.0, 0.41: 73.0, 0.15: 300.0}
 QS_COST = {1.0: 100.0, 0.41: 200.0, 0.15: 350.0}  # bench/results/quasistatic_acceptance.tsv (0.41: a guess)
 
 

@@ -9,7 +9,7 @@ target_link_libraries(jamlines_producer PUBLIC jamlines::formats PRIVATE jamline
 # bit-identical whatever instruction set the compiler targets (results depend only on the
 # seed). The producer runs one thread; -fopenmp-simd honours its `omp simd` loops only. The pair loop's 4-wide vectors use AVX where the target has
 # it: JAMLINES_NATIVE (default ON) compiles the kernels for the build machine; OFF gives a
-# portable x86-64 binary with the same results, about 1.5x slower in the pair loop.
+# portable x86-64 binary with the same results, slower in the pair loop.
 option(JAMLINES_NATIVE "Compile the producer's kernels with -march=native" ON)
 # -Wno-psabi: the pair loop's 4-wide vector helpers are internal (inlined), so the note
 # that their ABI differs with and without AVX does not concern anyone.

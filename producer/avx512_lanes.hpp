@@ -36,7 +36,8 @@ inline __m512d join(__m256d lo, __m256d hi) { return _mm512_insertf64x4(_mm512_c
 
 /// a01 holds records 0 and 1 (x0 y0 z0 r0 x1 y1 z1 r1), a23 records 2 and 3, and so on.
 /// Four unpacks and four two-source permutes; loading the records and transposing them is
-/// ~2x cheaper on this machine than four gathers (producer/README_producer.md).
+/// cheaper than four gathers: a gather fetches its eight elements one at a time (32 element
+/// loads in all), the records come in eight 32-byte loads (producer/README_producer.md).
 inline Records transpose(__m512d a01, __m512d a23, __m512d a45, __m512d a67) {
   const __m512d t0 = _mm512_unpacklo_pd(a01, a23);  // x0 x2 z0 z2 x1 x3 z1 z3
   const __m512d t1 = _mm512_unpackhi_pd(a01, a23);  // y0 y2 r0 r2 y1 y3 r1 r3

@@ -24,7 +24,7 @@ struct TraceSample {
 /// prediction), box scale and rate, step, the random generator, the output bookkeeping and
 /// a fingerprint of the run's parameters (a resume with other parameters is refused).
 struct Checkpoint {
-  static constexpr std::uint32_t kVersion = 3;  // 3: one thread, no particle order
+  static constexpr std::uint32_t kVersion = 3;  // the file format's version
   std::string fingerprint;  ///< canonical text of the run's parameters
   std::int64_t step = 0;
   double scale = 1.0;  ///< box edges = scale * reference edges

@@ -57,8 +57,8 @@ std::string header(const Setup& st) {
   const Scene& sc = st.scene;
   const ProtocolParams& pp = st.protocol.params();
   return fmt::format(
-      R"(# in.jamlines: jamlines-produce's scene and protocol as a LAMMPS deck (producer/lammps_deck.cpp,
-# issue 25 §3). Written instead of a simulation by `jamlines-produce ... --lammps-deck DIR`.
+      R"(# in.jamlines: jamlines-produce's scene and protocol as a LAMMPS deck (producer/lammps_deck.cpp).
+# Written instead of a simulation by `jamlines-produce ... --lammps-deck DIR`.
 # Run it from its directory: cd DIR && lmp -in in.jamlines   (or mpirun -np 2 lmp -in in.jamlines)
 # Tested with LAMMPS 29 Sep 2021 (Debian lammps 20220106). Read the unloading branch with
 #   jamlines transitions unloading.lammpstrj --phase all

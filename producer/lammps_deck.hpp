@@ -1,4 +1,4 @@
-// lammps_deck: the scene and protocol of a Setup as a LAMMPS input deck (issue 25 §3), so that
+// lammps_deck: the scene and protocol of a Setup as a LAMMPS input deck, so that
 // the same start can be run by LAMMPS and its dumps read by `jamlines series`.
 #pragma once
 

@@ -262,8 +262,8 @@ std::size_t search_in(const CellGrid& g, const MinimumImage& mi, double xi, doub
           double dx = xi - pj[0], dy = yi - pj[1], dz = zi - pj[2];
           if constexpr (Periodic) dx = mi.x(dx), dy = mi.y(dy), dz = mi.z(dz);
           const double rc = ri + pj[3] + skin;
-          // Without a branch (about a third of the candidates are kept, so a branch was
-          // mispredicted often): the next slot is written always and kept when it counts.
+          // Without a branch (about a third of the candidates are kept, so a branch would
+          // be mispredicted often): the next slot is written always and kept when it counts.
           // A full list writes to a scratch word instead (the caller then grows the lists
           // and searches again).
           std::uint32_t* dst = c < stride ? out + c : &scratch;

@@ -210,8 +210,8 @@ inline void pack_forces_from(TouchBatch& b, std::size_t q, std::size_t m) {
 
 /// relative_velocities_from(0, m); with AVX-512 8 pairs at a time: both velocities loaded
 /// as 32-byte records and subtracted as 4-vectors, the 8 differences transposed into lanes
-/// (GCC vectorised pass 2's indexed loads as 6 scalar loads and inserts per pair, ~3x the
-/// instructions). The same subtraction either way, so the same bits.
+/// (the compiler turns pass 2's indexed loads into 6 scalar loads and inserts per pair,
+/// where two record loads suffice). The same subtraction either way, so the same bits.
 #if defined(__AVX512F__) && defined(__AVX512VL__)
 JAMLINES_AVX512_BEGIN
 inline void relative_velocities(const Packed4* __restrict V, TouchBatch& b, std::size_t m) {

@@ -37,9 +37,9 @@ struct PlacementParams {
 /// Relabels the positions within each species (large, then small) in Morton (Z) order of
 /// a 2^21 grid on the cube of `edge`: particles close in space get close indices, so the
 /// pair loop finds a particle's partners in nearby memory. Done once: particles move
-/// little relative to their neighbours once the packing is dense. At N = 6000 (all of it
-/// in one core's L2 cache) it made no measurable difference; it is meant for larger N,
-/// where it has not been measured. Radii and masses stay with their index.
+/// little relative to their neighbours once the packing is dense. It is meant for N whose
+/// state exceeds a core's caches; at N = 6000 the whole state fits in one core's L2, so
+/// the order matters little there. Radii and masses stay with their index.
 void sort_spatially(Particles& p, double edge);
 
 /// Places the particles uniformly in a cube of volume sum(4/3 pi r^3) / phi_ini and

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""test_lammps_deck: jamlines-produce --lammps-deck end to end (issue 25 §3).
+"""test_lammps_deck: jamlines-produce --lammps-deck end to end.
 
 On N = 500, delta = 0.41, X_S = 0.3 and a short protocol: writes the deck, runs it under
 `lmp -in` and under `mpirun -np 2 lmp -in`, reads each run's unloading dump with `jamlines
@@ -18,7 +18,7 @@ import sys
 import tempfile
 import time
 
-# The scene and protocol (issue 25 §3); the protocol is short enough for a test (~1 min in all).
+# The scene and protocol; the protocol is short enough for a test (~1 min in all).
 SCENE = ["--n", "500", "--delta", "0.41", "--xs", "0.3", "--seed", "1"]
 PROTOCOL = ["--time-scale", "0.05", "--dt-factor", "10", "--loading-fraction", "0.1", "--dphi", "0.002"]
 PHI_J_TOL = 0.01

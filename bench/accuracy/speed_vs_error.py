@@ -61,11 +61,12 @@ KNOBS = {
 COMBINED = {"dt10_load0.1": {"dt_factor": 10.0, "loading_fraction": 0.1}}
 # The costliest settings are run on the two-transition scene only, to keep the grid near
 # ten core-hours: delta = 0.15 at X_S = 0.3 gets the cheap side of each knob.
-# N = 500 cannot be run at delta = 0.15: it holds 15 large particles at X_S = 0.1 and 4 at
-# X_S = 0.3, and the box at phimax is narrower than twice the contact cutoff, which the
-# producer refuses (minimum image).
+# N = 500 cannot be run at delta = 0.15 (15 large particles at X_S = 0.1, 4 at X_S = 0.3),
+# nor N = 1000 at X_S = 0.3 (8): the box at phimax is narrower than twice the contact
+# cutoff, which the producer refuses (minimum image).
 SKIP = {("d0.15_xs0.3", "time_scale", 3.0), ("d0.15_xs0.3", "n", 6000), ("d0.15_xs0.3", "dt_factor", 100.0),
-        ("d0.15_xs0.1", "dt_factor", 100.0), ("d0.15_xs0.1", "n", 500), ("d0.15_xs0.3", "n", 500)}
+        ("d0.15_xs0.1", "dt_factor", 100.0), ("d0.15_xs0.1", "n", 500), ("d0.15_xs0.3", "n", 500),
+        ("d0.15_xs0.3", "n", 1000)}
 # Quantities, from sweep.tsv columns (or the series, for P at phi_J + 0.02).
 QUANTITIES = {
     "phi_J": ("phi_J_1", "dimensionless", 0.002),
